@@ -1,0 +1,25 @@
+"""rotormodel: finite-element models of bladed rotors on active magnetic bearings.
+
+The public names are those of ``DESIGN.md``: parameter objects
+(:class:`Material`, :class:`ShaftElement`, :class:`RigidDisc`,
+:class:`Bearing`, :class:`Constraint`), the :class:`Rotor` that holds them,
+and the :class:`Model` that ``Rotor.assemble()`` returns, whose analyses
+(``modes``, ``campbell``) return result objects that plot themselves.
+"""
+
+from .campbell import CampbellResult, CriticalSpeed
+from .complex_form import ComplexLateralModel, complex_form
+from .dofs import AXIAL_TORSIONAL, LATERAL, DofMap
+from .elements import Bearing, Constraint, RigidDisc, ShaftElement
+from .materials import STEEL, Material
+from .modal import ModalResult
+from .model import Model
+from .rotor import Rotor
+
+__version__ = "0.1.0"
+
+__all__ = [
+    "AXIAL_TORSIONAL", "LATERAL", "STEEL", "Bearing", "CampbellResult", "ComplexLateralModel",
+    "Constraint", "CriticalSpeed", "DofMap", "Material", "ModalResult", "Model", "RigidDisc",
+    "Rotor", "ShaftElement", "complex_form",
+]

@@ -1,0 +1,45 @@
+"""Sparse assembly through a single COO path."""
+
+from __future__ import annotations
+
+from collections import defaultdict
+
+import numpy as np
+import scipy.sparse as sp
+
+MATRIX_NAMES = ("M", "C", "G", "K", "K_w", "M_ni")
+
+
+class CooCollector:
+    """Collect element matrices with their global DOFs, then sum them once.
+
+    ``add(name, dofs, mats)`` takes ``dofs`` of shape ``(n_el, n_local)`` and
+    ``mats`` of shape ``(n_el, n_local, n_local)``; duplicates are summed by
+    ``tocsr``.
+    """
+
+    def __init__(self) -> None:
+        self._rows: dict[str, list] = defaultdict(list)
+        self._cols: dict[str, list] = defaultdict(list)
+        self._vals: dict[str, list] = defaultdict(list)
+
+    def add(self, name: str, dofs: np.ndarray, mats: np.ndarray) -> None:
+        if name not in MATRIX_NAMES:
+            raise ValueError(f"matrix name {name!r}: expected one of {MATRIX_NAMES}")
+        dofs = np.atleast_2d(np.asarray(dofs, dtype=np.int64))
+        mats = np.asarray(mats, dtype=float).reshape(dofs.shape[0], dofs.shape[1], dofs.shape[1])
+        n = dofs.shape[1]
+        self._rows[name].append(np.repeat(dofs, n, axis=1).ravel())
+        self._cols[name].append(np.tile(dofs, (1, n)).ravel())
+        self._vals[name].append(mats.ravel())
+
+    def matrix(self, name: str, n_dofs: int) -> sp.csr_array:
+        if not self._vals[name]:
+            return sp.csr_array((n_dofs, n_dofs))
+        rows = np.concatenate(self._rows[name])
+        cols = np.concatenate(self._cols[name])
+        vals = np.concatenate(self._vals[name])
+        keep = vals != 0.0
+        A = sp.coo_array((vals[keep], (rows[keep], cols[keep])), shape=(n_dofs, n_dofs)).tocsr()
+        A.sum_duplicates()
+        return A

@@ -1,0 +1,249 @@
+"""Campbell diagram: modes tracked across speeds and critical speeds."""
+
+from __future__ import annotations
+
+import dataclasses
+import sys
+from dataclasses import dataclass
+from typing import Sequence
+
+import numpy as np
+from scipy.optimize import linear_sum_assignment
+
+from . import _validate as check
+from .modal import build_result
+
+LOST_MAC = 0.2
+"""Below this modal assurance criterion a branch is considered lost (NaN)."""
+
+
+@dataclass(frozen=True)
+class CriticalSpeed:
+    """A crossing of a branch with the excitation line ``order * speed``."""
+
+    branch: int
+    order: float
+    speed: float
+    frequency_hz: float
+    whirl: str | None
+    family: str
+
+    @property
+    def speed_rpm(self) -> float:
+        return self.speed * 60.0 / (2 * np.pi)
+
+
+@dataclass(frozen=True)
+class CampbellResult:
+    """Tracked modal branches over a speed sweep.
+
+    Attributes
+    ----------
+    speeds : ndarray
+        Spin speeds [rad/s], shape ``(n_speeds,)``.
+    frequencies_hz, damping_ratio : ndarray
+        Shape ``(n_speeds, n_branches)``; NaN where a branch was lost.
+    eigenvalues : ndarray of complex
+        Same shape [rad/s].
+    mac : ndarray
+        Modal assurance criterion of each branch with its previous speed.
+    whirl : tuple
+        Per branch: the whirl seen at most speeds > 0 (``None`` if never).
+    family : tuple
+        Per branch, at the first speed.
+    """
+
+    speeds: np.ndarray
+    frequencies_hz: np.ndarray
+    damping_ratio: np.ndarray
+    eigenvalues: np.ndarray
+    mac: np.ndarray
+    whirl: tuple
+    family: tuple
+    whirl_per_speed: tuple
+
+    @property
+    def n_branches(self) -> int:
+        return self.frequencies_hz.shape[1]
+
+    def critical_speeds(self, orders: Sequence[float] = (1.0,)) -> list[CriticalSpeed]:
+        """Crossings of each branch with the lines ``order * speed / (2 pi)`` [Hz].
+
+        Linear interpolation between the sweep points; the rigid-body branches
+        (identically zero) are skipped.
+        """
+        out = []
+        w = self.speeds
+        for order in orders:
+            line = order * w / (2 * np.pi)
+            for b in range(self.n_branches):
+                f = self.frequencies_hz[:, b]
+                if np.all(np.nan_to_num(f) == 0.0):
+                    continue
+                g = f - line
+                for k in range(len(w) - 1):
+                    g0, g1 = g[k], g[k + 1]
+                    if not (np.isfinite(g0) and np.isfinite(g1)):
+                        continue
+                    if g0 == 0.0 and k > 0:
+                        continue
+                    if g0 == 0.0 or g0 * g1 < 0:
+                        t = 0.0 if g0 == 0.0 else g0 / (g0 - g1)
+                        ws = w[k] + t * (w[k + 1] - w[k])
+                        out.append(CriticalSpeed(b, float(order), float(ws),
+                                                 float(f[k] + t * (f[k + 1] - f[k])),
+                                                 self.whirl[b], self.family[b]))
+        return sorted(out, key=lambda c: c.speed)
+
+    def plot(self, ax=None, orders: Sequence[float] = (1.0,), mark_critical: bool = True):
+        """Campbell diagram: forward solid, backward dashed, lines ``k x speed``."""
+        import matplotlib.pyplot as plt
+
+        if ax is None:
+            _, ax = plt.subplots(figsize=(7, 5))
+        rpm = self.speeds * 60 / (2 * np.pi)
+        colors = plt.rcParams["axes.prop_cycle"].by_key()["color"]
+        styles = {"forward": "-", "backward": "--", None: ":"}
+        seen = set()
+        for b in range(self.n_branches):
+            st = styles[self.whirl[b]] if self.family[b] == "lateral" else "-."
+            key = self.whirl[b] if self.family[b] == "lateral" else "axial-torsional"
+            label = {"forward": "forward whirl", "backward": "backward whirl", None: "lateral",
+                     "axial-torsional": "axial-torsional"}[key]
+            ax.plot(rpm, self.frequencies_hz[:, b], st, color=colors[b % len(colors)],
+                    label=None if label in seen else label)
+            seen.add(label)
+        for order in orders:
+            ax.plot(rpm, order * self.speeds / (2 * np.pi), "k-", lw=0.8,
+                    label=f"{order:g}X" if order != 1 else "1X (synchronous)")
+        if mark_critical:
+            crit = self.critical_speeds(orders)
+            if crit:
+                ax.plot([c.speed_rpm for c in crit], [c.frequency_hz for c in crit], "ro",
+                        mfc="none", label="critical speeds")
+        ax.set_xlabel("speed [rpm]")
+        ax.set_ylabel("frequency [Hz]")
+        ax.set_xlim(rpm[0], rpm[-1])
+        fmax = np.nanmax(self.frequencies_hz) if np.any(np.isfinite(self.frequencies_hz)) else 1.0
+        ax.set_ylim(0, 1.05 * fmax)
+        ax.grid(True, alpha=0.3)
+        ax.legend(loc="best", fontsize="small")
+        ax.set_title("Campbell diagram")
+        return ax
+
+
+def _mac(A: np.ndarray, B: np.ndarray, M) -> np.ndarray:
+    MB = M @ B
+    num = np.abs(np.conj(A).T @ MB) ** 2
+    na = np.real(np.sum(np.conj(A) * (M @ A), axis=0))
+    nb = np.real(np.sum(np.conj(B) * MB, axis=0))
+    return num / np.maximum(np.outer(na, nb), 1e-300)
+
+
+def _align_clusters(prev: np.ndarray, s: np.ndarray, Phi: np.ndarray, M) -> np.ndarray:
+    """Rotate eigenvectors of (numerically) repeated eigenvalues towards ``prev``.
+
+    Within a degenerate cluster (e.g. the x and y planes of an isotropic rotor
+    at rest, or rigid-body modes) the solver returns an arbitrary basis; the
+    basis closest to the previous speed's vectors keeps MAC tracking continuous.
+    """
+    Phi = Phi.copy()
+    n = s.size
+    order = np.argsort(np.abs(s))
+    used = np.zeros(n, bool)
+    tol = 1e-7
+    for a in order:
+        if used[a]:
+            continue
+        cl = [b for b in range(n) if not used[b] and abs(s[b] - s[a]) <= tol * max(abs(s[a]), abs(s[b]), 1e-30)
+              or (not used[b] and abs(s[a]) == 0.0 and abs(s[b]) == 0.0)]
+        used[cl] = True
+        if len(cl) < 2:
+            continue
+        B = Phi[:, cl]
+        G = np.conj(B).T @ (M @ B)
+        w, U = np.linalg.eigh(0.5 * (G + np.conj(G).T))
+        keep = w > 1e-12 * w.max()
+        Q = B @ (U[:, keep] / np.sqrt(w[keep]))          # M-orthonormal cluster basis
+        C = np.conj(Q).T @ (M @ prev)                     # (k, n_prev)
+        pn = np.real(np.sum(np.conj(prev) * (M @ prev), axis=0))
+        captured = np.sum(np.abs(C) ** 2, axis=0) / np.maximum(pn, 1e-300)
+        new = []
+        for j in np.argsort(-captured)[: len(cl)]:
+            if captured[j] < 1e-3:
+                break
+            v = Q @ C[:, j]
+            for u in new:
+                v = v - u * (np.conj(u) @ (M @ v))
+            nv = np.sqrt(abs(np.conj(v) @ (M @ v)))
+            if nv > 1e-6:
+                new.append(v / nv)
+        # complete with the rest of the cluster space
+        for k in range(Q.shape[1]):
+            if len(new) == len(cl):
+                break
+            v = Q[:, k]
+            for u in new:
+                v = v - u * (np.conj(u) @ (M @ v))
+            nv = np.sqrt(abs(np.conj(v) @ (M @ v)))
+            if nv > 1e-6:
+                new.append(v / nv)
+        for c, v in zip(cl, new):
+            Phi[:, c] = v
+    return Phi
+
+
+def campbell(model, speeds, n_modes: int, *, method: str = "auto", progress=None) -> CampbellResult:
+    speeds = np.asarray(speeds, dtype=float)
+    if speeds.ndim != 1 or speeds.size < 2:
+        raise ValueError(f"speeds: expected at least two speeds [rad/s], got {speeds!r}")
+    if not np.all(np.isfinite(speeds)):
+        raise ValueError("speeds: must be finite (no NaN or inf) [rad/s]")
+    if np.any(np.diff(speeds) <= 0):
+        raise ValueError("speeds: must be strictly ascending [rad/s]")
+    n_modes = model._check_n_modes(n_modes)
+    n_comp = min(model.n_dofs, n_modes + max(4, n_modes // 2))
+    if progress is None:
+        progress = speeds.size > 20 and sys.stderr.isatty()
+    it = range(speeds.size)
+    if progress:
+        from tqdm import tqdm
+
+        it = tqdm(it, desc="Campbell", unit="speed")
+    n_s = speeds.size
+    F = np.full((n_s, n_modes), np.nan)
+    Z = np.full((n_s, n_modes), np.nan)
+    S = np.full((n_s, n_modes), np.nan, complex)
+    mac = np.ones((n_s, n_modes))
+    whirl_ps = []
+    prev = None
+    family0 = None
+    for k in it:
+        s, Phi, rigid = model._solve(float(speeds[k]), n_comp, method)
+        res = build_result(model, float(speeds[k]), s, Phi, rigid)
+        if prev is None:
+            assign = np.arange(n_modes)
+            family0 = res.family[:n_modes]
+        else:
+            shapes = _align_clusters(prev, res.eigenvalues, res.mode_shapes, model.M)
+            res = dataclasses.replace(res, mode_shapes=shapes)
+            Mac = _mac(prev, shapes, model.M)
+            rows, cols = linear_sum_assignment(-Mac)
+            assign = cols[np.argsort(rows)]
+            mac[k] = Mac[np.arange(n_modes), assign]
+        lost = mac[k] < LOST_MAC
+        F[k] = np.where(lost, np.nan, res.frequencies_hz[assign])
+        Z[k] = np.where(lost, np.nan, res.damping_ratio[assign])
+        S[k] = np.where(lost, np.nan, res.eigenvalues[assign])
+        whirl_ps.append(tuple(res.whirl[a] for a in assign))
+        new = res.mode_shapes[:, assign]
+        prev = new if prev is None else np.where(lost[None, :], prev, new)
+    whirl = []
+    for b in range(n_modes):
+        ws = [w[b] for w in whirl_ps if w[b] is not None]
+        if not ws:
+            whirl.append(None)
+        else:
+            whirl.append("forward" if ws.count("forward") >= ws.count("backward") else "backward")
+    return CampbellResult(speeds=speeds, frequencies_hz=F, damping_ratio=Z, eigenvalues=S, mac=mac,
+                          whirl=tuple(whirl), family=tuple(family0), whirl_per_speed=tuple(whirl_ps))

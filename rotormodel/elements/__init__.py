@@ -1,0 +1,7 @@
+"""Element parameter objects and their (pure) matrix functions."""
+
+from .rigid_disc import RigidDisc
+from .shaft import NODE_DOFS, ShaftElement, shaft_matrices
+from .supports import Bearing, Constraint
+
+__all__ = ["NODE_DOFS", "Bearing", "Constraint", "RigidDisc", "ShaftElement", "shaft_matrices"]

@@ -1,0 +1,83 @@
+"""Linear bearings and exact DOF constraints."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .. import _validate as check
+from .shaft import NODE_DOFS
+
+
+@dataclass(frozen=True)
+class Bearing:
+    """Linear bearing (spring and damper to ground) at a shaft node.
+
+    Forces on the shaft are ``-[kxx kxy; kyx kyy] [x; y] - [cxx 0; 0 cyy] [x'; y']``
+    laterally and ``-kzz z - czz z'`` axially.
+
+    Parameters
+    ----------
+    node : int
+        Shaft node index.
+    kxx, kyy : float
+        Direct lateral stiffness [N/m].
+    kzz : float, optional
+        Axial stiffness [N/m].
+    kxy, kyx : float, optional
+        Cross-coupled stiffness [N/m] (may make ``K`` non-symmetric).
+    cxx, cyy, czz : float, optional
+        Viscous damping [N s/m].
+    """
+
+    node: int
+    kxx: float
+    kyy: float
+    kzz: float = 0.0
+    kxy: float = 0.0
+    kyx: float = 0.0
+    cxx: float = 0.0
+    cyy: float = 0.0
+    czz: float = 0.0
+
+    def __post_init__(self) -> None:
+        o = "Bearing"
+        object.__setattr__(self, "node", check.node_index(o, self.node))
+        for name in ("kxx", "kyy", "kzz", "cxx", "cyy", "czz"):
+            unit = "N/m" if name.startswith("k") else "N s/m"
+            object.__setattr__(self, name, check.non_negative(o, name, getattr(self, name), unit))
+        for name in ("kxy", "kyx"):
+            object.__setattr__(self, name, check.finite(o, name, getattr(self, name), "N/m"))
+
+    def matrices(self) -> dict[str, np.ndarray]:
+        """Stiffness and damping on the node DOFs ``x, y, z, rx, ry, rz``."""
+        K = np.zeros((6, 6))
+        C = np.zeros((6, 6))
+        K[:3, :3] = [[self.kxx, self.kxy, 0.0], [self.kyx, self.kyy, 0.0], [0.0, 0.0, self.kzz]]
+        C[:3, :3] = np.diag([self.cxx, self.cyy, self.czz])
+        return {"K": K, "C": C}
+
+
+@dataclass(frozen=True)
+class Constraint:
+    """Remove DOFs of a shaft node exactly (they are eliminated, not sprung).
+
+    Parameters
+    ----------
+    node : int
+        Shaft node index.
+    dofs : tuple of str
+        Any of ``"x", "y", "z", "rx", "ry", "rz"``.
+    """
+
+    node: int
+    dofs: tuple[str, ...]
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "node", check.node_index("Constraint", self.node))
+        dofs = (self.dofs,) if isinstance(self.dofs, str) else tuple(self.dofs)
+        bad = [d for d in dofs if d not in NODE_DOFS]
+        if bad or not dofs:
+            raise ValueError(f"Constraint.dofs = {self.dofs!r}: each must be one of {NODE_DOFS}")
+        object.__setattr__(self, "dofs", dofs)

@@ -1,0 +1,187 @@
+"""The assembled model: sparse matrices, DOF map and the analyses on them."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Sequence
+
+import numpy as np
+import scipy.sparse as sp
+import scipy.sparse.linalg as spla
+
+from . import _validate as check
+from .dofs import DofMap
+from .modal import DENSE_LIMIT, ModalResult, ProjectedSolver, build_result, dense_modes
+
+
+@dataclass(frozen=True)
+class Model:
+    """An assembled rotor model.
+
+    The equations of motion at spin speed ``speed`` [rad/s] are::
+
+        M q'' + (C + speed G) q' + (K + speed^2 (K_w - M_ni)) q = f
+
+    on the free DOFs ``q`` (constrained DOFs are eliminated).
+
+    Attributes
+    ----------
+    M, C, G, K, K_w, M_ni : scipy.sparse.csr_array
+        Mass [kg, kg m^2], non-rotating damping [N s/m], gyroscopic per unit
+        speed [kg m^2], stiffness [N/m], centrifugal (geometric) stiffening per
+        unit speed squared [kg] and non-inertial spin softening per unit speed
+        squared [kg].
+    dofs : DofMap
+        Labels of the free DOFs (rows of the matrices).
+    all_dofs : DofMap
+        Labels of all DOFs, constrained ones included.
+    free : ndarray of int
+        Positions of the free DOFs in ``all_dofs``.
+    rotor : Rotor
+        The description the model was assembled from.
+    """
+
+    rotor: object
+    all_dofs: DofMap
+    free: np.ndarray
+    dofs: DofMap
+    M: sp.csr_array
+    C: sp.csr_array
+    G: sp.csr_array
+    K: sp.csr_array
+    K_w: sp.csr_array
+    M_ni: sp.csr_array
+    _cache: dict = field(default_factory=dict, init=False, repr=False, compare=False)
+
+    @property
+    def n_dofs(self) -> int:
+        """Number of free DOFs."""
+        return self.dofs.n_dofs
+
+    @property
+    def node_positions(self) -> np.ndarray:
+        """Axial coordinate of the shaft nodes [m]."""
+        return self.rotor.node_positions
+
+    @property
+    def constrained_labels(self) -> tuple[str, ...]:
+        """Labels of the DOFs removed by constraints."""
+        keep = set(self.free.tolist())
+        return tuple(l for i, l in enumerate(self.all_dofs.labels) if i not in keep)
+
+    def dynamic_matrices(self, speed: float) -> tuple[sp.csr_array, sp.csr_array, sp.csr_array]:
+        """``M``, ``C + speed G`` and ``K + speed^2 (K_w - M_ni)`` at ``speed`` [rad/s]."""
+        speed = check.finite("Model", "speed", speed, "rad/s")
+        return self.M, (self.C + speed * self.G).tocsr(), (self.K + speed**2 * (self.K_w - self.M_ni)).tocsr()
+
+    # -- analyses ------------------------------------------------------------
+
+    def _check_n_modes(self, n_modes) -> int:
+        if isinstance(n_modes, bool) or not float(n_modes).is_integer() or n_modes < 1:
+            raise ValueError(f"n_modes = {n_modes!r}: expected a positive integer")
+        n_modes = int(n_modes)
+        if n_modes > self.n_dofs:
+            raise ValueError(f"n_modes = {n_modes}: the model has only {self.n_dofs} free DOFs")
+        return n_modes
+
+    def _solver(self, n_modes: int) -> ProjectedSolver:
+        key = ("projected", n_modes)
+        if key not in self._cache:
+            self._cache[key] = ProjectedSolver(self, n_modes)
+        return self._cache[key]
+
+    def _solve(self, speed: float, n_modes: int, method: str):
+        if method not in ("auto", "dense", "projected"):
+            raise ValueError(f"method = {method!r}: expected 'auto', 'dense' or 'projected'")
+        dense = method == "dense" or (method == "auto" and self.n_dofs <= DENSE_LIMIT)
+        if dense:
+            return dense_modes(self, speed, n_modes)
+        s, Phi, rigid, _ = self._solver(max(n_modes, 10)).solve(speed, n_modes)
+        return s, Phi, rigid
+
+    def modes(self, speed: float = 0.0, n_modes: int = 10, *, method: str = "auto") -> ModalResult:
+        """Damped modes at a spin speed.
+
+        Parameters
+        ----------
+        speed : float
+            Spin speed [rad/s].
+        n_modes : int
+            Number of modes (lowest damped natural frequencies). Rigid-body
+            modes are included as zero frequencies and counted in
+            ``ModalResult.n_rigid_body``.
+        method : {"auto", "dense", "projected"}
+            ``"dense"`` solves the full first-order problem; ``"projected"``
+            a residual-checked Ritz projection; ``"auto"`` picks by size.
+
+        Returns
+        -------
+        ModalResult
+        """
+        speed = check.finite("Model.modes", "speed", speed, "rad/s")
+        n_modes = self._check_n_modes(n_modes)
+        s, Phi, rigid = self._solve(speed, n_modes, method)
+        return build_result(self, speed, s, Phi, rigid)
+
+    def campbell(self, speeds: Sequence[float], n_modes: int = 8, *, method: str = "auto",
+                 progress: bool | None = None):
+        """Modes over a speed sweep, tracked by eigenvector continuity.
+
+        Parameters
+        ----------
+        speeds : sequence of float
+            Spin speeds [rad/s], ascending.
+        n_modes : int
+            Number of branches to track (the lowest at the first speed).
+        method : {"auto", "dense", "projected"}
+            As for :meth:`modes`.
+        progress : bool, optional
+            Show a progress bar (default: for sweeps of more than 20 speeds
+            when standard error is a terminal).
+
+        Returns
+        -------
+        CampbellResult
+        """
+        from .campbell import campbell
+
+        return campbell(self, speeds, n_modes, method=method, progress=progress)
+
+    def static_deflection(self, loads: dict[str, float], speed: float = 0.0) -> dict[str, float]:
+        """Static deflection under constant loads.
+
+        Parameters
+        ----------
+        loads : dict
+            DOF label -> force [N] or moment [N m].
+        speed : float
+            Spin speed [rad/s] (centrifugal and spin-softening terms included).
+
+        Returns
+        -------
+        dict
+            DOF label -> displacement [m] or rotation [rad].
+
+        Raises
+        ------
+        ValueError
+            If the stiffness is singular (rigid-body modes not held by bearings
+            or constraints).
+        """
+        _, _, K = self.dynamic_matrices(speed)
+        f = np.zeros(self.n_dofs)
+        for label, value in loads.items():
+            f[self.dofs.index(label)] += check.finite("static_deflection", f"loads[{label!r}]", value)
+        n_free = self.rigid_body_count(speed)
+        if n_free:
+            raise ValueError(
+                f"static_deflection: the stiffness at speed {speed} rad/s is singular "
+                f"({n_free} rigid-body modes are not held); add bearings or constraints")
+        q = spla.spsolve(K.tocsc(), f)
+        return dict(zip(self.dofs.labels, q))
+
+    def rigid_body_count(self, speed: float = 0.0) -> int:
+        """Number of zero-frequency modes at ``speed`` [rad/s] (a free rotor has 6 at rest)."""
+        n = min(self.n_dofs, 12)
+        res = self.modes(speed, n_modes=n)
+        return res.n_rigid_body

@@ -1,0 +1,108 @@
+"""Per-element invariants of the shaft and rigid-disc matrices."""
+
+import numpy as np
+import pytest
+
+import rotormodel as rm
+from rotormodel.elements import shaft_matrices
+
+STEEL = rm.Material(E=2.1e11, rho=7800.0, nu=0.3)
+SHAFTS = {
+    "solid-slender": rm.ShaftElement(0.1, 0.02, STEEL),
+    "solid-thick": rm.ShaftElement(0.05, 0.1, STEEL),
+    "hollow": rm.ShaftElement(0.08, 0.1, STEEL, inner_diameter=0.07),
+}
+
+
+def _rigid_modes(L):
+    """The six rigid-body motions of a 2-node element on (x, y, z, rx, ry, rz)."""
+    R = np.zeros((12, 6))
+    for n, z in enumerate((0.0, L)):
+        o = 6 * n
+        R[o + 0, 0] = 1            # translation x
+        R[o + 1, 1] = 1            # translation y
+        R[o + 2, 2] = 1            # translation z
+        R[o + 5, 3] = 1            # rotation about z
+        R[o + 4, 4] = 1            # rotation about y: x = z * ry
+        R[o + 0, 4] = z
+        R[o + 3, 5] = 1            # rotation about x: y = -z * rx
+        R[o + 1, 5] = -z
+    return R
+
+
+@pytest.mark.parametrize("name", list(SHAFTS))
+def test_shaft_element_invariants(name):
+    e = SHAFTS[name]
+    m = {k: v[0] for k, v in shaft_matrices([e]).items()}
+    M, G, K = m["M"], m["G"], m["K"]
+    scale = np.abs(K).max()
+    np.testing.assert_allclose(M, M.T, atol=1e-14 * np.abs(M).max())
+    np.testing.assert_allclose(K, K.T, atol=1e-12 * scale)
+    np.testing.assert_allclose(G, -G.T, atol=1e-14 * np.abs(G).max())
+    assert np.linalg.eigvalsh(K).min() > -1e-10 * scale          # positive semi-definite
+    assert np.linalg.eigvalsh(M).min() > 0                       # positive definite
+    R = _rigid_modes(e.length)
+    np.testing.assert_allclose(K @ R, 0.0, atol=1e-9 * scale)    # six rigid-body modes
+    assert np.sum(np.linalg.eigvalsh(K) < 1e-9 * scale) == 6
+    # total mass and polar inertia recovered from M
+    tx, tz, rz = R[:, 0], R[:, 2], R[:, 3]
+    assert tx @ M @ tx == pytest.approx(e.mass, rel=1e-12)
+    assert tz @ M @ tz == pytest.approx(e.mass, rel=1e-12)
+    jp = STEEL.rho * e.polar_moment * e.length
+    assert rz @ M @ rz == pytest.approx(jp, rel=1e-12)
+    # gyroscopic: rigid tilts about X and Y couple through G with the element's Jp
+    assert R[:, 5] @ G @ R[:, 4] == pytest.approx(jp, rel=1e-12)
+
+
+@pytest.mark.parametrize("name", list(SHAFTS))
+def test_shaft_stiffness_equals_textbook_timoshenko(name):
+    # Przemieniecki, Theory of Matrix Structural Analysis (1968), eq. 5.116:
+    # exact Timoshenko beam stiffness, here for the XZ plane (x, ry) DOFs.
+    e = SHAFTS[name]
+    K = shaft_matrices([e])["K"][0]
+    L, E, I = e.length, STEEL.E, e.second_moment
+    phi = 12 * E * I / (e.shear_coefficient * STEEL.shear_modulus * e.area * L**2)
+    ref = E * I / ((1 + phi) * L**3) * np.array([
+        [12, 6 * L, -12, 6 * L],
+        [6 * L, (4 + phi) * L**2, -6 * L, (2 - phi) * L**2],
+        [-12, -6 * L, 12, -6 * L],
+        [6 * L, (2 - phi) * L**2, -6 * L, (4 + phi) * L**2],
+    ])
+    idx = [0, 4, 6, 10]
+    np.testing.assert_allclose(K[np.ix_(idx, idx)], ref, rtol=1e-12, atol=1e-12 * np.abs(ref).max())
+    # YZ plane: (y, -rx) has the same matrix
+    idy = [1, 3, 7, 9]
+    sgn = np.array([1, -1, 1, -1])
+    np.testing.assert_allclose(K[np.ix_(idy, idy)] * np.outer(sgn, sgn), ref, rtol=1e-12,
+                               atol=1e-12 * np.abs(ref).max())
+    # axial and torsional: EA/L and G Ip / L
+    assert K[2, 2] == pytest.approx(E * e.area / L, rel=1e-12)
+    assert K[5, 5] == pytest.approx(STEEL.shear_modulus * e.polar_moment / L, rel=1e-12)
+
+
+def test_rigid_disc_matrices_and_geometry():
+    # Closed form for a uniform annular cylinder: m = rho pi (Do^2 - Di^2) w / 4,
+    # Jp = m (Do^2 + Di^2) / 8, Jt = Jp / 2 + m w^2 / 12.
+    d = rm.RigidDisc.from_geometry(0, 0.05, 0.4, 0.03, STEEL)
+    m = STEEL.rho * np.pi * (0.4**2 - 0.05**2) / 4 * 0.03
+    assert d.mass == pytest.approx(m, rel=1e-14)
+    assert d.polar_inertia == pytest.approx(m * (0.4**2 + 0.05**2) / 8, rel=1e-14)
+    assert d.transverse_inertia == pytest.approx(d.polar_inertia / 2 + m * 0.03**2 / 12, rel=1e-14)
+    mats = d.matrices()
+    np.testing.assert_allclose(mats["G"], -mats["G"].T)
+    assert mats["G"][3, 4] == d.polar_inertia
+
+
+def test_assembled_free_shaft_has_six_rigid_modes_and_total_mass():
+    shaft = [rm.ShaftElement(0.1, 0.05, STEEL, inner_diameter=0.02 * (i % 2)) for i in range(12)]
+    disc = rm.RigidDisc(node=6, mass=3.0, polar_inertia=0.02, transverse_inertia=0.011)
+    model = rm.Rotor(shaft=shaft, discs=[disc]).assemble()
+    res = model.modes(0.0, n_modes=10)
+    assert res.n_rigid_body == 6
+    np.testing.assert_array_equal(res.frequencies_hz[:6], 0.0)
+    assert res.frequencies_hz[6] > 10.0
+    tx = np.array([1.0 if l.startswith("x_") else 0.0 for l in model.dofs.labels])
+    assert tx @ (model.M @ tx) == pytest.approx(model.rotor.mass, rel=1e-12)
+    rz = np.array([1.0 if l.startswith("rz_") else 0.0 for l in model.dofs.labels])
+    jp = sum(STEEL.rho * e.polar_moment * e.length for e in shaft) + disc.polar_inertia
+    assert rz @ (model.M @ rz) == pytest.approx(jp, rel=1e-12)
