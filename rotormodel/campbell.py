@@ -8,7 +8,6 @@ from dataclasses import dataclass
 from typing import Sequence
 
 import numpy as np
-from scipy.optimize import linear_sum_assignment
 
 from . import _validate as check
 from .modal import build_result
@@ -201,6 +200,8 @@ def campbell(model, speeds, n_modes: int, *, method: str = "auto", progress=None
         raise ValueError("speeds: must be finite (no NaN or inf) [rad/s]")
     if np.any(np.diff(speeds) <= 0):
         raise ValueError("speeds: must be strictly ascending [rad/s]")
+    from scipy.optimize import linear_sum_assignment
+
     n_modes = model._check_n_modes(n_modes)
     n_comp = min(model.n_dofs, n_modes + max(4, n_modes // 2))
     if progress is None:

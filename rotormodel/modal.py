@@ -31,7 +31,8 @@ DENSE_LIMIT = 120
 """Models with at most this many DOFs are solved densely."""
 
 RESIDUAL_TOL = 1e-6
-"""Largest accepted relative residual ``||r||_{M^-1} / |s|^2`` of a projected mode."""
+"""Largest accepted relative residual of a projected mode:
+``||r|| / (||s^2 M phi|| + ||s D phi|| + ||K phi||)`` in the ``M^-1`` norm."""
 
 
 # ---------------------------------------------------------------------------
@@ -284,6 +285,10 @@ class ProjectedSolver:
         self.reduced = mats
         return int(np.count_nonzero(keep))
 
+    def _minv_norm(self, X: np.ndarray) -> np.ndarray:
+        Y = self._lu_M.solve(np.ascontiguousarray(X.real)) + 1j * self._lu_M.solve(np.ascontiguousarray(X.imag))
+        return np.sqrt(np.abs(np.sum(np.conj(X) * Y, axis=0)))
+
     def solve(self, speed: float, n_modes: int, max_enrich: int = 4):
         model = self.model
         M, D, K = _effective(model, speed)
@@ -296,13 +301,13 @@ class ProjectedSolver:
             zero_tol = 1e-6 * max(self.omega_top, 1e-300)
             s_sel, Y_sel, rigid, _ = _select(s, Y, n_modes, zero_tol)
             Phi = self.V @ Y_sel
-            # residual check on the full matrices
-            R = (M @ Phi) * s_sel**2 + (D @ Phi) * s_sel + K @ Phi
-            MR = self._lu_M.solve(R.real) + 1j * self._lu_M.solve(R.imag)
-            Rn = np.sqrt(np.abs(np.sum(np.conj(R) * MR, axis=0)))
-            Pn = np.sqrt(np.abs(np.sum(np.conj(Phi) * (M @ Phi), axis=0)))
-            scale = np.maximum(np.abs(s_sel) ** 2, 1e-300) * Pn
-            eta = np.where(rigid, 0.0, Rn / scale)
+            # residual check on the full matrices, relative to the size of the
+            # mode's own inertia, damping and stiffness terms (M^-1 norm)
+            Mp, Dp, Kp = (M @ Phi) * s_sel**2, (D @ Phi) * s_sel, K @ Phi
+            R = Mp + Dp + Kp
+            norm = self._minv_norm
+            scale = np.maximum(norm(Mp) + norm(Dp) + norm(Kp), 1e-300)
+            eta = np.where(rigid, 0.0, norm(R) / scale)
             bad = eta > RESIDUAL_TOL
             if not np.any(bad) or attempt == max_enrich:
                 break

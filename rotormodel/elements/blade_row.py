@@ -1,0 +1,690 @@
+"""Harmonic blade-array element (Genta and Tonoli, J. Sound Vib. 1997).
+
+A row of ``N`` equal blades, equally spaced, clamped at ``root_radius`` to a
+rigid hub that follows one shaft node. The blades are Euler-Bernoulli beams
+along the radial direction whose sections are mass points on the blade axis.
+Only the zero and one nodal diameter deflections are kept: they are the only
+ones coupled to the axial, torsional and lateral motion of the shaft.
+
+Kinematics (docs/blade_element.md). Blade ``i`` sits at the rigid angle
+``theta_i = speed t + 2 pi i / N``; the centroid of its section at radius
+``r`` is::
+
+    P = C + Rx(rx) Ry(ry) Rz(theta_i + rz) (r + u, v, w)
+    u = ux cos th + uy sin th
+    v = v0 + vy cos th - vx sin th
+    w = w0 - wy cos th + wx sin th          (th = theta_i, without rz)
+
+with exact rotation matrices; ``C = (x, y, z)`` and ``(rx, ry, rz)`` are the
+hub node DOFs. The one-nodal-diameter coefficients ``ux, uy, vx, vy, wx, wy``
+describe a pattern fixed in the inertial frame (multi-blade coordinates), so
+the blade sum of the energies is exactly time-invariant for ``N >= 3``.
+
+Radial interpolation: linear for ``ux, uy`` and cubic Hermite for the ``v``
+and ``w`` coefficients, on radial nodes that carry 14 DOFs each, in the order
+of :data:`NODE_DOFS`. ``beta_w* = d v*/dr`` (rotation about the axial
+direction ``w``) and ``beta_v* = d w*/dr`` (the slope of the axial deflection;
+the right-handed rotation about ``v`` is ``-d w/dr``).
+
+Matrices (equations of motion of the project, ``docs/conventions.md``)::
+
+    M q'' + speed G q' + (K + speed^2 (K_w - M_ni)) q = f
+
+Writing the velocity of a section in the blade's rotating frame,
+``V = V0 + V1 + V2 + ...`` with ``V0 = speed r e_v``, ``V1 = A q' + speed B q``
+and ``V0 . V2 = speed r q'^T D q``, the kinetic energy to second order is
+``T2 = 1/2 |A q' + speed B q|^2 + speed r q'^T D q`` per unit mass, so::
+
+    M    = N < int rho A A^T A dr >
+    G    = N < int rho A (A^T B + r D) dr > - transpose
+    M_ni = N < int rho A B^T B dr >
+    K    = N < int E A u'^2 + E I2 s2''^2 + E I3 s3''^2 dr >
+    K_w  = N < int P (v'^2 + w'^2) dr >,  P(r) = int_r^tip rho A s ds
+
+where ``< >`` is the average over the blade angle (taken exactly by the
+trapezoid rule on eight angles), ``s2 = v cos psi + w sin psi`` and
+``s3 = w cos psi - v sin psi``. The zero-harmonic radial term ``u0`` is not
+modelled (as in the paper).
+"""
+
+from __future__ import annotations
+
+import math
+import warnings
+from dataclasses import dataclass
+from typing import Sequence
+
+import numpy as np
+
+from .. import _validate as check
+from ..dofs import AXIAL_TORSIONAL, LATERAL
+from ..materials import Material
+from ..quadrature import gauss01
+
+HUB_DOFS = ("x", "y", "z", "rx", "ry", "rz")
+"""Hub (shaft node) DOFs, first in the local DOF vector of a row."""
+N_HUB_DOFS = 6
+
+NODE_DOFS = ("ux", "uy", "vx", "beta_wx", "vy", "beta_wy", "wx", "beta_vx",
+             "wy", "beta_vy", "v0", "beta_w0", "w0", "beta_v0")
+"""Harmonic DOFs of one radial node, in local order."""
+N_NODE_DOFS = 14
+
+ZERO_ND_DOFS = ("v0", "beta_w0", "w0", "beta_v0")
+"""Zero-nodal-diameter (axial-torsional) node DOFs; the other ten are lateral."""
+
+LATERAL_PAIRS = (("ux", "uy", 1.0), ("vx", "vy", 1.0), ("beta_wx", "beta_wy", 1.0),
+                 ("wy", "wx", -1.0), ("beta_vy", "beta_vx", -1.0))
+"""Complex pairs ``(a, b, sign)``: ``a + i sign b`` whirls like ``x + i y``.
+
+The in-plane pairs whirl like the hub translation ``x + i y``, the
+out-of-plane ones like the hub tilt ``ry - i rx`` (``wy`` is a tilt about +Y,
+``wx`` a tilt about +X, see the module docstring).
+"""
+
+SUB_FAMILIES = {
+    "axial-torsional": ZERO_ND_DOFS,
+    "lateral": tuple(d for d in NODE_DOFS if d not in ZERO_ND_DOFS),
+    "axial": ("w0", "beta_v0"),
+    "torsional": ("v0", "beta_w0"),
+    "lateral-in-plane": ("ux", "uy", "vx", "beta_wx", "vy", "beta_wy"),
+    "lateral-out-of-plane": ("wx", "beta_vx", "wy", "beta_vy"),
+}
+"""DOF subsets of :func:`blade_row_frequencies_hub_fixed` (``family=``)."""
+
+# Coefficient fields: (node DOF indices, interpolation, displacement component
+# 0 = u, 1 = v, 2 = w, angular factor g(th), its derivative dg/dth), eq. (3).
+_COS, _SIN, _ONE = "cos", "sin", "one"
+_FIELDS = (
+    ((0,), "lin", 0, (+1.0, _COS)),       # ux:  u += ux cos th
+    ((1,), "lin", 0, (+1.0, _SIN)),       # uy:  u += uy sin th
+    ((2, 3), "her", 1, (-1.0, _SIN)),     # vx:  v -= vx sin th
+    ((4, 5), "her", 1, (+1.0, _COS)),     # vy:  v += vy cos th
+    ((6, 7), "her", 2, (+1.0, _SIN)),     # wx:  w += wx sin th
+    ((8, 9), "her", 2, (-1.0, _COS)),     # wy:  w -= wy cos th
+    ((10, 11), "her", 1, (+1.0, _ONE)),   # v0
+    ((12, 13), "her", 2, (+1.0, _ONE)),   # w0
+)
+_N_ANGLES = 8  # trapezoid rule in th: exact for harmonics below 8 (T has <= 2)
+_N_EL_DOFS = N_HUB_DOFS + 2 * N_NODE_DOFS
+
+
+def _profile(owner: str, name: str, value, unit: str, *, positive: bool):
+    """A section property: a finite float or a ``(root, tip)`` pair of them."""
+    fn = check.positive if positive else check.finite
+    if isinstance(value, (tuple, list, np.ndarray)):
+        if len(value) != 2:
+            raise ValueError(f"{owner}.{name} = {value!r}: expected a number or a (root, tip) "
+                             f"pair{check._unit(unit)}")
+        return (fn(owner, f"{name}[0] (root)", value[0], unit),
+                fn(owner, f"{name}[1] (tip)", value[1], unit))
+    return fn(owner, name, value, unit)
+
+
+def _ends(value) -> tuple[float, float]:
+    return (value[0], value[1]) if isinstance(value, tuple) else (value, value)
+
+
+def _n_elements(owner: str, value) -> int:
+    if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < 1:
+        raise ValueError(f"{owner}.n_elements = {value!r}: expected an integer >= 1")
+    return int(value)
+
+
+@dataclass(frozen=True)
+class BladeSegment:
+    """A radial segment of a blade with its own section properties.
+
+    Parameters
+    ----------
+    length : float
+        Radial length [m].
+    area : float or (float, float)
+        Cross-section area [m^2], constant or ``(root, tip)`` of the segment,
+        varying linearly in between.
+    i2, i3 : float or (float, float)
+        Minimum and maximum principal second moments of area [m^4] (about
+        the section axes ``u2`` and ``u3``), ``i2 <= i3`` everywhere.
+    stagger : float or (float, float)
+        Angle ``psi`` between the axial direction ``w`` and ``u2`` [rad],
+        constant or ``(root, tip)`` (pretwist).
+    material : Material
+        Blade material (``E`` and ``rho`` are used).
+    n_elements : int
+        Number of radial finite elements of the segment, >= 1.
+    """
+
+    length: float
+    area: float | tuple[float, float]
+    i2: float | tuple[float, float]
+    i3: float | tuple[float, float]
+    stagger: float | tuple[float, float]
+    material: Material
+    n_elements: int
+
+    def __post_init__(self) -> None:
+        _validate_section(self, "BladeSegment")
+        object.__setattr__(self, "length", check.positive("BladeSegment", "length", self.length, "m"))
+        object.__setattr__(self, "n_elements", _n_elements("BladeSegment", self.n_elements))
+
+    @property
+    def mass(self) -> float:
+        """Mass of the segment of one blade [kg]."""
+        a0, a1 = _ends(self.area)
+        return self.material.rho * self.length * 0.5 * (a0 + a1)
+
+
+def _validate_section(obj, owner: str) -> None:
+    for name, unit, pos in (("area", "m^2", True), ("i2", "m^4", True), ("i3", "m^4", True),
+                            ("stagger", "rad", False)):
+        object.__setattr__(obj, name, _profile(owner, name, getattr(obj, name), unit, positive=pos))
+    for end, (a, b) in enumerate(zip(_ends(obj.i2), _ends(obj.i3))):
+        if a > b:
+            where = "" if not isinstance(obj.i2, tuple) and not isinstance(obj.i3, tuple) else \
+                (" at the root" if end == 0 else " at the tip")
+            raise ValueError(f"{owner}.i2 = {obj.i2!r}: must not exceed i3 = {obj.i3!r}{where} "
+                             "(i2 is the minimum principal second moment) [m^4]")
+    if not isinstance(obj.material, Material):
+        raise ValueError(f"{owner}.material = {obj.material!r}: expected a rotormodel.Material")
+
+
+@dataclass(frozen=True)
+class BladeRow:
+    """A row of equal, equally spaced blades on a rigid hub (harmonic element).
+
+    Either a uniform or linearly varying blade from ``root_radius`` to
+    ``tip_radius`` (``area``, ``i2``, ``i3``, ``stagger``, ``material``,
+    ``n_elements``), or a blade made of ``segments`` root to tip.
+
+    Parameters
+    ----------
+    n_blades : int
+        Number of blades ``N >= 3``. The paper assumes an even number above
+        four; other counts are accepted with a warning (the blade sum of the
+        zero and one nodal diameter energies is exact for ``N >= 3``).
+    root_radius : float
+        Radius of the blade root, where the blades are clamped to the hub [m],
+        ``>= 0``.
+    tip_radius : float, optional
+        Tip radius [m], ``> root_radius``; with ``segments`` it is their end.
+    area : float or (float, float), optional
+        Cross-section area [m^2], constant or ``(root, tip)``.
+    i2, i3 : float or (float, float), optional
+        Minimum and maximum principal second moments of area [m^4].
+    stagger : float or (float, float), optional
+        ``psi``, angle from the axial direction to the minimum-inertia axis
+        ``u2`` [rad]; ``psi = 0`` makes tangential (in-plane) bending use
+        ``i2``. Default 0.
+    material : Material, optional
+        Blade material.
+    n_elements : int, optional
+        Number of radial elements of a uniform blade.
+    node : int, optional
+        Shaft node that carries the rigid hub (range checked by the rotor).
+    disc : optional
+        A flexible ``Disc`` to attach to: not available yet, must be None.
+    segments : sequence of BladeSegment, optional
+        Blade segments from root to tip.
+    name : str, optional
+        Name used in DOF labels (default chosen by the rotor).
+    """
+
+    n_blades: int
+    root_radius: float
+    tip_radius: float | None = None
+    area: float | tuple[float, float] | None = None
+    i2: float | tuple[float, float] | None = None
+    i3: float | tuple[float, float] | None = None
+    stagger: float | tuple[float, float] = 0.0
+    material: Material | None = None
+    n_elements: int | None = None
+    node: int | None = None
+    disc: object = None
+    segments: Sequence[BladeSegment] | None = None
+    name: str | None = None
+
+    def __post_init__(self) -> None:
+        o = "BladeRow"
+        nb = self.n_blades
+        if isinstance(nb, bool) or not isinstance(nb, (int, np.integer)) or nb < 3:
+            raise ValueError(f"{o}.n_blades = {nb!r}: expected an integer >= 3 (the blade sum "
+                             "of the one-nodal-diameter terms needs at least three blades)")
+        object.__setattr__(self, "n_blades", int(nb))
+        if nb % 2 or nb < 6:
+            warnings.warn(f"{o}.n_blades = {nb}: the paper (Genta and Tonoli) assumes an even "
+                          "number of blades above four; the zero and one nodal diameter model "
+                          "is still exact for a cyclically symmetric row of N >= 3 blades",
+                          UserWarning, stacklevel=3)
+        object.__setattr__(self, "root_radius",
+                           check.non_negative(o, "root_radius", self.root_radius, "m"))
+        if self.disc is not None:
+            raise ValueError(f"{o}.disc = {self.disc!r}: attaching blades to a flexible Disc "
+                             "needs the flexible Disc element, which is not available yet; "
+                             "use node= (rigid hub on a shaft node)")
+        if self.node is not None:
+            if isinstance(self.node, bool) or not isinstance(self.node, (int, np.integer)):
+                raise ValueError(f"{o}.node = {self.node!r}: expected an integer shaft node "
+                                 "index >= 0 (or None)")
+            object.__setattr__(self, "node", check.node_index(o, int(self.node)))
+        if self.name is not None and (not isinstance(self.name, str) or not self.name):
+            raise ValueError(f"{o}.name = {self.name!r}: expected a non-empty string or None")
+
+        if self.segments is not None:
+            segs = tuple(self.segments)
+            if not segs:
+                raise ValueError(f"{o}.segments = {self.segments!r}: expected at least one "
+                                 "BladeSegment")
+            for k, s in enumerate(segs):
+                if not isinstance(s, BladeSegment):
+                    raise ValueError(f"{o}.segments[{k}] = {s!r}: expected a BladeSegment")
+            for nm in ("area", "i2", "i3", "material", "n_elements"):
+                if getattr(self, nm) is not None:
+                    raise ValueError(f"{o}.{nm} = {getattr(self, nm)!r}: give the section "
+                                     "either per segment (segments=) or for the whole blade, "
+                                     "not both")
+            if self.stagger != 0.0:
+                raise ValueError(f"{o}.stagger = {self.stagger!r}: with segments= the stagger "
+                                 "is given per BladeSegment")
+            tip = self.root_radius + sum(s.length for s in segs)
+            if self.tip_radius is not None:
+                t = check.finite(o, "tip_radius", self.tip_radius, "m")
+                if not math.isclose(t, tip, rel_tol=1e-9, abs_tol=1e-12):
+                    raise ValueError(f"{o}.tip_radius = {self.tip_radius!r}: with segments= it "
+                                     f"must equal root_radius + sum of lengths = {tip!r} [m] "
+                                     "(or be omitted)")
+            object.__setattr__(self, "segments", segs)
+            object.__setattr__(self, "tip_radius", tip)
+        else:
+            for nm in ("tip_radius", "area", "i2", "i3", "material", "n_elements"):
+                if getattr(self, nm) is None:
+                    raise ValueError(f"{o}.{nm} = None: required for a blade described by "
+                                     "root_radius..tip_radius (or give segments=)")
+            tip = check.finite(o, "tip_radius", self.tip_radius, "m")
+            if tip <= self.root_radius:
+                raise ValueError(f"{o}.tip_radius = {self.tip_radius!r}: must be greater than "
+                                 f"root_radius = {self.root_radius!r} [m]")
+            object.__setattr__(self, "tip_radius", tip)
+            _validate_section(self, o)
+            object.__setattr__(self, "n_elements", _n_elements(o, self.n_elements))
+
+    # -- derived quantities ------------------------------------------------
+
+    @property
+    def blade_segments(self) -> tuple[BladeSegment, ...]:
+        """The blade as segments root to tip (one for a uniform description)."""
+        if self.segments is not None:
+            return self.segments
+        return (BladeSegment(self.tip_radius - self.root_radius, self.area, self.i2, self.i3,
+                             self.stagger, self.material, self.n_elements),)
+
+    @property
+    def n_radial_nodes(self) -> int:
+        """Number of radial nodes, root and tip included [-]."""
+        return 1 + sum(s.n_elements for s in self.blade_segments)
+
+    @property
+    def node_radii(self) -> np.ndarray:
+        """Radius of every radial node, root to tip [m]."""
+        r = [self.root_radius]
+        for s in self.blade_segments:
+            r0 = r[-1]
+            r.extend(r0 + s.length * np.arange(1, s.n_elements + 1) / s.n_elements)
+        r = np.array(r)
+        r[-1] = self.tip_radius
+        return r
+
+    @property
+    def blade_mass(self) -> float:
+        """Mass of one blade [kg]."""
+        return sum(s.mass for s in self.blade_segments)
+
+    @property
+    def mass(self) -> float:
+        """Mass of the row, ``N`` blades [kg]."""
+        return self.n_blades * self.blade_mass
+
+    @property
+    def polar_inertia(self) -> float:
+        """``Jp = N int rho A r^2 dr`` of the blades' mass points [kg m^2]."""
+        e = _element_data(self)
+        xi, w = gauss01(3)
+        r = e["r0"][:, None] + e["dr"][:, None] * xi
+        rho_a = e["rho"][:, None] * (e["a0"][:, None] + (e["a1"] - e["a0"])[:, None] * xi)
+        return float(self.n_blades * np.sum(w * e["dr"][:, None] * rho_a * r**2))
+
+    @property
+    def transverse_inertia(self) -> float:
+        """``Jt = Jp / 2`` about a diameter through the hub centre [kg m^2].
+
+        The blades are mass points on their radial axes (no section rotary
+        inertia), a planar array.
+        """
+        return 0.5 * self.polar_inertia
+
+
+def _element_data(row: BladeRow) -> dict[str, np.ndarray]:
+    """Per-element arrays: radii, lengths, material and end section values."""
+    cols = {k: [] for k in ("r0", "dr", "rho", "E", "a0", "a1", "i20", "i21", "i30", "i31",
+                            "p0", "p1")}
+    r = row.root_radius
+    for s in row.blade_segments:
+        ne = s.n_elements
+        t = np.arange(ne + 1) / ne
+        prop = {}
+        for nm in ("area", "i2", "i3", "stagger"):
+            v0, v1 = _ends(getattr(s, nm))
+            vals = v0 + (v1 - v0) * t
+            prop[nm] = (vals[:-1], vals[1:])
+        cols["r0"].append(r + s.length * t[:-1])
+        cols["dr"].append(np.full(ne, s.length / ne))
+        cols["rho"].append(np.full(ne, s.material.rho))
+        cols["E"].append(np.full(ne, s.material.E))
+        for key, nm in (("a", "area"), ("i2", "i2"), ("i3", "i3"), ("p", "stagger")):
+            cols[key + "0"].append(prop[nm][0])
+            cols[key + "1"].append(prop[nm][1])
+        r += s.length
+    return {k: np.concatenate(v) for k, v in cols.items()}
+
+
+def _shape(xi: np.ndarray, dr: np.ndarray) -> dict[str, np.ndarray]:
+    """Radial shape functions and r-derivatives at ``xi``, shape ``(n_el, n_q, k)``.
+
+    Linear ``[1 - xi, xi]`` (eq. 5) and cubic Hermite on (value, d/dr) at both
+    ends. (Eq. 6 of the scan prints B, C, D with the opposite sign; the
+    standard Hermite functions are used.)
+    """
+    x = np.broadcast_to(xi[None, :], (dr.size, xi.size))
+    h = dr[:, None]
+    lin = np.stack([1 - x, x], axis=-1)
+    lin_d = np.stack([-1 / h + 0 * x, 1 / h + 0 * x], axis=-1)
+    her = np.stack([1 - 3 * x**2 + 2 * x**3, h * (x - 2 * x**2 + x**3),
+                    3 * x**2 - 2 * x**3, h * (x**3 - x**2)], axis=-1)
+    her_d = np.stack([(-6 * x + 6 * x**2) / h, 1 - 4 * x + 3 * x**2,
+                      (6 * x - 6 * x**2) / h, 3 * x**2 - 2 * x], axis=-1)
+    her_dd = np.stack([(-6 + 12 * x) / h**2, (-4 + 6 * x) / h,
+                       (6 - 12 * x) / h**2, (6 * x - 2) / h], axis=-1)
+    return {"lin": (lin, lin_d, None), "her": (her, her_d, her_dd)}
+
+
+def _angle_factor(kind: tuple[float, str], th: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    sgn, f = kind
+    if f == _COS:
+        return sgn * np.cos(th), -sgn * np.sin(th)
+    if f == _SIN:
+        return sgn * np.sin(th), sgn * np.cos(th)
+    return np.ones_like(th), np.zeros_like(th)
+
+
+def _element_matrices(row: BladeRow, n_gauss: int) -> dict[str, np.ndarray]:
+    """Element matrices ``(n_el, 34, 34)`` on (hub, inner node, outer node)."""
+    e = _element_data(row)
+    ne = e["r0"].size
+    xi, wq = gauss01(n_gauss)
+    sh = _shape(xi, e["dr"])
+    th = 2 * np.pi * np.arange(_N_ANGLES) / _N_ANGLES
+    c, s = np.cos(th), np.sin(th)
+
+    # Displacement s = (u, v, w), its th-derivative and r-derivatives, per
+    # component: arrays (n_el, n_q, n_th, 34) over the element DOFs.
+    shp = (ne, xi.size, th.size, _N_EL_DOFS)
+    S = np.zeros((3,) + shp)
+    S_th = np.zeros((3,) + shp)
+    S_r = np.zeros((3,) + shp)
+    S_rr = np.zeros((3,) + shp)
+    for idx, interp, comp, kind in _FIELDS:
+        g, g_th = _angle_factor(kind, th)
+        f, f_d, f_dd = sh[interp]
+        cols = [N_HUB_DOFS + node * N_NODE_DOFS + k for node in (0, 1) for k in idx]
+        S[comp][..., cols] += g[None, None, :, None] * f[:, :, None, :]
+        S_th[comp][..., cols] += g_th[None, None, :, None] * f[:, :, None, :]
+        S_r[comp][..., cols] += g[None, None, :, None] * f_d[:, :, None, :]
+        if f_dd is not None:
+            S_rr[comp][..., cols] += g[None, None, :, None] * f_dd[:, :, None, :]
+
+    r = e["r0"][:, None] + e["dr"][:, None] * xi[None, :]                  # (n_el, n_q)
+    rq = np.broadcast_to(r[:, :, None], (ne, xi.size, th.size))
+    cq = np.broadcast_to(c, rq.shape)
+    sq = np.broadcast_to(s, rq.shape)
+
+    # A: velocity (blade frame) per unit DOF rate. V1 = A q' + speed B q.
+    A = np.zeros(shp[:3] + (3, _N_EL_DOFS))
+    A[..., :, N_HUB_DOFS:] = np.moveaxis(S, 0, -2)[..., N_HUB_DOFS:]
+    A[..., 0, 0], A[..., 1, 0] = cq, -sq               # Rz(th)^T (x', 0, 0)
+    A[..., 0, 1], A[..., 1, 1] = sq, cq                # Rz(th)^T (0, y', 0)
+    A[..., 2, 2] = 1.0                                 # z'
+    A[..., 2, 3] = rq * sq                             # r e_u x Omega1: rx' tilts w
+    A[..., 2, 4] = -rq * cq                            # ry'
+    A[..., 1, 5] = rq                                  # rz' moves v
+    # B q = e3 x s + ds/dth (transport by the spin of the deflection and of
+    # the harmonic pattern).
+    B = np.zeros_like(A)
+    B[..., 0, :] = -S[1] + S_th[0]
+    B[..., 1, :] = S[0] + S_th[1]
+    B[..., 2, :] = S_th[2]
+    B[..., :N_HUB_DOFS] = 0.0
+    # D: V0 . V2 = speed r q'^T D q (second-order velocity against the spin
+    # velocity V0 = speed r e_v).
+    D = np.zeros(shp[:3] + (_N_EL_DOFS, _N_EL_DOFS))
+    D[..., 2, 3], D[..., 2, 4] = cq, sq                # z' (rx cos + ry sin)
+    D[..., 0, 5], D[..., 1, 5] = -cq, -sq              # -rz (x' cos + y' sin)
+    D[..., 3, 4] = rq                                  # r rx' ry  (polar inertia)
+    D[..., 3, :] += -cq[..., None] * S[2]              # -(rx' cos + ry' sin) w
+    D[..., 4, :] += -sq[..., None] * S[2]
+    D[..., 5, :] += S[0]                               # rz' u
+
+    # Section properties at the Gauss points (linear in each element).
+    lin = lambda a, b: a[:, None] + (b - a)[:, None] * xi[None, :]  # noqa: E731
+    area = lin(e["a0"], e["a1"])
+    i2, i3, psi = lin(e["i20"], e["i21"]), lin(e["i30"], e["i31"]), lin(e["p0"], e["p1"])
+    rho_a = e["rho"][:, None] * area
+    # P(r) = int_r^tip rho A s ds (centrifugal tension per speed^2), exact for
+    # the linear area of each element, plus the pull of the outer elements.
+    def tension_primitive(t):
+        a0, da = e["a0"][:, None], (e["a1"] - e["a0"])[:, None]
+        r0, h = e["r0"][:, None], e["dr"][:, None]
+        return e["rho"][:, None] * h * (a0 * r0 * t + (a0 * h + da * r0) * t**2 / 2
+                                        + da * h * t**3 / 3)
+    one = np.ones((ne, 1))
+    own = (tension_primitive(one) - tension_primitive(np.zeros((ne, 1))))[:, 0]
+    outer = np.concatenate([np.cumsum(own[::-1])[::-1][1:], [0.0]])
+    tension = tension_primitive(one) - tension_primitive(xi[None, :]) + outer[:, None]
+
+    wl = wq[None, :] * e["dr"][:, None] * row.n_blades / _N_ANGLES          # (n_el, n_q)
+    M = np.einsum("eq,eqtci,eqtcj->eij", wl * rho_a, A, A)
+    Nm = (np.einsum("eq,eqtci,eqtcj->eij", wl * rho_a, A, B)
+          + np.einsum("eq,eqtij->eij", wl * rho_a * r, D))
+    G = Nm - np.swapaxes(Nm, 1, 2)
+    M_ni = np.einsum("eq,eqtci,eqtcj->eij", wl * rho_a, B, B)
+
+    cp, sp = np.cos(psi)[:, :, None, None], np.sin(psi)[:, :, None, None]
+    s2 = cp * S_rr[1] + sp * S_rr[2]
+    s3 = cp * S_rr[2] - sp * S_rr[1]
+    E = e["E"][:, None]
+    K = (np.einsum("eq,eqti,eqtj->eij", wl * E * area, S_r[0], S_r[0])
+         + np.einsum("eq,eqti,eqtj->eij", wl * E * i2, s2, s2)
+         + np.einsum("eq,eqti,eqtj->eij", wl * E * i3, s3, s3))
+    K_w = (np.einsum("eq,eqti,eqtj->eij", wl * tension, S_r[1], S_r[1])
+           + np.einsum("eq,eqti,eqtj->eij", wl * tension, S_r[2], S_r[2]))
+    return {"M": M, "G": G, "K": K, "K_w": K_w, "M_ni": M_ni}
+
+
+def blade_row_matrices(row: BladeRow, *, n_gauss: int = 6) -> dict[str, np.ndarray]:
+    """Matrices of a blade row on its local DOFs.
+
+    Parameters
+    ----------
+    row : BladeRow
+    n_gauss : int, optional
+        Gauss points per radial element. Every integrand of a row with
+        constant stagger is a polynomial of degree <= 7 in ``r``
+        (4 points are exact); the default 6 also resolves pretwist.
+
+    Returns
+    -------
+    dict
+        Dense arrays ``M`` [kg, kg m, kg m^2], ``G`` (per unit speed, skew),
+        ``K`` [N/m ...], ``K_w`` (geometric stiffness per speed^2),
+        ``M_ni`` (spin softening per speed^2, entering with a minus sign),
+        each of size ``6 + 14 n`` square: the hub DOFs ``x, y, z, rx, ry, rz``
+        then :data:`NODE_DOFS` of radial node 0 (root), 1, ..., n (tip).
+        The root node DOFs are included: for a blade clamped to a rigid hub
+        at ``root_radius`` the assembly sets all 14 of them to zero.
+    """
+    if not isinstance(row, BladeRow):
+        raise ValueError(f"blade_row_matrices: row = {row!r}: expected a BladeRow")
+    if isinstance(n_gauss, bool) or not isinstance(n_gauss, (int, np.integer)) or n_gauss < 4:
+        raise ValueError(f"blade_row_matrices: n_gauss = {n_gauss!r}: expected an integer >= 4")
+    el = _element_matrices(row, int(n_gauss))
+    ne = el["M"].shape[0]
+    n = N_HUB_DOFS + N_NODE_DOFS * (ne + 1)
+    # local -> row DOF map per element: hub, node e, node e + 1
+    dof = np.empty((ne, _N_EL_DOFS), dtype=int)
+    dof[:, :N_HUB_DOFS] = np.arange(N_HUB_DOFS)
+    base = N_HUB_DOFS + N_NODE_DOFS * np.arange(ne)[:, None]
+    dof[:, N_HUB_DOFS:] = base + np.arange(2 * N_NODE_DOFS)[None, :]
+    rows = np.broadcast_to(dof[:, :, None], el["M"].shape).ravel()
+    cols = np.broadcast_to(dof[:, None, :], el["M"].shape).ravel()
+    out = {}
+    for k, X in el.items():
+        Y = np.zeros((n, n))
+        np.add.at(Y, (rows, cols), X.ravel())
+        out[k] = Y
+    # exact symmetry / skew-symmetry (the sums are symmetric up to rounding)
+    for k in ("M", "K", "K_w", "M_ni"):
+        out[k] = 0.5 * (out[k] + out[k].T)
+    out["G"] = 0.5 * (out["G"] - out["G"].T)
+    return out
+
+
+def blade_row_dofs(row: BladeRow, name: str) -> tuple[tuple[str, ...], tuple[str, ...],
+                                                       tuple[tuple[int, int, float], ...]]:
+    """Labels, families and complex pairs of the local DOFs of a row.
+
+    Parameters
+    ----------
+    row : BladeRow
+    name : str
+        Row name used in the labels.
+
+    Returns
+    -------
+    labels : tuple of str
+        One per local DOF of :func:`blade_row_matrices` (``6 + 14 n``). The
+        first six are the hub DOFs, labelled as the shaft's ``x_<node>`` ...
+        ``rz_<node>`` when ``row.node`` is set (``<name>.hub.x`` otherwise);
+        then ``<name>.r<j>.<dof>`` for radial node ``j`` and each of
+        :data:`NODE_DOFS`, e.g. ``"row1.r2.w0"``.
+    families : tuple of str
+        ``"lateral"`` or ``"axial-torsional"`` per local DOF.
+    pairs : tuple of (int, int, float)
+        Complex pairs ``(a, b, sign)`` of the row's own lateral DOFs, in local
+        indices: ``q[a] + i sign q[b]`` whirls like ``x + i y`` of the hub.
+        The hub pairs ``(x, y, +1)``, ``(ry, rx, -1)`` belong to the shaft and
+        are not repeated.
+    """
+    if not isinstance(name, str) or not name:
+        raise ValueError(f"blade_row_dofs: name = {name!r}: expected a non-empty string")
+    if row.node is not None:
+        labels = [f"{d}_{row.node}" for d in HUB_DOFS]
+    else:
+        labels = [f"{name}.hub.{d}" for d in HUB_DOFS]
+    families = [LATERAL, LATERAL, AXIAL_TORSIONAL, LATERAL, LATERAL, AXIAL_TORSIONAL]
+    pairs = []
+    pos = {d: k for k, d in enumerate(NODE_DOFS)}
+    for j in range(row.n_radial_nodes):
+        base = N_HUB_DOFS + N_NODE_DOFS * j
+        labels += [f"{name}.r{j}.{d}" for d in NODE_DOFS]
+        families += [AXIAL_TORSIONAL if d in ZERO_ND_DOFS else LATERAL for d in NODE_DOFS]
+        pairs += [(base + pos[a], base + pos[b], s) for a, b, s in LATERAL_PAIRS]
+    return tuple(labels), tuple(families), tuple(pairs)
+
+
+def hub_fixed_indices(row: BladeRow, family: str | None = None) -> np.ndarray:
+    """Local indices of the DOFs left with the hub fixed and the root clamped.
+
+    Parameters
+    ----------
+    row : BladeRow
+    family : str, optional
+        None for all, or a key of :data:`SUB_FAMILIES`.
+    """
+    if family is not None and family not in SUB_FAMILIES:
+        raise ValueError(f"family = {family!r}: expected None or one of {sorted(SUB_FAMILIES)}")
+    keep_dofs = NODE_DOFS if family is None else SUB_FAMILIES[family]
+    sel = np.array([d in keep_dofs for d in NODE_DOFS])
+    n = row.n_radial_nodes
+    mask = np.concatenate([np.zeros(N_HUB_DOFS + N_NODE_DOFS, bool), np.tile(sel, n - 1)])
+    return np.flatnonzero(mask)
+
+
+def blade_row_frequencies_hub_fixed(row: BladeRow, speed: float, n_modes: int | None = None,
+                                    family: str | None = None, *, n_gauss: int = 6
+                                    ) -> np.ndarray:
+    """Natural frequencies of a row on a fixed hub, blades clamped at the root.
+
+    The hub DOFs and the 14 root DOFs are eliminated; the damped eigenvalues
+    of ``M q'' + speed G q' + (K + speed^2 (K_w - M_ni)) q = 0`` are those of
+    the first-order form. For a positive definite effective stiffness the
+    form is written in mass- and stiffness-normalized coordinates, where it is
+    a real skew-symmetric matrix (purely imaginary eigenvalues, solved by a
+    Hermitian eigen-solver to full accuracy); otherwise a general dense
+    eigen-solve is used. The one-nodal-diameter frequencies are those of the
+    inertial frame (the rotating-frame blade frequency ``lambda`` appears as
+    ``lambda + speed`` and ``|lambda - speed|``).
+
+    Parameters
+    ----------
+    row : BladeRow
+    speed : float
+        Spin speed [rad/s].
+    n_modes : int, optional
+        Number of frequencies returned (default all).
+    family : str, optional
+        Restrict to a DOF subset of :data:`SUB_FAMILIES`: ``"axial-torsional"``
+        (zero nodal diameter), ``"lateral"`` (one nodal diameter), or the
+        finer ``"axial"`` (``w0``), ``"torsional"`` (``v0``),
+        ``"lateral-in-plane"`` (``u``, ``v``), ``"lateral-out-of-plane"``
+        (``w``). The subset must be decoupled from the rest of the row;
+        otherwise a ``ValueError`` says so (stagger couples ``v`` and ``w``).
+
+    Returns
+    -------
+    numpy.ndarray
+        Frequencies [Hz], ascending (positive imaginary parts / 2 pi).
+    """
+    speed = check.finite("blade_row_frequencies_hub_fixed", "speed", speed, "rad/s")
+    m = blade_row_matrices(row, n_gauss=n_gauss)
+    free = hub_fixed_indices(row)
+    keep = hub_fixed_indices(row, family)
+    other = np.setdiff1d(free, keep)
+    Keff = m["K"] + speed**2 * (m["K_w"] - m["M_ni"])
+    if other.size:
+        for nm, X in (("M", m["M"]), ("G", speed * m["G"]), ("K", Keff)):
+            scale = np.abs(X[np.ix_(free, free)]).max(initial=0.0)
+            if np.abs(X[np.ix_(keep, other)]).max(initial=0.0) > 1e-12 * scale:
+                raise ValueError(f"family = {family!r}: these DOFs are coupled to the rest of "
+                                 f"the row through {nm} (e.g. by stagger); use a wider family")
+    ix = np.ix_(keep, keep)
+    return _gyroscopic_frequencies(m["M"][ix], speed * m["G"][ix], Keff[ix], n_modes)
+
+
+def _gyroscopic_frequencies(M, D, K, n_modes):
+    L = np.linalg.cholesky(M)
+    Li = np.linalg.inv(L)
+    Kt = Li @ K @ Li.T
+    Dt = Li @ D @ Li.T
+    lam, V = np.linalg.eigh(0.5 * (Kt + Kt.T))
+    n = M.shape[0]
+    if lam.min() > 0 and np.allclose(Dt, -Dt.T, atol=1e-14 * max(np.abs(Dt).max(), 1e-300)):
+        om = np.sqrt(lam)
+        Gh = V.T @ Dt @ V
+        A = np.block([[np.zeros((n, n)), np.diag(om)], [-np.diag(om), -Gh]])
+        # A is real skew-symmetric: eigenvalues i mu, mu = eigenvalues of -i A.
+        mu = np.linalg.eigvalsh(-1j * A)
+        f = mu[mu > 0]
+    else:
+        A = np.block([[np.zeros((n, n)), np.eye(n)], [-Kt, -Dt]])
+        s = np.linalg.eigvals(A)
+        f = s.imag[s.imag > 0]
+    f = np.sort(f) / (2 * np.pi)
+    return f if n_modes is None else f[:n_modes]
