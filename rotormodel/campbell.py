@@ -65,8 +65,18 @@ class CampbellResult:
     def n_branches(self) -> int:
         return self.frequencies_hz.shape[1]
 
-    def critical_speeds(self, orders: Sequence[float] = (1.0,)) -> list[CriticalSpeed]:
+    def critical_speeds(self, orders: Sequence[float] = (1.0,),
+                        families: Sequence[str] = ("lateral",)) -> list[CriticalSpeed]:
         """Crossings of each branch with the lines ``order * speed / (2 pi)`` [Hz].
+
+        Parameters
+        ----------
+        orders : sequence of float
+            Excitation orders (1 = synchronous, unbalance).
+        families : sequence of str
+            Branch families to consider; lateral by default, since unbalance
+            excites lateral modes (pass ``("lateral", "axial-torsional")`` for
+            all crossings).
 
         Linear interpolation between the sweep points; the rigid-body branches
         (identically zero) are skipped.
@@ -76,6 +86,8 @@ class CampbellResult:
         for order in orders:
             line = order * w / (2 * np.pi)
             for b in range(self.n_branches):
+                if self.family[b] not in families:
+                    continue
                 f = self.frequencies_hz[:, b]
                 if np.all(np.nan_to_num(f) == 0.0):
                     continue

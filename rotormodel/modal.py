@@ -436,6 +436,10 @@ def build_result(model, speed: float, s: np.ndarray, Phi: np.ndarray, rigid: np.
     freq = np.maximum(s.imag, 0.0) / (2 * np.pi)
     mag = np.abs(s)
     zeta = np.where(mag > 0, -s.real / np.where(mag > 0, mag, 1.0), 0.0)
+    # round-off of an undamped conservative system is ~1e-14; it is not damping
+    noise = np.abs(zeta) < 1e-11
+    zeta = np.where(noise, 0.0, zeta)
+    s = np.where(noise, 1j * s.imag, s)
     with np.errstate(divide="ignore", invalid="ignore"):
         logdec = np.where(rigid, 0.0, np.where(s.imag > 0, -2 * np.pi * s.real / s.imag, np.inf))
     return ModalResult(
