@@ -25,12 +25,17 @@ class DofMap:
         The part each DOF belongs to (``"shaft"``, a blade-row name, ...).
     nodes : ndarray of int
         Shaft node of each DOF, ``-1`` for internal DOFs of blades and discs.
+    pairs : tuple of (int, int, float)
+        Lateral DOF pairs ``(a, b, sign)``: ``q[a] + i sign q[b]`` whirls like
+        ``x + i y`` (the paper's complex coordinates: ``x + i y``,
+        ``ry - i rx``, and the blade-row harmonic pairs).
     """
 
     labels: tuple[str, ...]
     families: tuple[str, ...]
     components: tuple[str, ...]
     nodes: np.ndarray
+    pairs: tuple = ()
     _index: dict = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
@@ -71,9 +76,12 @@ class DofMap:
     def subset(self, keep: np.ndarray) -> "DofMap":
         """The map restricted to the DOFs at positions ``keep`` (renumbered)."""
         keep = np.asarray(keep)
+        new = {int(old): k for k, old in enumerate(keep)}
+        pairs = tuple((new[a], new[b], sg) for a, b, sg in self.pairs if a in new and b in new)
         return DofMap(
             labels=tuple(self.labels[i] for i in keep),
             families=tuple(self.families[i] for i in keep),
             components=tuple(self.components[i] for i in keep),
             nodes=self.nodes[keep],
+            pairs=pairs,
         )

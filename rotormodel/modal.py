@@ -384,18 +384,8 @@ def _whirl(Phi: np.ndarray, s: np.ndarray, family, dofs: DofMap, speed: float, r
 
 
 def _lateral_pairs(dofs: DofMap):
-    """Pairs (index of a, index of b, sign) with ``a + i sign b`` whirling like ``x + i y``.
-
-    ``x + i y`` for translations and ``ry - i rx`` for rotations (the paper's
-    complex coordinates). Blade and disc harmonic DOFs supply their own pairs.
-    """
-    pairs = []
-    for i, lab in enumerate(dofs.labels):
-        if lab.startswith("x_") and f"y_{lab[2:]}" in dofs:
-            pairs.append((i, dofs.index(f"y_{lab[2:]}"), 1.0))
-        elif lab.startswith("ry_") and f"rx_{lab[3:]}" in dofs:
-            pairs.append((i, dofs.index(f"rx_{lab[3:]}"), -1.0))
-    return pairs
+    """Pairs (index of a, index of b, sign) with ``a + i sign b`` whirling like ``x + i y``."""
+    return list(dofs.pairs)
 
 
 def _split_rigid(Phi: np.ndarray, rigid: np.ndarray, dofs: DofMap) -> np.ndarray:

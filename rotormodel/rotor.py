@@ -93,7 +93,12 @@ class Rotor:
                 families.append(_SHAFT_FAMILY[d])
                 components.append("shaft")
                 nodes.append(n)
-        all_dofs = DofMap(tuple(labels), tuple(families), tuple(components), np.array(nodes))
+        pairs = []
+        for n in range(n_nodes):
+            o = N_NODE_DOFS * n
+            pairs += [(o + 0, o + 1, 1.0), (o + 4, o + 3, -1.0)]  # x + i y, ry - i rx
+        all_dofs = DofMap(tuple(labels), tuple(families), tuple(components), np.array(nodes),
+                          tuple(pairs))
         n_all = all_dofs.n_dofs
 
         coo = CooCollector()

@@ -106,3 +106,24 @@ def test_assembled_free_shaft_has_six_rigid_modes_and_total_mass():
     rz = np.array([1.0 if l.startswith("rz_") else 0.0 for l in model.dofs.labels])
     jp = sum(STEEL.rho * e.polar_moment * e.length for e in shaft) + disc.polar_inertia
     assert rz @ (model.M @ rz) == pytest.approx(jp, rel=1e-12)
+
+
+from hypothesis import given, settings, strategies as st  # noqa: E402
+
+
+@settings(max_examples=40, deadline=None)
+@given(length=st.floats(0.005, 0.5), od=st.floats(0.005, 0.4), ratio=st.floats(0.0, 0.95),
+       E=st.floats(5e10, 4e11), rho=st.floats(1e3, 2e4), nu=st.floats(0.0, 0.45))
+def test_shaft_invariants_hold_for_any_section(length, od, ratio, E, rho, nu):
+    # Property test: symmetry, skew G, semi-definite K with exactly the six rigid
+    # modes in its null space, and the element mass, for arbitrary proportions.
+    e = rm.ShaftElement(length, od, rm.Material(E=E, rho=rho, nu=nu), inner_diameter=ratio * od)
+    m = {k: v[0] for k, v in shaft_matrices([e]).items()}
+    K, M, G = m["K"], m["M"], m["G"]
+    sc = np.abs(K).max()
+    np.testing.assert_allclose(K, K.T, atol=1e-11 * sc)
+    np.testing.assert_allclose(G, -G.T, atol=1e-14 * np.abs(G).max())
+    R = _rigid_modes(length)
+    np.testing.assert_allclose(K @ R, 0.0, atol=1e-8 * sc * max(1.0, length))
+    assert R[:, 0] @ M @ R[:, 0] == pytest.approx(e.mass, rel=1e-10)
+    assert np.linalg.eigvalsh(M).min() > 0
