@@ -71,6 +71,9 @@ class ModalResult:
     kinetic_share : dict
         Share of the modal kinetic energy per component (``"shaft"``, a
         blade-row or disc name), arrays over modes.
+    dominant : tuple of str
+        Per mode, the component holding most of the kinetic energy; a blade
+        row or disc carries its nodal diameter, e.g. ``"row1 (1 ND)"``.
     """
 
     speed: float
@@ -84,6 +87,7 @@ class ModalResult:
     dofs: DofMap
     is_rigid_body: np.ndarray
     kinetic_share: dict = field(default_factory=dict)
+    dominant: tuple = ()
     node_positions: np.ndarray | None = None
     all_dofs: DofMap | None = None
     free: np.ndarray | None = None
@@ -120,11 +124,11 @@ class ModalResult:
 
     def table(self) -> str:
         """A plain-text table of the modes."""
-        rows = [f"{'mode':>4} {'freq [Hz]':>12} {'zeta [-]':>10} {'family':>16} {'whirl':>9}"]
+        rows = [f"{'mode':>4} {'freq [Hz]':>12} {'zeta [-]':>10} {'family':>16} {'whirl':>9}  dominant"]
         for i in range(self.n_modes):
+            dom = "rigid body" if self.is_rigid_body[i] else (self.dominant[i] if self.dominant else "")
             rows.append(f"{i:>4} {self.frequencies_hz[i]:>12.4f} {self.damping_ratio[i]:>10.3e} "
-                        f"{self.family[i]:>16} {str(self.whirl[i] or '-'):>9}"
-                        + ("  rigid body" if self.is_rigid_body[i] else ""))
+                        f"{self.family[i]:>16} {str(self.whirl[i] or '-'):>9}  {dom}")
         return "\n".join(rows)
 
     def plot(self, mode: int = 0, ax=None):
@@ -432,8 +436,15 @@ def build_result(model, speed: float, s: np.ndarray, Phi: np.ndarray, rigid: np.
     s = np.where(noise, 1j * s.imag, s)
     with np.errstate(divide="ignore", invalid="ignore"):
         logdec = np.where(rigid, 0.0, np.where(s.imag > 0, -2 * np.pi * s.real / s.imag, np.inf))
+    comps = list(shares)
+    dominant = []
+    for j in range(Phi.shape[1]):
+        c = comps[int(np.argmax([shares[k][j] for k in comps]))]
+        if c != "shaft":
+            c += " (0 ND)" if family[j] == AXIAL_TORSIONAL else " (1 ND)"
+        dominant.append(c)
     return ModalResult(
-        speed=float(speed), eigenvalues=s, frequencies_hz=freq, damping_ratio=zeta,
+        speed=float(speed), eigenvalues=s, dominant=tuple(dominant), frequencies_hz=freq, damping_ratio=zeta,
         log_decrement=logdec, family=family, whirl=whirl, mode_shapes=Phi, dofs=model.dofs,
         is_rigid_body=np.asarray(rigid, bool), kinetic_share=shares,
         node_positions=model.node_positions, all_dofs=model.all_dofs, free=model.free,
