@@ -223,6 +223,13 @@ def campbell(model, speeds, n_modes: int, *, method: str = "auto", progress=None
         from tqdm import tqdm
 
         it = tqdm(it, desc="Campbell", unit="speed")
+    from ._threads import single_threaded_blas
+
+    with single_threaded_blas():
+        return _sweep(model, speeds, n_modes, n_comp, method, it, linear_sum_assignment)
+
+
+def _sweep(model, speeds, n_modes, n_comp, method, it, linear_sum_assignment) -> CampbellResult:
     n_s = speeds.size
     F = np.full((n_s, n_modes), np.nan)
     Z = np.full((n_s, n_modes), np.nan)

@@ -243,6 +243,12 @@ class ProjectedSolver:
     """Ritz-basis eigen-solver for one model, reusable across speeds."""
 
     def __init__(self, model, n_modes: int):
+        from ._threads import single_threaded_blas
+
+        with single_threaded_blas():
+            self._build(model, n_modes)
+
+    def _build(self, model, n_modes: int) -> None:
         self.model = model
         n = model.n_dofs
         self.n_modes = n_modes
@@ -294,6 +300,12 @@ class ProjectedSolver:
         return np.sqrt(np.abs(np.sum(np.conj(X) * Y, axis=0)))
 
     def solve(self, speed: float, n_modes: int, max_enrich: int = 4):
+        from ._threads import single_threaded_blas
+
+        with single_threaded_blas():
+            return self._solve(speed, n_modes, max_enrich)
+
+    def _solve(self, speed: float, n_modes: int, max_enrich: int):
         model = self.model
         M, D, K = _effective(model, speed)
         for attempt in range(max_enrich + 1):
@@ -328,8 +340,14 @@ class ProjectedSolver:
 
 def dense_modes(model, speed: float, n_modes: int):
     """All-DOF dense solve; returns selected eigenvalues, vectors, rigid flags."""
+    from contextlib import nullcontext
+
+    from ._threads import single_threaded_blas
+
     M, D, K = _effective(model, speed)
-    s, V = _quadratic_eig_dense(M.toarray(), D.toarray(), K.toarray())
+    # threads pay off only for large dense problems
+    with single_threaded_blas() if model.n_dofs <= 1000 else nullcontext():
+        s, V = _quadratic_eig_dense(M.toarray(), D.toarray(), K.toarray())
     zero_tol = 1e-7 * max(np.max(np.abs(s)), 1e-300)
     s_sel, V_sel, rigid, _ = _select(s, V, n_modes, zero_tol)
     return s_sel, V_sel, rigid
