@@ -11,15 +11,22 @@ from .campbell import CampbellResult, CriticalSpeed
 from .complex_form import ComplexLateralModel, complex_form
 from .dofs import AXIAL_TORSIONAL, LATERAL, DofMap
 from .elements import Bearing, Constraint, RigidDisc, ShaftElement
+from .elements.blade_row import BladeRow, BladeSegment
+from .elements.magnetic_bearing import MU_0, DisplacementOutput, ForceInput, MagneticBearing
 from .materials import STEEL, Material
 from .modal import ModalResult
 from .model import Model
+from .reduction import ReducedModel, ReductionCheck, reduce
 from .rotor import Rotor
+from .state_space import LPVStateSpace, control_name
 
 __version__ = "0.1.0"
 
 __all__ = [
-    "AXIAL_TORSIONAL", "LATERAL", "STEEL", "Bearing", "CampbellResult", "ComplexLateralModel",
-    "Constraint", "CriticalSpeed", "DofMap", "Material", "ModalResult", "Model", "RigidDisc",
-    "Rotor", "ShaftElement", "complex_form",
+    "AXIAL_TORSIONAL", "LATERAL", "MU_0", "STEEL", "Bearing", "BladeRow", "BladeSegment",
+    "CampbellResult",
+    "ComplexLateralModel", "Constraint", "CriticalSpeed", "DisplacementOutput", "DofMap",
+    "ForceInput", "LPVStateSpace", "MagneticBearing", "Material", "ModalResult", "Model",
+    "ReducedModel", "ReductionCheck", "RigidDisc", "Rotor", "ShaftElement", "complex_form",
+    "control_name", "reduce",
 ]

@@ -39,6 +39,17 @@ class Model:
         Positions of the free DOFs in ``all_dofs``.
     rotor : Rotor
         The description the model was assembled from.
+    K_amb : scipy.sparse.csr_array
+        The magnetic bearings' negative stiffness ``-k_s`` [N/m]. It is part
+        of the plant (``state_space``) but not of ``K``: ``modes`` and
+        ``campbell`` describe the rotor on its mechanical bearings.
+    B : scipy.sparse.csr_array
+        Input map, shape ``(n_dofs, n_inputs)``: ``f = B u`` with AMB currents
+        [A] (column scaled by ``k_i``) and force inputs [N, N m].
+    C_out : scipy.sparse.csr_array
+        Output map, shape ``(n_outputs, n_dofs)``: sensor and probe readings.
+    input_names, output_names : tuple of str
+        Signal names ``"<component>.<signal>"``.
     """
 
     rotor: object
@@ -51,6 +62,11 @@ class Model:
     K: sp.csr_array
     K_w: sp.csr_array
     M_ni: sp.csr_array
+    K_amb: sp.csr_array | None = None
+    B: sp.csr_array | None = None
+    C_out: sp.csr_array | None = None
+    input_names: tuple = ()
+    output_names: tuple = ()
     _cache: dict = field(default_factory=dict, init=False, repr=False, compare=False)
 
     @property
@@ -146,6 +162,29 @@ class Model:
         from .campbell import campbell
 
         return campbell(self, speeds, n_modes, method=method, progress=progress)
+
+    def lpv(self):
+        """Full-order ``A(speed) = A0 + speed A1 + speed^2 A2`` (dense; small models)."""
+        from .state_space import lpv_from_matrices
+
+        if self.n_dofs > 3000:
+            raise ValueError(f"Model.lpv: {self.n_dofs} DOFs is too many for a dense full-order "
+                             "plant; use rotormodel.reduce(model, ...) first")
+        if "lpv" not in self._cache:
+            d = {k: getattr(self, k).toarray() for k in ("M", "C", "G", "K", "K_w", "M_ni", "K_amb")}
+            self._cache["lpv"] = lpv_from_matrices(
+                **d, B_u=self.B.toarray(), C_q=self.C_out.toarray(), input_names=self.input_names,
+                output_names=self.output_names, coordinate_names=self.dofs.labels)
+        return self._cache["lpv"]
+
+    def state_space(self, speed: float, *, name: str = "plant"):
+        """Full-order plant at ``speed`` [rad/s] as a ``control.StateSpace`` (small models).
+
+        States are the free DOFs and their rates; inputs and outputs as in
+        :meth:`ReducedModel.state_space`.
+        """
+        speed = check.finite("Model.state_space", "speed", speed, "rad/s")
+        return self.lpv().state_space(speed, name=name)
 
     def static_deflection(self, loads: dict[str, float], speed: float = 0.0) -> dict[str, float]:
         """Static deflection under constant loads.

@@ -26,7 +26,7 @@ of :data:`NODE_DOFS`. ``beta_w* = d v*/dr`` (rotation about the axial
 direction ``w``) and ``beta_v* = d w*/dr`` (the slope of the axial deflection;
 the right-handed rotation about ``v`` is ``-d w/dr``).
 
-Matrices (equations of motion of the project, ``docs/conventions.md``)::
+Matrices (equations of motion of the project, DESIGN.md "Conventions")::
 
     M q'' + speed G q' + (K + speed^2 (K_w - M_ni)) q = f
 
@@ -36,7 +36,7 @@ and ``V0 . V2 = speed r q'^T D q``, the kinetic energy to second order is
 ``T2 = 1/2 |A q' + speed B q|^2 + speed r q'^T D q`` per unit mass, so::
 
     M    = N < int rho A A^T A dr >
-    G    = N < int rho A (A^T B + r D) dr > - transpose
+    G    = Nq - Nq^T,  Nq = N < int rho A (A^T B + r D) dr >
     M_ni = N < int rho A B^T B dr >
     K    = N < int E A u'^2 + E I2 s2''^2 + E I3 s3''^2 dr >
     K_w  = N < int P (v'^2 + w'^2) dr >,  P(r) = int_r^tip rho A s ds
@@ -44,7 +44,15 @@ and ``V0 . V2 = speed r q'^T D q``, the kinetic energy to second order is
 where ``< >`` is the average over the blade angle (taken exactly by the
 trapezoid rule on eight angles), ``s2 = v cos psi + w sin psi`` and
 ``s3 = w cos psi - v sin psi``. The zero-harmonic radial term ``u0`` is not
-modelled (as in the paper).
+modelled (as in the paper). ``A``, ``B`` and ``D`` (in ``_element_matrices``)
+are checked against an exact sympy derivation
+(``tools/derive_blade_kinematics.py``) and, in the tests, against finite
+differences of the exact kinetic energy summed over the blades.
+
+Stagger couples the axial and torsional (zero-ND) families through
+``(I2 - I3) sin psi cos psi``, and by the same term the in-plane (``u, v``)
+and out-of-plane (``w``) one-ND DOFs; the paper's eq. (24) omits the
+latter, eqs. (21)-(22) contain it and it is kept here.
 """
 
 from __future__ import annotations
@@ -55,6 +63,7 @@ from dataclasses import dataclass
 from typing import Sequence
 
 import numpy as np
+import scipy.linalg as la
 
 from .. import _validate as check
 from ..dofs import AXIAL_TORSIONAL, LATERAL
@@ -463,8 +472,9 @@ def _element_matrices(row: BladeRow, n_gauss: int) -> dict[str, np.ndarray]:
     B[..., 2, :] = S_th[2]
     B[..., :N_HUB_DOFS] = 0.0
     # D: V0 . V2 = speed r q'^T D q (second-order velocity against the spin
-    # velocity V0 = speed r e_v).
-    D = np.zeros(shp[:3] + (_N_EL_DOFS, _N_EL_DOFS))
+    # velocity V0 = speed r e_v); only hub rates appear, so only the six hub
+    # rows of D are stored.
+    D = np.zeros(shp[:3] + (N_HUB_DOFS, _N_EL_DOFS))
     D[..., 2, 3], D[..., 2, 4] = cq, sq                # z' (rx cos + ry sin)
     D[..., 0, 5], D[..., 1, 5] = -cq, -sq              # -rz (x' cos + y' sin)
     D[..., 3, 4] = rq                                  # r rx' ry  (polar inertia)
@@ -491,8 +501,8 @@ def _element_matrices(row: BladeRow, n_gauss: int) -> dict[str, np.ndarray]:
 
     wl = wq[None, :] * e["dr"][:, None] * row.n_blades / _N_ANGLES          # (n_el, n_q)
     M = np.einsum("eq,eqtci,eqtcj->eij", wl * rho_a, A, A)
-    Nm = (np.einsum("eq,eqtci,eqtcj->eij", wl * rho_a, A, B)
-          + np.einsum("eq,eqtij->eij", wl * rho_a * r, D))
+    Nm = np.einsum("eq,eqtci,eqtcj->eij", wl * rho_a, A, B)
+    Nm[:, :N_HUB_DOFS, :] += np.einsum("eq,eqtij->eij", wl * rho_a * r, D)
     G = Nm - np.swapaxes(Nm, 1, 2)
     M_ni = np.einsum("eq,eqtci,eqtcj->eij", wl * rho_a, B, B)
 
@@ -549,11 +559,24 @@ def blade_row_matrices(row: BladeRow, *, n_gauss: int = 6) -> dict[str, np.ndarr
         Y = np.zeros((n, n))
         np.add.at(Y, (rows, cols), X.ravel())
         out[k] = Y
+    # The zero and one nodal diameter harmonics are orthogonal: the blocks
+    # between the families vanish analytically (the angle averages leave
+    # ~1e-17 relative rounding there), so set them to exact zeros.
+    lat = np.array([f == LATERAL for f in _local_families(ne + 1)])
+    for Y in out.values():
+        Y[np.ix_(lat, ~lat)] = 0.0
+        Y[np.ix_(~lat, lat)] = 0.0
     # exact symmetry / skew-symmetry (the sums are symmetric up to rounding)
     for k in ("M", "K", "K_w", "M_ni"):
         out[k] = 0.5 * (out[k] + out[k].T)
     out["G"] = 0.5 * (out["G"] - out["G"].T)
     return out
+
+
+def _local_families(n_radial_nodes: int) -> list[str]:
+    hub = [LATERAL, LATERAL, AXIAL_TORSIONAL, LATERAL, LATERAL, AXIAL_TORSIONAL]
+    node = [AXIAL_TORSIONAL if d in ZERO_ND_DOFS else LATERAL for d in NODE_DOFS]
+    return hub + node * n_radial_nodes
 
 
 def blade_row_dofs(row: BladeRow, name: str) -> tuple[tuple[str, ...], tuple[str, ...],
@@ -588,13 +611,12 @@ def blade_row_dofs(row: BladeRow, name: str) -> tuple[tuple[str, ...], tuple[str
         labels = [f"{d}_{row.node}" for d in HUB_DOFS]
     else:
         labels = [f"{name}.hub.{d}" for d in HUB_DOFS]
-    families = [LATERAL, LATERAL, AXIAL_TORSIONAL, LATERAL, LATERAL, AXIAL_TORSIONAL]
+    families = _local_families(row.n_radial_nodes)
     pairs = []
     pos = {d: k for k, d in enumerate(NODE_DOFS)}
     for j in range(row.n_radial_nodes):
         base = N_HUB_DOFS + N_NODE_DOFS * j
         labels += [f"{name}.r{j}.{d}" for d in NODE_DOFS]
-        families += [AXIAL_TORSIONAL if d in ZERO_ND_DOFS else LATERAL for d in NODE_DOFS]
         pairs += [(base + pos[a], base + pos[b], s) for a, b, s in LATERAL_PAIRS]
     return tuple(labels), tuple(families), tuple(pairs)
 
@@ -669,22 +691,38 @@ def blade_row_frequencies_hub_fixed(row: BladeRow, speed: float, n_modes: int | 
 
 
 def _gyroscopic_frequencies(M, D, K, n_modes):
-    L = np.linalg.cholesky(M)
-    Li = np.linalg.inv(L)
-    Kt = Li @ K @ Li.T
-    Dt = Li @ D @ Li.T
-    lam, V = np.linalg.eigh(0.5 * (Kt + Kt.T))
+    """Frequencies [Hz] of ``M q'' + D q' + K q = 0`` (``D`` skew), ascending.
+
+    With ``K = Lk Lk^T`` positive definite, ``q = Lk^-T p`` and ``s = 1 / mu``
+    give ``mu^2 p + mu Dt p + Mt p = 0`` (``Mt = Lk^-1 M Lk^-T``, ``Dt`` skew);
+    in the eigenvectors of ``Mt = V S^2 V^T`` its first-order form
+    ``[[0, S], [-S, -V^T Dt V]]`` is real skew-symmetric, so ``mu = i nu`` with
+    ``nu`` the eigenvalues of a Hermitian matrix: the low frequencies (large
+    ``|mu|``) come out to full relative accuracy even when the element
+    stiffnesses span twenty decades (the pendulum). Otherwise (an unstable or
+    neutral ``K``) a general dense eigen-solve of the pencil is used.
+    """
     n = M.shape[0]
-    if lam.min() > 0 and np.allclose(Dt, -Dt.T, atol=1e-14 * max(np.abs(Dt).max(), 1e-300)):
-        om = np.sqrt(lam)
-        Gh = V.T @ Dt @ V
-        A = np.block([[np.zeros((n, n)), np.diag(om)], [-np.diag(om), -Gh]])
-        # A is real skew-symmetric: eigenvalues i mu, mu = eigenvalues of -i A.
-        mu = np.linalg.eigvalsh(-1j * A)
-        f = mu[mu > 0]
+    skew = np.abs(D + D.T).max(initial=0.0) <= 1e-13 * max(np.abs(D).max(initial=0.0), 1e-300)
+    try:
+        Lk = np.linalg.cholesky(K)
+    except np.linalg.LinAlgError:
+        Lk = None
+    if Lk is not None and skew:
+        X = la.solve_triangular(Lk, M, lower=True)
+        Mt = la.solve_triangular(Lk, X.T, lower=True)           # Lk^-1 M Lk^-T
+        X = la.solve_triangular(Lk, D, lower=True)
+        Dt = la.solve_triangular(Lk, X.T, lower=True).T         # Lk^-1 D Lk^-T
+        sig2, V = np.linalg.eigh(0.5 * (Mt + Mt.T))
+        S = np.diag(np.sqrt(np.maximum(sig2, 0.0)))
+        Dh = V.T @ Dt @ V
+        A = np.block([[np.zeros((n, n)), S], [-S, -0.5 * (Dh - Dh.T)]])
+        nu = np.linalg.eigvalsh(-1j * A)                        # mu = i nu, s = -i / nu
+        f = -1.0 / nu[nu < 0]
     else:
-        A = np.block([[np.zeros((n, n)), np.eye(n)], [-Kt, -Dt]])
-        s = np.linalg.eigvals(A)
+        Z, I = np.zeros((n, n)), np.eye(n)
+        s = la.eigvals(np.block([[Z, I], [-K, -D]]), np.block([[I, Z], [Z, M]]))
+        s = s[np.isfinite(s)]
         f = s.imag[s.imag > 0]
     f = np.sort(f) / (2 * np.pi)
     return f if n_modes is None else f[:n_modes]

@@ -1,0 +1,180 @@
+"""Active magnetic bearings, force inputs and displacement outputs.
+
+A magnetic bearing (AMB) is linearized about its bias point (Schweitzer and
+Maslen, *Magnetic Bearings*, Springer 2009, sec. 2.4): on each of its axes the
+force on the rotor is ``f = k_i i + k_s x``, with the control current ``i``
+[A] as plant input and ``k_s > 0`` the destabilizing force-displacement
+factor (a negative stiffness, part of the plant). Its position sensor reads the
+rotor displacement at ``sensor_node``, which need not be the actuator node.
+"""
+
+from __future__ import annotations
+
+import math
+import re
+from dataclasses import dataclass
+
+from .. import _validate as check
+
+MU_0 = 1.25663706212e-6
+"""Vacuum permeability [H/m] (CODATA 2018)."""
+
+RADIAL_AXES = ("x", "y")
+AXIAL_AXES = ("z",)
+_NAME = re.compile(r"^[A-Za-z][A-Za-z0-9_]*$")
+
+
+def _name(owner: str, value) -> str:
+    if not isinstance(value, str) or not _NAME.match(value):
+        raise ValueError(f"{owner}.name = {value!r}: expected an identifier (letters, digits, _; "
+                         "starting with a letter)")
+    return value
+
+
+def _axes(owner: str, axes, allowed=("x", "y", "z")) -> tuple[str, ...]:
+    axes = (axes,) if isinstance(axes, str) else tuple(axes)
+    if not axes or any(a not in allowed for a in axes) or len(set(axes)) != len(axes):
+        raise ValueError(f"{owner}.axes = {axes!r}: expected distinct axes among {allowed}")
+    return axes
+
+
+@dataclass(frozen=True)
+class MagneticBearing:
+    """A linearized active magnetic bearing with its position sensor.
+
+    Parameters
+    ----------
+    name : str
+        Identifier used in signal names (``"<name>.i_x"``, ``"<name>.x"``).
+    node : int
+        Shaft node the actuator acts on.
+    sensor_node : int, optional
+        Shaft node of the position sensor (default: ``node``).
+    axes : tuple of str
+        ``("x", "y")`` for a radial bearing, ``("z",)`` for a thrust bearing.
+    k_i : float
+        Force-current factor [N/A], > 0.
+    k_s : float
+        Force-displacement factor [N/m], >= 0 (destabilizing).
+    """
+
+    name: str
+    node: int
+    sensor_node: int | None = None
+    axes: tuple = RADIAL_AXES
+    k_i: float = 0.0
+    k_s: float = 0.0
+
+    def __post_init__(self) -> None:
+        o = "MagneticBearing"
+        object.__setattr__(self, "name", _name(o, self.name))
+        object.__setattr__(self, "node", check.node_index(o, self.node))
+        sn = self.node if self.sensor_node is None else check.node_index(f"{o}.sensor", self.sensor_node)
+        object.__setattr__(self, "sensor_node", sn)
+        object.__setattr__(self, "axes", _axes(o, self.axes))
+        object.__setattr__(self, "k_i", check.positive(o, "k_i", self.k_i, "N/A"))
+        object.__setattr__(self, "k_s", check.non_negative(o, "k_s", self.k_s, "N/m"))
+
+    @classmethod
+    def from_geometry(cls, name: str, node: int, *, air_gap: float, bias_current: float,
+                      turns: int, pole_area: float, pole_angle: float = math.pi / 8,
+                      axes=RADIAL_AXES, sensor_node: int | None = None) -> "MagneticBearing":
+        """Linearized factors of a differentially driven bearing.
+
+        Each axis has two opposed horseshoe electromagnets of ``turns`` coil
+        turns and two poles of area ``pole_area`` inclined by ``pole_angle``
+        to the axis, driven with ``bias_current +/- i``. With
+        ``k = mu_0 turns^2 pole_area cos(pole_angle) / 4`` one magnet pulls
+        ``k (i / s)^2`` across the gap ``s`` (iron reluctance neglected), so
+        (Schweitzer and Maslen 2009, eqs. 2.41-2.45)::
+
+            k_i = 4 k i_0 / s_0^2,   k_s = 4 k i_0^2 / s_0^3
+
+        Parameters
+        ----------
+        air_gap : float
+            Nominal air gap ``s_0`` [m].
+        bias_current : float
+            Bias current ``i_0`` [A].
+        turns : int
+            Coil turns per electromagnet [-].
+        pole_area : float
+            Area of one pole face [m^2].
+        pole_angle : float
+            Angle between a pole and the bearing axis [rad]; 0 for a thrust
+            bearing. Default pi/8 (eight-pole radial bearing).
+        """
+        o = "MagneticBearing.from_geometry"
+        s0 = check.positive(o, "air_gap", air_gap, "m")
+        i0 = check.positive(o, "bias_current", bias_current, "A")
+        n = check.positive(o, "turns", turns)
+        a = check.positive(o, "pole_area", pole_area, "m^2")
+        alpha = check.finite(o, "pole_angle", pole_angle, "rad")
+        if not 0.0 <= alpha < math.pi / 2:
+            raise ValueError(f"{o}.pole_angle = {pole_angle!r}: must lie in [0, pi/2) [rad]")
+        k = MU_0 * n**2 * a * math.cos(alpha) / 4.0
+        return cls(name=name, node=node, sensor_node=sensor_node, axes=axes,
+                   k_i=4 * k * i0 / s0**2, k_s=4 * k * i0**2 / s0**3)
+
+    @property
+    def input_names(self) -> tuple[str, ...]:
+        """Coil-current inputs ``"<name>.i_<axis>"`` [A]."""
+        return tuple(f"{self.name}.i_{a}" for a in self.axes)
+
+    @property
+    def output_names(self) -> tuple[str, ...]:
+        """Sensor outputs ``"<name>.<axis>"`` [m]."""
+        return tuple(f"{self.name}.{a}" for a in self.axes)
+
+
+_FORCE_PREFIX = {"x": "f_x", "y": "f_y", "z": "f_z", "rx": "m_x", "ry": "m_y", "rz": "m_z"}
+
+
+@dataclass(frozen=True)
+class ForceInput:
+    """External force (or moment) inputs at a shaft node: disturbances, unbalance.
+
+    Signal names ``"<name>.f_x"``, ``"<name>.f_y"``, ``"<name>.f_z"`` [N] and
+    ``"<name>.m_x"``, ... [N m] for the rotation DOFs.
+
+    Parameters
+    ----------
+    name : str
+    node : int
+    dofs : tuple of str
+        Any of ``x, y, z, rx, ry, rz``. Default ``("x", "y")``.
+    """
+
+    name: str
+    node: int
+    dofs: tuple = ("x", "y")
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "name", _name("ForceInput", self.name))
+        object.__setattr__(self, "node", check.node_index("ForceInput", self.node))
+        object.__setattr__(self, "dofs", _axes("ForceInput", self.dofs, tuple(_FORCE_PREFIX)))
+
+    @property
+    def input_names(self) -> tuple[str, ...]:
+        return tuple(f"{self.name}.{_FORCE_PREFIX[d]}" for d in self.dofs)
+
+
+@dataclass(frozen=True)
+class DisplacementOutput:
+    """Displacement (or rotation) outputs at a shaft node: probes.
+
+    Signal names ``"<name>.<dof>"`` [m or rad].
+    """
+
+    name: str
+    node: int
+    dofs: tuple = ("x", "y")
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "name", _name("DisplacementOutput", self.name))
+        object.__setattr__(self, "node", check.node_index("DisplacementOutput", self.node))
+        object.__setattr__(self, "dofs", _axes("DisplacementOutput", self.dofs, tuple(_FORCE_PREFIX)))
+
+    @property
+    def output_names(self) -> tuple[str, ...]:
+        return tuple(f"{self.name}.{d}" for d in self.dofs)

@@ -1,0 +1,421 @@
+"""Model reduction to a small, speed-dependent plant.
+
+Three methods, each returning a frozen :class:`ReducedModel` that keeps its
+basis ``V`` (``q_full ~= V q_r``), the projected matrices ``V^T X V`` of every
+speed term, the input and output maps and what it kept:
+
+``"craig-bampton"``
+    Boundary DOFs (every actuator, sensor, force-input and output DOF) kept
+    as physical coordinates; static constraint modes
+    ``Psi = -K_ii^-1 K_ib`` plus the fixed-interface normal modes up to
+    ``interior_factor * cutoff_hz`` (Craig and Bampton, AIAA J. 6, 1968).
+    Fixed-interface modes just below the cutoff represent the free modes near
+    it poorly (0.4 % errors measured with factor 1), hence the default
+    ``interior_factor = 1.5``.
+``"modal"``
+    Free-interface modes below ``cutoff_hz`` of the rotor on its mechanical
+    bearings, plus one static correction vector per input
+    (``K^-1 b_j`` made M-orthogonal to the kept modes): modal truncation with
+    residual flexibility.
+``"guyan"``
+    Static condensation onto master DOFs (Guyan, AIAA J. 3, 1965), the
+    paper's approach; masters given or chosen automatically.
+
+The basis is computed at ``reference_speed`` (stiffness ``K + speed^2 (K_w -
+M_ni)`` of the rotor without the magnetic bearings' negative stiffness) and
+reused at every speed; :meth:`ReducedModel.check` reports the eigenvalue error
+against the full model at other speeds.
+
+Rigid-body torsion, which no magnetic bearing can control or observe, is a
+double pole at zero: by default (``rigid_torsion="remove"``) every rigid-body
+mode that the inputs cannot excite and the outputs cannot see is projected
+out (M-orthogonal complement) and listed in ``kept["removed"]``; with
+``"keep"`` it stays, uncontrollable.
+"""
+
+from __future__ import annotations
+
+import warnings
+from dataclasses import dataclass, field
+
+import numpy as np
+import scipy.linalg as la
+import scipy.sparse as sp
+import scipy.sparse.linalg as spla
+
+from . import _validate as check
+from .state_space import LPVStateSpace, lpv_from_matrices
+
+METHODS = ("craig-bampton", "modal", "guyan")
+
+
+@dataclass(frozen=True)
+class ReductionCheck:
+    """Eigenvalue error of a reduced model against the full model.
+
+    Attributes
+    ----------
+    speeds : ndarray
+        Speeds checked [rad/s].
+    max_relative_error : ndarray
+        Per speed, the largest ``|s_r - s| / |s|`` over the full model's modes
+        below the cutoff [-].
+    n_compared : ndarray of int
+        Number of modes compared per speed.
+    """
+
+    speeds: np.ndarray
+    max_relative_error: np.ndarray
+    n_compared: np.ndarray
+
+
+@dataclass(frozen=True)
+class ReducedModel:
+    """A reduced second-order model, linear in ``speed`` and ``speed^2``.
+
+    Attributes
+    ----------
+    method : str
+    basis : ndarray
+        ``V``, shape ``(n_full, n_reduced)``.
+    M, C, G, K, K_w, M_ni, K_amb : ndarray
+        Reduced matrices ``V^T X V`` (same units and roles as in ``Model``).
+    B, C_out : ndarray
+        Reduced input and output maps.
+    input_names, output_names : tuple of str
+    coordinate_names : tuple of str
+        What each reduced coordinate is (``"mode3 (412.5 Hz)"``,
+        ``"static amb_a.i_x"``, ``"x_4"``).
+    kept : dict
+        What the reduction kept and removed.
+    reference_speed : float
+        Speed of the basis [rad/s].
+    cutoff_hz : float or None
+    """
+
+    method: str
+    basis: np.ndarray
+    M: np.ndarray
+    C: np.ndarray
+    G: np.ndarray
+    K: np.ndarray
+    K_w: np.ndarray
+    M_ni: np.ndarray
+    K_amb: np.ndarray
+    B: np.ndarray
+    C_out: np.ndarray
+    input_names: tuple
+    output_names: tuple
+    coordinate_names: tuple
+    kept: dict
+    reference_speed: float
+    cutoff_hz: float | None
+    model: object = field(repr=False, compare=False, default=None)
+    _cache: dict = field(default_factory=dict, init=False, repr=False, compare=False)
+
+    @property
+    def n_coordinates(self) -> int:
+        return self.basis.shape[1]
+
+    @property
+    def n_states(self) -> int:
+        return 2 * self.n_coordinates
+
+    def lpv(self) -> LPVStateSpace:
+        """The family ``A(speed) = A0 + speed A1 + speed^2 A2`` (cached)."""
+        if "lpv" not in self._cache:
+            self._cache["lpv"] = lpv_from_matrices(
+                self.M, self.C, self.G, self.K, self.K_w, self.M_ni, self.K_amb, self.B, self.C_out,
+                input_names=self.input_names, output_names=self.output_names,
+                coordinate_names=self.coordinate_names)
+        return self._cache["lpv"]
+
+    def state_space(self, speed: float, *, name: str = "plant"):
+        """The plant at ``speed`` [rad/s] as a ``control.StateSpace``.
+
+        Inputs are the AMB coil currents [A] and force inputs [N, N m],
+        outputs the sensor and probe readings [m, rad], all named (see
+        :func:`rotormodel.state_space.control_name` for the spelling).
+        """
+        speed = check.finite("ReducedModel.state_space", "speed", speed, "rad/s")
+        return self.lpv().state_space(speed, name=name)
+
+    def eigenvalues(self, speed: float) -> np.ndarray:
+        """Eigenvalues of the reduced plant at ``speed`` [rad/s] [1/s]."""
+        return la.eigvals(self.lpv().A(speed))
+
+    def expand(self, q_reduced: np.ndarray) -> np.ndarray:
+        """Full-model DOF values from reduced coordinates."""
+        return self.basis @ q_reduced
+
+    def check(self, speeds, n_modes: int | None = None, below_hz: float | None = None) -> ReductionCheck:
+        """Eigenvalue error against the full plant (AMB negative stiffness included).
+
+        Compares, at each speed, every flexible full-model mode whose
+        undamped frequency is below ``below_hz`` (default: the cutoff) with
+        its nearest reduced eigenvalue (optimal one-to-one matching). Without
+        a cutoff (Guyan) and ``below_hz``, the ``n_modes`` lowest modes
+        (default: a quarter of the reduced coordinates) are compared.
+        """
+        from scipy.optimize import linear_sum_assignment
+
+        import dataclasses
+
+        speeds = np.atleast_1d(np.asarray(speeds, float))
+        full = dataclasses.replace(self.model, K=(self.model.K + self.model.K_amb).tocsr())
+        errs, counts = [], []
+        limit = below_hz if below_hz is not None else self.cutoff_hz
+        for w in speeds:
+            if limit is None:
+                n_req = n_modes or max(1, self.n_coordinates // 4)
+            else:
+                n_req = min(full.n_dofs, max(n_modes or 0, self.n_coordinates + 10))
+            res = full.modes(float(w), n_modes=n_req)
+            s = res.eigenvalues
+            keep = ~res.is_rigid_body
+            if limit is not None:
+                keep &= res.undamped_frequencies_hz <= limit
+            s = s[keep]
+            sr = self.eigenvalues(float(w))
+            d = np.abs(s[:, None] - sr[None, :])
+            r, c = linear_sum_assignment(d)
+            rel = d[r, c] / np.maximum(np.abs(s[r]), 1e-300)
+            errs.append(float(rel.max()) if rel.size else 0.0)
+            counts.append(int(rel.size))
+        return ReductionCheck(speeds, np.array(errs), np.array(counts))
+
+
+# ---------------------------------------------------------------------------
+
+
+def _io_dofs(model) -> np.ndarray:
+    """The DOFs that carry an input or an output."""
+    rows = set(sp.find(model.B)[0].tolist()) | set(sp.find(model.C_out)[1].tolist())
+    return np.array(sorted(rows), dtype=int)
+
+
+
+
+
+def _shift(K, M) -> float:
+    d, m = K.diagonal(), M.diagonal()
+    nz = d != 0
+    return 1e-8 * float(np.median(np.abs(d[nz]) / m[nz])) if np.any(nz) else 1.0
+
+
+def _modes_below(K, M, cutoff_hz: float, shift: float, max_modes: int):
+    """Undamped modes of (K, M) below ``cutoff_hz`` by shift-invert, in growing batches."""
+    n = K.shape[0]
+    k = min(n - 2, 24)
+    while True:
+        lam, Phi = spla.eigsh(K, k=k, M=M, sigma=-shift, which="LM")
+        o = np.argsort(lam)
+        lam, Phi = lam[o], Phi[:, o]
+        top_hz = np.sqrt(max(lam[-1], 0.0)) / (2 * np.pi)
+        if top_hz > cutoff_hz or k >= min(n - 2, max_modes):
+            break
+        k = min(n - 2, 2 * k)
+    keep = np.sqrt(np.maximum(lam, 0.0)) / (2 * np.pi) <= cutoff_hz
+    if top_hz <= cutoff_hz and k < n - 2:
+        warnings.warn(f"reduce: stopped at {k} modes below {cutoff_hz} Hz (max_modes)", RuntimeWarning)
+    return lam[keep], Phi[:, keep]
+
+
+def _m_orthonormalize(V: np.ndarray, M, against: np.ndarray | None = None, tol: float = 1e-10):
+    V = np.asarray(V, float)
+    if against is not None and against.size:
+        for _ in range(2):
+            V = V - against @ (against.T @ (M @ V))
+    Gm = V.T @ (M @ V)
+    lam, Q = la.eigh(0.5 * (Gm + Gm.T))
+    keep = lam > tol * max(lam.max(initial=0.0), 1e-300)
+    return V @ (Q[:, keep] / np.sqrt(lam[keep])), keep
+
+
+def _rigid_uncontrollable(model, Phi, lam, shift):
+    """Indices of rigid-body modes that no input excites and no output sees."""
+    out = []
+    bn = max(float(abs(model.B).max()) if model.B.nnz else 0.0, 1e-300)
+    for j in np.flatnonzero(np.abs(lam) < 1e-6 * shift):
+        phi = Phi[:, j] / np.max(np.abs(Phi[:, j]))
+        if np.max(np.abs(model.B.T @ phi), initial=0.0) < 1e-9 * bn and \
+                np.max(np.abs(model.C_out @ phi), initial=0.0) < 1e-9:
+            out.append(j)
+    return out
+
+
+def _describe_mode(j, lam):
+    return f"mode{j} ({np.sqrt(max(lam, 0.0)) / (2 * np.pi):.1f} Hz)"
+
+
+def reduce(model, method: str = "craig-bampton", *, cutoff_hz: float | None = None,
+           masters=None, reference_speed: float = 0.0, rigid_torsion: str = "remove",
+           interior_factor: float = 1.5, max_modes: int = 400) -> ReducedModel:
+    """Reduce an assembled model to a small plant.
+
+    Parameters
+    ----------
+    model : Model
+        Assembled model with its magnetic bearings, force inputs and outputs.
+    method : {"craig-bampton", "modal", "guyan"}
+    cutoff_hz : float
+        Keep every (fixed- or free-interface) mode up to this frequency [Hz]
+        (``craig-bampton``, ``modal``).
+    masters : sequence of str or "auto", optional
+        Master DOF labels for ``guyan`` (default ``"auto"``: all DOFs of the
+        shaft nodes that carry actuators, sensors, inputs, outputs, discs and
+        blade-row hubs, and the displacement coefficients of every blade-row
+        radial node).
+    reference_speed : float
+        Speed at which the basis is computed [rad/s].
+    rigid_torsion : {"remove", "keep"}
+        What to do with rigid-body modes that are neither controllable nor
+        observable (rigid torsion of an AMB rotor).
+    interior_factor : float
+        ``craig-bampton``: fixed-interface modes are kept up to
+        ``interior_factor * cutoff_hz`` (>= 1).
+    max_modes : int
+        Safety limit on the number of modes computed.
+
+    Returns
+    -------
+    ReducedModel
+    """
+    if method not in METHODS:
+        raise ValueError(f"method = {method!r}: expected one of {METHODS}")
+    if rigid_torsion not in ("remove", "keep"):
+        raise ValueError(f"rigid_torsion = {rigid_torsion!r}: expected 'remove' or 'keep'")
+    w_ref = check.finite("reduce", "reference_speed", reference_speed, "rad/s")
+    M = model.M.tocsc()
+    Kb = model.K + w_ref**2 * (model.K_w - model.M_ni)
+    Ks = (0.5 * (Kb + Kb.T)).tocsc()
+    shift = _shift(Ks, M)
+    kept: dict = {"removed": []}
+    if method in ("craig-bampton", "modal"):
+        if cutoff_hz is None:
+            raise ValueError(f"reduce(method={method!r}): cutoff_hz is required [Hz]")
+        cutoff_hz = check.positive("reduce", "cutoff_hz", cutoff_hz, "Hz")
+    if method == "modal":
+        V, names = _modal_basis(model, Ks, M, shift, cutoff_hz, max_modes, rigid_torsion, kept)
+    elif method == "craig-bampton":
+        f = check.finite("reduce", "interior_factor", interior_factor)
+        if f < 1.0:
+            raise ValueError(f"reduce: interior_factor = {interior_factor!r}: must be >= 1")
+        V, names = _craig_bampton_basis(model, Ks, M, shift, f * cutoff_hz, max_modes, rigid_torsion, kept)
+    else:
+        V, names = _guyan_basis(model, Ks, M, shift, masters, kept)
+        cutoff_hz = None
+    mats = {}
+    for name in ("M", "C", "G", "K", "K_w", "M_ni", "K_amb"):
+        X = getattr(model, name)
+        mats[name] = V.T @ np.asarray(X @ V)
+    for name in ("M", "K_w", "M_ni", "K_amb"):
+        mats[name] = 0.5 * (mats[name] + mats[name].T)
+    mats["G"] = 0.5 * (mats["G"] - mats["G"].T)
+    return ReducedModel(
+        method=method, basis=V, **mats,
+        B=V.T @ model.B.toarray(), C_out=model.C_out.toarray() @ V,
+        input_names=model.input_names, output_names=model.output_names,
+        coordinate_names=tuple(names), kept=kept, reference_speed=w_ref, cutoff_hz=cutoff_hz,
+        model=model,
+    )
+
+
+def _modal_basis(model, Ks, M, shift, cutoff_hz, max_modes, rigid_torsion, kept):
+    lam, Phi = _modes_below(Ks, M, cutoff_hz, shift, max_modes)
+    rigid = np.abs(lam) < 1e-6 * shift
+    if not np.any(~rigid):
+        raise ValueError(f"reduce: cutoff_hz = {cutoff_hz} is below the first flexible mode "
+                         "of the rotor; raise it")
+    drop = _rigid_uncontrollable(model, Phi, lam, shift) if rigid_torsion == "remove" else []
+    keep = [j for j in range(lam.size) if j not in drop]
+    kept["removed"] = [f"rigid-body mode {j} (uncontrollable and unobservable)" for j in drop]
+    kept["modes_hz"] = np.sqrt(np.maximum(lam[keep], 0.0)) / (2 * np.pi)
+    lu = spla.splu((Ks + shift * M).tocsc())
+    W = lu.solve(model.B.toarray()) if model.B.shape[1] else np.zeros((M.shape[0], 0))
+    Ws, ok = _m_orthonormalize(W, M, against=Phi)
+    in_names = np.array(model.input_names)
+    names = [_describe_mode(j, lam[j]) for j in keep]
+    # static vectors: one per independent input direction
+    names += [f"static {n}" for n in (in_names[: Ws.shape[1]] if Ws.shape[1] == len(in_names)
+                                       else [f"correction {k}" for k in range(Ws.shape[1])])]
+    kept["static_corrections"] = Ws.shape[1]
+    return np.concatenate([Phi[:, keep], Ws], axis=1), names
+
+
+def _craig_bampton_basis(model, Ks, M, shift, cutoff_hz, max_modes, rigid_torsion, kept):
+    n = M.shape[0]
+    b = _io_dofs(model)
+    if b.size == 0:
+        raise ValueError("reduce(method='craig-bampton'): the model has no inputs or outputs "
+                         "(add MagneticBearing, ForceInput or DisplacementOutput components)")
+    i = np.setdiff1d(np.arange(n), b)
+    Ks = Ks.tocsr()
+    Kii = Ks[i][:, i].tocsc()
+    Kib = Ks[i][:, b]
+    Mii = M.tocsr()[i][:, i].tocsc()
+    # a tiny mass shift keeps K_ii invertible when the interior holds a rigid-body
+    # motion (free torsion); the constraint modes are then exact to ~1e-8
+    lu = spla.splu((Kii + shift * Mii).tocsc())
+    Psi = -lu.solve(Kib.toarray())
+    lam, Phi_i = _modes_below(Kii, Mii, cutoff_hz, shift, max_modes)
+    V_static = np.zeros((n, b.size))
+    V_static[b, np.arange(b.size)] = 1.0
+    V_static[i, :] = Psi
+    V_modes = np.zeros((n, lam.size))
+    V_modes[i, :] = Phi_i
+    rigid = np.abs(lam) < 1e-6 * shift
+    drop = []
+    if rigid_torsion == "remove" and np.any(rigid):
+        # rigid interior modes with fixed boundary are rigid-body modes of the
+        # whole rotor that the boundary (every input and output) does not touch
+        drop = [j for j in np.flatnonzero(rigid)]
+    keep = [j for j in range(lam.size) if j not in drop]
+    kept["removed"] = [f"rigid-body interior mode {j} (uncontrollable and unobservable)" for j in drop]
+    kept["modes_hz"] = np.sqrt(np.maximum(lam[keep], 0.0)) / (2 * np.pi)
+    kept["boundary_dofs"] = tuple(model.dofs.labels[k] for k in b)
+    if drop:
+        Vd = V_modes[:, drop]
+        Vd = Vd / np.sqrt(np.einsum("ij,ij->j", Vd, M @ Vd))
+        # remove the rigid motion from the constraint modes too (M-orthogonal complement)
+        V_static = V_static - Vd @ (Vd.T @ (M @ V_static))
+    names = [model.dofs.labels[k] for k in b] + [f"fixed-interface {_describe_mode(j, lam[j])}" for j in keep]
+    return np.concatenate([V_static, V_modes[:, keep]], axis=1), names
+
+
+def _auto_masters(model):
+    rotor = model.rotor
+    nodes = set()
+    for amb in rotor.magnetic_bearings:
+        nodes |= {amb.node, amb.sensor_node}
+    for f in list(rotor.force_inputs) + list(rotor.outputs):
+        nodes.add(f.node)
+    for d in rotor.discs:
+        nodes.add(d.node)
+    for r in rotor.blade_rows:
+        nodes.add(r.node)
+    labels = [l for l in model.dofs.labels if "_" in l and "." not in l and int(l.rsplit("_", 1)[1]) in nodes]
+    disp = (".ux", ".uy", ".vx", ".vy", ".wx", ".wy", ".v0", ".w0")
+    labels += [l for l in model.dofs.labels if "." in l and l.endswith(disp)]
+    return labels
+
+
+def _guyan_basis(model, Ks, M, shift, masters, kept):
+    n = M.shape[0]
+    if masters is None or (isinstance(masters, str) and masters == "auto"):
+        masters = _auto_masters(model)
+    masters = list(dict.fromkeys(masters))
+    m = np.array([model.dofs.index(l) for l in masters], dtype=int)
+    io = _io_dofs(model)
+    missing = [model.dofs.labels[k] for k in io if k not in set(m.tolist())]
+    if missing:
+        raise ValueError(f"reduce(method='guyan'): masters must include every actuator and sensor "
+                         f"DOF; missing {missing}")
+    s = np.setdiff1d(np.arange(n), m)
+    Ks = Ks.tocsr()
+    lu = spla.splu((Ks[s][:, s] + shift * M.tocsr()[s][:, s]).tocsc())
+    V = np.zeros((n, m.size))
+    V[m, np.arange(m.size)] = 1.0
+    V[s, :] = -lu.solve(Ks[s][:, m].toarray())
+    kept["masters"] = tuple(masters)
+    return V, list(masters)
