@@ -177,14 +177,14 @@ class Model:
                 output_names=self.output_names, coordinate_names=self.dofs.labels)
         return self._cache["lpv"]
 
-    def state_space(self, speed: float, *, name: str = "plant"):
+    def state_space(self, speed: float, *, name: str = "plant", inputs=None, outputs=None):
         """Full-order plant at ``speed`` [rad/s] as a ``control.StateSpace`` (small models).
 
         States are the free DOFs and their rates; inputs and outputs as in
         :meth:`ReducedModel.state_space`.
         """
         speed = check.finite("Model.state_space", "speed", speed, "rad/s")
-        return self.lpv().state_space(speed, name=name)
+        return self.lpv().state_space(speed, name=name, inputs=inputs, outputs=outputs)
 
     def static_deflection(self, loads: dict[str, float], speed: float = 0.0) -> dict[str, float]:
         """Static deflection under constant loads.

@@ -8,13 +8,13 @@ speed term, the input and output maps and what it kept:
     Boundary DOFs (every actuator, sensor, force-input and output DOF) kept
     as physical coordinates; static constraint modes
     ``Psi = -K_ii^-1 K_ib`` plus the fixed-interface normal modes up to
-    ``interior_factor * cutoff_hz`` (Craig and Bampton, AIAA J. 6, 1968).
-    Fixed-interface modes just below the cutoff represent the free modes near
-    it poorly (0.4 % errors measured with factor 1), hence the default
-    ``interior_factor = 1.5``.
+    ``mode_range_factor * cutoff_hz`` (Craig and Bampton, AIAA J. 6, 1968).
+    Fixed-interface modes converge slowly towards the free modes near the
+    cutoff (0.4 % errors measured with factor 1.5 on a shaft on two radial
+    AMBs), so the range is enlarged until the ``tol`` check passes.
 ``"modal"``
-    Free-interface modes below ``cutoff_hz`` of the rotor on its mechanical
-    bearings, plus one static correction vector per input
+    Free-interface modes up to ``mode_range_factor * cutoff_hz`` of the
+    rotor on its mechanical bearings, plus one static correction vector per input
     (``K^-1 b_j`` made M-orthogonal to the kept modes): modal truncation with
     residual flexibility.
 ``"guyan"``
@@ -130,15 +130,16 @@ class ReducedModel:
                 coordinate_names=self.coordinate_names)
         return self._cache["lpv"]
 
-    def state_space(self, speed: float, *, name: str = "plant"):
+    def state_space(self, speed: float, *, name: str = "plant", inputs=None, outputs=None):
         """The plant at ``speed`` [rad/s] as a ``control.StateSpace``.
 
         Inputs are the AMB coil currents [A] and force inputs [N, N m],
         outputs the sensor and probe readings [m, rad], all named (see
-        :func:`rotormodel.state_space.control_name` for the spelling).
+        :func:`rotormodel.state_space.control_name` for the spelling);
+        ``inputs`` / ``outputs`` select a subset by name.
         """
         speed = check.finite("ReducedModel.state_space", "speed", speed, "rad/s")
-        return self.lpv().state_space(speed, name=name)
+        return self.lpv().state_space(speed, name=name, inputs=inputs, outputs=outputs)
 
     def eigenvalues(self, speed: float) -> np.ndarray:
         """Eigenvalues of the reduced plant at ``speed`` [rad/s] [1/s]."""
@@ -221,6 +222,12 @@ def _modes_below(K, M, cutoff_hz: float, shift: float, max_modes: int):
     return lam[keep], Phi[:, keep]
 
 
+def _first_mode_hz(K, M, shift) -> float:
+    """Lowest undamped frequency of (K, M) [Hz]; 0 for a rotor with rigid-body modes."""
+    lam = spla.eigsh(K, k=1, M=M, sigma=-shift, which="LM", return_eigenvectors=False)
+    return float(np.sqrt(max(lam[0], 0.0)) / (2 * np.pi)) if abs(lam[0]) >= 1e-6 * shift else 0.0
+
+
 def _m_orthonormalize(V: np.ndarray, M, against: np.ndarray | None = None, tol: float = 1e-10):
     V = np.asarray(V, float)
     if against is not None and against.size:
@@ -232,32 +239,49 @@ def _m_orthonormalize(V: np.ndarray, M, against: np.ndarray | None = None, tol: 
     return V @ (Q[:, keep] / np.sqrt(lam[keep])), keep
 
 
-def _rigid_uncontrollable(model, Phi, lam, shift):
-    """Indices of rigid-body modes that no input excites and no output sees."""
-    out = []
+def _split_rigid(model, Phi, lam, shift, remove: bool):
+    """Separate the rigid-body subspace into what the plant can and cannot reach.
+
+    Returns the basis with the rigid-body columns replaced by an M-orthonormal
+    basis of their controllable-or-observable part, the eigenvalues to match,
+    and the number of removed (uncontrollable and unobservable) directions.
+    """
+    rigid = np.flatnonzero(np.abs(lam) < 1e-6 * shift)
+    if not remove or rigid.size == 0:
+        return Phi, lam, 0
+    R = Phi[:, rigid]
     bn = max(float(abs(model.B).max()) if model.B.nnz else 0.0, 1e-300)
-    for j in np.flatnonzero(np.abs(lam) < 1e-6 * shift):
-        phi = Phi[:, j] / np.max(np.abs(Phi[:, j]))
-        if np.max(np.abs(model.B.T @ phi), initial=0.0) < 1e-9 * bn and \
-                np.max(np.abs(model.C_out @ phi), initial=0.0) < 1e-9:
-            out.append(j)
-    return out
+    A = np.vstack([(model.B.T @ R) / bn, model.C_out @ R])
+    null = la.null_space(A, rcond=1e-9) if A.size else np.eye(rigid.size)
+    if null.shape[1] == 0:
+        return Phi, lam, 0
+    reach = la.null_space(null.T) if null.shape[1] < rigid.size else np.zeros((rigid.size, 0))
+    R_keep = R @ reach
+    flex = np.setdiff1d(np.arange(lam.size), rigid)
+    Phi2 = np.concatenate([R_keep, Phi[:, flex]], axis=1)
+    lam2 = np.concatenate([np.zeros(R_keep.shape[1]), lam[flex]])
+    return Phi2, lam2, int(null.shape[1])
 
 
 def _describe_mode(j, lam):
     return f"mode{j} ({np.sqrt(max(lam, 0.0)) / (2 * np.pi):.1f} Hz)"
 
 
-def reduce(model, method: str = "craig-bampton", *, cutoff_hz: float | None = None,
+def reduce(model, method: str = "modal", *, cutoff_hz: float | None = None,
            masters=None, reference_speed: float = 0.0, rigid_torsion: str = "remove",
-           interior_factor: float = 1.5, max_modes: int = 400) -> ReducedModel:
+           mode_range_factor: float = 2.0, speed_correction: bool = True,
+           tol: float | None = 1e-3, max_modes: int = 400) -> ReducedModel:
     """Reduce an assembled model to a small plant.
 
     Parameters
     ----------
     model : Model
         Assembled model with its magnetic bearings, force inputs and outputs.
-    method : {"craig-bampton", "modal", "guyan"}
+    method : {"modal", "craig-bampton", "guyan"}
+        ``"modal"`` (default) is the most accurate for its size; measured on
+        a bladed rotor on AMBs at 2000 rad/s with factor 2: frequency
+        response within 0.35 % up to the cutoff (``craig-bampton``: 7 %
+        there, within 1 % up to about 0.7 of the cutoff).
     cutoff_hz : float
         Keep every (fixed- or free-interface) mode up to this frequency [Hz]
         (``craig-bampton``, ``modal``).
@@ -271,9 +295,26 @@ def reduce(model, method: str = "craig-bampton", *, cutoff_hz: float | None = No
     rigid_torsion : {"remove", "keep"}
         What to do with rigid-body modes that are neither controllable nor
         observable (rigid torsion of an AMB rotor).
-    interior_factor : float
-        ``craig-bampton``: fixed-interface modes are kept up to
-        ``interior_factor * cutoff_hz`` (>= 1).
+    mode_range_factor : float
+        Modes (free-interface for ``modal``, fixed-interface for
+        ``craig-bampton``) are kept up to ``mode_range_factor * cutoff_hz``
+        (>= 1), so that the plant is accurate up to the cutoff: the
+        frequency response near the cutoff needs the dynamics of the modes just
+        above it (measured: 34 % error at the cutoff with factor 1, 1 % with
+        1.5, 0.35 % with 2 on a bladed AMB rotor).
+    speed_correction : bool
+        ``modal``: add the first-order corrections ``K^-1 (K_w - M_ni) V`` and
+        ``K^-1 G V`` of the basis for spin. They keep the plant accurate away
+        from the reference speed (measured: eigenvalue errors 1e-2 -> 2e-6 at
+        3000 rad/s on a bladed AMB rotor). Craig-Bampton keeps its boundary
+        coordinates physical and gets no such vectors (interior-only ones made
+        its response worse).
+    tol : float or None
+        ``craig-bampton`` and ``modal``: the kept mode range is enlarged (by
+        1.5 each time) until every flexible mode of the plant below the cutoff
+        matches the full model within ``tol`` (relative eigenvalue error) at
+        the reference speed; ``None`` skips the check. What was reached is in
+        ``kept["reference_error"]`` and ``kept["mode_range_factor"]``.
     max_modes : int
         Safety limit on the number of modes computed.
 
@@ -295,16 +336,51 @@ def reduce(model, method: str = "craig-bampton", *, cutoff_hz: float | None = No
         if cutoff_hz is None:
             raise ValueError(f"reduce(method={method!r}): cutoff_hz is required [Hz]")
         cutoff_hz = check.positive("reduce", "cutoff_hz", cutoff_hz, "Hz")
+    if method in ("modal", "craig-bampton"):
+        first = _first_mode_hz(Ks, M, shift)
+        if cutoff_hz < first:
+            raise ValueError(f"reduce: cutoff_hz = {cutoff_hz} is below the first mode of the rotor "
+                             f"on its bearings ({first:.1f} Hz); raise it")
+    if method in ("modal", "craig-bampton"):
+        factor0 = check.finite("reduce", "mode_range_factor", mode_range_factor)
+        if factor0 < 1.0:
+            raise ValueError(f"reduce: mode_range_factor = {mode_range_factor!r}: must be >= 1")
     if method == "modal":
-        V, names = _modal_basis(model, Ks, M, shift, cutoff_hz, max_modes, rigid_torsion, kept)
+        V, names = _modal_basis(model, Ks, M, shift, cutoff_hz, max_modes, rigid_torsion, kept,
+                                factor0, speed_correction)
     elif method == "craig-bampton":
-        f = check.finite("reduce", "interior_factor", interior_factor)
-        if f < 1.0:
-            raise ValueError(f"reduce: interior_factor = {interior_factor!r}: must be >= 1")
-        V, names = _craig_bampton_basis(model, Ks, M, shift, f * cutoff_hz, max_modes, rigid_torsion, kept)
+        V, names = _craig_bampton_basis(model, Ks, M, shift, factor0 * cutoff_hz, max_modes,
+                                        rigid_torsion, kept)
     else:
         V, names = _guyan_basis(model, Ks, M, shift, masters, kept)
         cutoff_hz = None
+    red = _project(model, method, V, names, kept, w_ref, cutoff_hz)
+    if method in ("modal", "craig-bampton") and tol is not None:
+        # enlarge the kept mode range until the plant's modes below the cutoff
+        # match the full model at the reference speed
+        factor = factor0
+        for _ in range(8):
+            err = float(red.check([w_ref]).max_relative_error[0])
+            kept["reference_error"] = err
+            kept["mode_range_factor"] = factor
+            if err <= tol:
+                break
+            factor *= 1.5
+            kept = {"removed": []}
+            if method == "modal":
+                V, names = _modal_basis(model, Ks, M, shift, cutoff_hz, max_modes, rigid_torsion, kept,
+                                        factor, speed_correction)
+            else:
+                V, names = _craig_bampton_basis(model, Ks, M, shift, factor * cutoff_hz, max_modes,
+                                                rigid_torsion, kept)
+            red = _project(model, method, V, names, kept, w_ref, cutoff_hz)
+        else:
+            warnings.warn(f"reduce: the reduced plant's modes below {cutoff_hz} Hz still differ by "
+                          f"{err:.2e} from the full model (tol {tol:g})", RuntimeWarning, stacklevel=2)
+    return red
+
+
+def _project(model, method, V, names, kept, w_ref, cutoff_hz) -> ReducedModel:
     mats = {}
     for name in ("M", "C", "G", "K", "K_w", "M_ni", "K_amb"):
         X = getattr(model, name)
@@ -321,15 +397,13 @@ def reduce(model, method: str = "craig-bampton", *, cutoff_hz: float | None = No
     )
 
 
-def _modal_basis(model, Ks, M, shift, cutoff_hz, max_modes, rigid_torsion, kept):
-    lam, Phi = _modes_below(Ks, M, cutoff_hz, shift, max_modes)
-    rigid = np.abs(lam) < 1e-6 * shift
-    if not np.any(~rigid):
-        raise ValueError(f"reduce: cutoff_hz = {cutoff_hz} is below the first flexible mode "
-                         "of the rotor; raise it")
-    drop = _rigid_uncontrollable(model, Phi, lam, shift) if rigid_torsion == "remove" else []
-    keep = [j for j in range(lam.size) if j not in drop]
-    kept["removed"] = [f"rigid-body mode {j} (uncontrollable and unobservable)" for j in drop]
+def _modal_basis(model, Ks, M, shift, cutoff_hz, max_modes, rigid_torsion, kept, factor=1.0,
+                 speed_correction=True):
+    lam, Phi = _modes_below(Ks, M, factor * cutoff_hz, shift, max_modes)
+    Phi, lam, n_drop = _split_rigid(model, Phi, lam, shift, rigid_torsion == "remove")
+    keep = list(range(lam.size))
+    kept["removed"] = [f"rigid-body motion {j} (uncontrollable and unobservable, e.g. free torsion)"
+                       for j in range(n_drop)]
     kept["modes_hz"] = np.sqrt(np.maximum(lam[keep], 0.0)) / (2 * np.pi)
     lu = spla.splu((Ks + shift * M).tocsc())
     W = lu.solve(model.B.toarray()) if model.B.shape[1] else np.zeros((M.shape[0], 0))
@@ -340,7 +414,18 @@ def _modal_basis(model, Ks, M, shift, cutoff_hz, max_modes, rigid_torsion, kept)
     names += [f"static {n}" for n in (in_names[: Ws.shape[1]] if Ws.shape[1] == len(in_names)
                                        else [f"correction {k}" for k in range(Ws.shape[1])])]
     kept["static_corrections"] = Ws.shape[1]
-    return np.concatenate([Phi[:, keep], Ws], axis=1), names
+    V = np.concatenate([Phi[:, keep], Ws], axis=1)
+    if speed_correction:
+        # first-order corrections of the basis for spin: the shape change from
+        # centrifugal stiffening / spin softening and from gyroscopic coupling
+        extra = [lu.solve(np.asarray(X @ V)) for X in (model.K_w - model.M_ni, model.G)
+                 if X.nnz and abs(X).max() > 0]
+        if extra:
+            E, _ = _m_orthonormalize(np.concatenate(extra, axis=1), M, against=V, tol=1e-8)
+            names += [f"speed correction {k}" for k in range(E.shape[1])]
+            kept["speed_corrections"] = E.shape[1]
+            V = np.concatenate([V, E], axis=1)
+    return V, names
 
 
 def _craig_bampton_basis(model, Ks, M, shift, cutoff_hz, max_modes, rigid_torsion, kept):

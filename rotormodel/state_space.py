@@ -51,14 +51,35 @@ class LPVStateSpace:
         """State matrix at ``speed`` [rad/s]."""
         return self.A0 + speed * self.A1 + speed**2 * self.A2
 
-    def state_space(self, speed: float, name: str | None = None):
-        """``control.StateSpace`` at ``speed`` [rad/s] with named signals."""
+    def select(self, names, kind: str) -> list[int]:
+        """Indices of signals given by name (dotted or python-control spelling)."""
+        pool = self.input_names if kind == "input" else self.output_names
+        lookup = {n: i for i, n in enumerate(pool)}
+        lookup.update({control_name(n): i for i, n in enumerate(pool)})
+        if isinstance(names, str):
+            names = [names]
+        out = []
+        for n in names:
+            if n not in lookup:
+                raise ValueError(f"{kind} {n!r} is not a signal of the plant; its {kind}s are "
+                                 f"{list(pool)}")
+            out.append(lookup[n])
+        return out
+
+    def state_space(self, speed: float, name: str | None = None, *, inputs=None, outputs=None):
+        """``control.StateSpace`` at ``speed`` [rad/s] with named signals.
+
+        ``inputs`` / ``outputs`` select a subset of the signals by name.
+        """
         import control
 
-        D = np.zeros((self.C.shape[0], self.B.shape[1]))
-        return control.ss(self.A(speed), self.B, self.C, D,
-                          inputs=[control_name(s) for s in self.input_names],
-                          outputs=[control_name(s) for s in self.output_names],
+        iu = list(range(len(self.input_names))) if inputs is None else self.select(inputs, "input")
+        iy = list(range(len(self.output_names))) if outputs is None else self.select(outputs, "output")
+        B, C = self.B[:, iu], self.C[iy, :]
+        D = np.zeros((C.shape[0], B.shape[1]))
+        return control.ss(self.A(speed), B, C, D,
+                          inputs=[control_name(self.input_names[i]) for i in iu],
+                          outputs=[control_name(self.output_names[i]) for i in iy],
                           states=list(self.state_names), name=name)
 
 
