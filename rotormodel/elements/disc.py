@@ -1,0 +1,860 @@
+"""Flexible harmonic disc element (zero and one nodal diameter).
+
+An annular disc, clamped at its bore to one shaft node and free (or pulled by
+a blade row) at its rim, discretized into radial elements. Each element is a
+harmonic element in the sense of Genta and Tonoli (the disc element that
+their blade-array paper, J. Sound Vib. 1997, cites as [13]): only the zero
+and one nodal diameter deflections are kept, the only ones coupled to the
+axial, torsional and lateral motion of the shaft. Out of plane the disc is a
+Kirchhoff plate, in plane a plane-stress membrane; the two decouple.
+
+Kinematics (docs/disc_element.md), the same as the blade row's
+(``rotormodel.elements.blade_row``). The material point at radius ``r`` and
+angle ``phi`` of the disc's rotating frame sits at the rigid angle
+``th = speed t + phi``::
+
+    P = C + Rx(rx) Ry(ry) Rz(th + rz) (r + u, v, w)
+    u = u0 + ux cos th + uy sin th
+    v = v0 + vy cos th - vx sin th
+    w = w0 - wy cos th + wx sin th
+
+with exact rotation matrices; ``C = (x, y, z)`` and ``(rx, ry, rz)`` are the
+hub (shaft node) DOFs. The one-nodal-diameter coefficients describe a pattern
+fixed in the inertial frame: ``ux = vx = d`` translates the disc by ``d``
+along +X, ``wx = a r`` tilts it by ``a`` about +X, ``wy = a r`` by ``a``
+about +Y, so the angle integral of every energy is time-invariant (taken
+exactly by the trapezoid rule on eight angles: the integrands are harmonics
+of order <= 2). Unlike the blade row, the zero-nodal-diameter radial
+(breathing) term ``u0`` is kept: in a disc it is coupled to torsion ``v0``
+by Coriolis forces when spinning.
+
+Radial interpolation on radial nodes ``0`` (bore) ... ``n`` (rim), 12 DOFs
+per node in the order of :data:`NODE_DOFS`: cubic Hermite for the
+out-of-plane coefficients ``w*`` with their slopes ``beta_v* = d w*/dr``
+(the names of the blade row: the slope of the axial deflection, a rotation
+about the tangential direction ``v``), linear for the in-plane ``u*``,
+``v*`` (the membrane energy has first derivatives only; linear functions
+keep every node DOF a displacement, so that a bore clamped to the shaft is
+"all bore-node DOFs zero", and they are the choice of the paper's ref. [13]).
+
+Matrices (``docs/conventions.md``)::
+
+    M q'' + speed G q' + (K + speed^2 (K_w - M_ni)) q = f
+
+From the exact velocity in the disc's rotating frame ``V = V0 + A q' +
+speed B q + ...`` (``V0 = speed r e_v``, ``V0 . V2 = speed r q'^T D q``)::
+
+    M    = int int rho h A^T A r dr dphi
+    G    = int int rho h (A^T B + r D) r dr dphi - transpose
+    M_ni = int int rho h B^T B r dr dphi
+    K    = int int D_b [k_r^2 + k_t^2 + 2 nu k_r k_t + 2 (1 - nu) k_rt^2]
+         + E h / (1 - nu^2) [e_r^2 + e_t^2 + 2 nu e_r e_t + (1 - nu) / 2 g^2]
+    K_w  = int int h [s_r (u_r^2 + v_r^2 + w_r^2)
+                      + s_t (((u_t - v)/r)^2 + ((v_t + u)/r)^2 + (w_t/r)^2)]
+
+(``_t`` = d/dth, the integrals over ``r dr dphi``), with ``k_r = w_rr``,
+``k_t = w_r / r + w_tt / r^2``, ``k_rt = w_rt / r - w_t / r^2``, ``e_r =
+u_r``, ``e_t = (u + v_t) / r``, ``g = v_r - v / r + u_t / r``,
+``D_b = E h^3 / (12 (1 - nu^2))`` and ``s_r, s_t`` the centrifugal
+prestress per speed^2 (:func:`disc_prestress`). The rotary inertia of the
+thickness is neglected (thin plate, as the paper does for the blades'
+deflections): the rigid-disc equivalent has ``Jt = Jp / 2``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import scipy.linalg as la
+from scipy.integrate import solve_ivp
+
+from .. import _validate as check
+from ..dofs import AXIAL_TORSIONAL, LATERAL
+from ..materials import Material
+from ..quadrature import gauss01
+
+HUB_DOFS = ("x", "y", "z", "rx", "ry", "rz")
+"""Hub (shaft node) DOFs, first in the local DOF vector of a disc."""
+N_HUB_DOFS = 6
+
+NODE_DOFS = ("ux", "uy", "vx", "vy", "wx", "beta_vx", "wy", "beta_vy",
+             "u0", "v0", "w0", "beta_v0")
+"""Harmonic DOFs of one radial node, in local order (``beta_v* = d w*/dr``)."""
+N_NODE_DOFS = 12
+
+ZERO_ND_DOFS = ("u0", "v0", "w0", "beta_v0")
+"""Zero-nodal-diameter (axial-torsional) node DOFs; the other eight are lateral."""
+
+LATERAL_PAIRS = (("ux", "uy", 1.0), ("vx", "vy", 1.0), ("wy", "wx", -1.0),
+                 ("beta_vy", "beta_vx", -1.0))
+"""Complex pairs ``(a, b, sign)``: ``a + i sign b`` whirls like ``x + i y``.
+
+The in-plane pairs whirl like the hub translation ``x + i y`` (``ux = vx``
+translates the disc along +X), the out-of-plane ones like the hub tilt
+``ry - i rx`` (``wy`` is a tilt about +Y, ``wx`` one about +X).
+"""
+
+SUB_FAMILIES = {
+    "axial-torsional": ZERO_ND_DOFS,
+    "lateral": tuple(d for d in NODE_DOFS if d not in ZERO_ND_DOFS),
+    "axial": ("w0", "beta_v0"),
+    "torsional": ("v0",),
+    "radial": ("u0",),
+    "torsional-radial": ("u0", "v0"),
+    "lateral-in-plane": ("ux", "uy", "vx", "vy"),
+    "lateral-out-of-plane": ("wx", "beta_vx", "wy", "beta_vy"),
+}
+"""DOF subsets of :func:`disc_frequencies_hub_fixed` (``family=``).
+
+When spinning, ``v0`` and ``u0`` are coupled (Coriolis): use
+``"torsional-radial"`` rather than ``"torsional"`` or ``"radial"``.
+"""
+
+BORES = ("fixed", "free")
+
+_COS, _SIN, _ONE = "cos", "sin", "one"
+# Coefficient fields: (node DOF indices, interpolation, displacement component
+# 0 = u, 1 = v, 2 = w, angular factor).
+_FIELDS = (
+    ((0,), "lin", 0, (+1.0, _COS)),       # ux:  u += ux cos th
+    ((1,), "lin", 0, (+1.0, _SIN)),       # uy:  u += uy sin th
+    ((2,), "lin", 1, (-1.0, _SIN)),       # vx:  v -= vx sin th
+    ((3,), "lin", 1, (+1.0, _COS)),       # vy:  v += vy cos th
+    ((4, 5), "her", 2, (+1.0, _SIN)),     # wx:  w += wx sin th
+    ((6, 7), "her", 2, (-1.0, _COS)),     # wy:  w -= wy cos th
+    ((8,), "lin", 0, (+1.0, _ONE)),       # u0
+    ((9,), "lin", 1, (+1.0, _ONE)),       # v0
+    ((10, 11), "her", 2, (+1.0, _ONE)),   # w0
+)
+_N_ANGLES = 8  # trapezoid rule in th: exact for harmonics below 8 (energies have <= 2)
+_N_EL_DOFS = N_HUB_DOFS + 2 * N_NODE_DOFS
+
+
+def _thickness(value):
+    o = "Disc"
+    if isinstance(value, (tuple, list, np.ndarray)):
+        if len(value) != 2:
+            raise ValueError(f"{o}.thickness = {value!r}: expected a number or an "
+                             "(inner, outer) pair [m]")
+        return (check.positive(o, "thickness[0] (inner)", value[0], "m"),
+                check.positive(o, "thickness[1] (outer)", value[1], "m"))
+    return check.positive(o, "thickness", value, "m")
+
+
+@dataclass(frozen=True)
+class Disc:
+    """A flexible annular disc clamped at its bore to a shaft node.
+
+    Parameters
+    ----------
+    node : int
+        Shaft node that carries the disc (range checked by the rotor).
+    inner_radius : float
+        Bore radius, where the disc is clamped to the shaft [m], ``> 0``.
+    outer_radius : float
+        Rim radius [m], ``> inner_radius``.
+    thickness : float or (float, float)
+        Axial thickness [m], constant or ``(inner, outer)`` varying linearly
+        with the radius.
+    material : Material
+        Disc material (``E``, ``rho``, ``nu``).
+    n_elements : int
+        Number of radial elements (equal lengths), >= 1.
+    name : str, optional
+        Name used in DOF labels (default chosen by the rotor).
+    """
+
+    node: int
+    inner_radius: float
+    outer_radius: float
+    thickness: float | tuple[float, float]
+    material: Material
+    n_elements: int
+    name: str | None = None
+
+    def __post_init__(self) -> None:
+        o = "Disc"
+        if isinstance(self.node, bool) or not isinstance(self.node, (int, np.integer)):
+            raise ValueError(f"{o}.node = {self.node!r}: expected an integer shaft node "
+                             "index >= 0")
+        object.__setattr__(self, "node", check.node_index(o, int(self.node)))
+        ri = check.positive(o, "inner_radius", self.inner_radius, "m")
+        ro = check.finite(o, "outer_radius", self.outer_radius, "m")
+        if ro <= ri:
+            raise ValueError(f"{o}.outer_radius = {self.outer_radius!r}: must be greater than "
+                             f"inner_radius = {self.inner_radius!r} [m]")
+        object.__setattr__(self, "inner_radius", ri)
+        object.__setattr__(self, "outer_radius", ro)
+        object.__setattr__(self, "thickness", _thickness(self.thickness))
+        if not isinstance(self.material, Material):
+            raise ValueError(f"{o}.material = {self.material!r}: expected a rotormodel.Material")
+        ne = self.n_elements
+        if isinstance(ne, bool) or not isinstance(ne, (int, np.integer)) or ne < 1:
+            raise ValueError(f"{o}.n_elements = {ne!r}: expected an integer >= 1")
+        object.__setattr__(self, "n_elements", int(ne))
+        if self.name is not None and (not isinstance(self.name, str) or not self.name):
+            raise ValueError(f"{o}.name = {self.name!r}: expected a non-empty string or None")
+
+    # -- derived quantities ------------------------------------------------
+
+    @property
+    def thickness_ends(self) -> tuple[float, float]:
+        """Thickness at the bore and at the rim [m]."""
+        t = self.thickness
+        return (t[0], t[1]) if isinstance(t, tuple) else (t, t)
+
+    def thickness_at(self, radius) -> np.ndarray:
+        """Thickness at ``radius`` [m] (linear between bore and rim)."""
+        h0, h1 = self.thickness_ends
+        a, b = self.inner_radius, self.outer_radius
+        s = (np.asarray(radius, float) - a) / (b - a)
+        return h0 + (h1 - h0) * s
+
+    @property
+    def n_radial_nodes(self) -> int:
+        """Number of radial nodes, bore and rim included [-]."""
+        return self.n_elements + 1
+
+    @property
+    def node_radii(self) -> np.ndarray:
+        """Radius of every radial node, bore to rim [m]."""
+        r = np.linspace(self.inner_radius, self.outer_radius, self.n_radial_nodes)
+        r[-1] = self.outer_radius
+        return r
+
+    def _radial_moment(self, k: int, power: int = 1) -> float:
+        """``2 pi rho int h^power r^k dr`` (exact: 4-point Gauss, degree <= 7)."""
+        xi, w = gauss01(4)
+        a, b = self.inner_radius, self.outer_radius
+        r = a + (b - a) * xi
+        return float(2 * np.pi * self.material.rho * np.sum(w * (b - a) * self.thickness_at(r)
+                                                               ** power * r ** k))
+
+    @property
+    def mass(self) -> float:
+        """Mass ``2 pi rho int h r dr`` [kg]."""
+        return self._radial_moment(1)
+
+    @property
+    def polar_inertia(self) -> float:
+        """``Jp = 2 pi rho int h r^3 dr`` about the spin axis [kg m^2]."""
+        return self._radial_moment(3)
+
+    @property
+    def transverse_inertia(self) -> float:
+        """``Jt = Jp / 2`` about a diameter, of the thin plate [kg m^2].
+
+        The rotary inertia of the thickness is not modelled (thin plate); a
+        solid disc of the same shape has :attr:`thickness_inertia` more.
+        """
+        return 0.5 * self.polar_inertia
+
+    @property
+    def thickness_inertia(self) -> float:
+        """``2 pi rho int h^3 / 12 r dr`` [kg m^2], not in the model.
+
+        The transverse inertia of the thickness that the thin-plate
+        kinematics omits (``m h^2 / 12`` for a uniform disc).
+        """
+        return self._radial_moment(1, power=3) / 12.0
+
+
+# ---------------------------------------------------------------- prestress
+
+@dataclass(frozen=True)
+class Prestress:
+    """Centrifugal plane-stress state of a spinning disc, per unit speed^2.
+
+    Attributes
+    ----------
+    radius : ndarray
+        Radii [m].
+    radial_displacement : ndarray
+        Radial displacement per speed^2 [m s^2].
+    sigma_r, sigma_theta : ndarray
+        Radial and hoop stress per speed^2 [Pa s^2].
+    """
+
+    radius: np.ndarray
+    radial_displacement: np.ndarray
+    sigma_r: np.ndarray
+    sigma_theta: np.ndarray
+
+
+def _check_rim_pull(owner: str, rim_pull) -> float:
+    return check.non_negative(owner, "rim_pull", rim_pull, "kg m")
+
+
+def _check_bore(owner: str, bore) -> str:
+    if bore not in BORES:
+        raise ValueError(f"{owner}: bore = {bore!r}: expected one of {BORES}")
+    return bore
+
+
+def _prestress_closed_form(disc: Disc, rim_pull: float, bore: str):
+    """Uniform thickness: Timoshenko and Goodier, Theory of Elasticity, sec. 32.
+
+    ``u = A r + B / r - (1 - nu^2) rho r^3 / (8 E)`` per speed^2, with
+    ``u(a) = 0`` (fixed bore) or ``sigma_r(a) = 0`` (free bore) and
+    ``sigma_r(b) = rim_pull / (2 pi b h)``.
+    """
+    E, rho, nu = disc.material.E, disc.material.rho, disc.material.nu
+    a, b = disc.inner_radius, disc.outer_radius
+    h = disc.thickness_ends[1]
+    c1 = E / (1 - nu ** 2)
+    k = (1 - nu ** 2) * rho / (8 * E)
+
+    def u_row(r):
+        return np.array([r, 1 / r]), -k * r ** 3
+
+    def s_row(r):
+        return np.array([c1 * (1 + nu), -c1 * (1 - nu) / r ** 2]), -(3 + nu) * rho / 8 * r ** 2
+
+    first = u_row(a) if bore == "fixed" else s_row(a)
+    last = s_row(b)
+    lhs = np.array([first[0], last[0]])
+    rhs = np.array([-first[1], rim_pull / (2 * np.pi * b * h) - last[1]])
+    A, B = np.linalg.solve(lhs, rhs)
+
+    def field(r):
+        r = np.asarray(r, float)
+        u = A * r + B / r - k * r ** 3
+        s_r = c1 * ((1 + nu) * A - (1 - nu) * B / r ** 2) - (3 + nu) * rho / 8 * r ** 2
+        s_t = c1 * ((1 + nu) * A + (1 - nu) * B / r ** 2) - (1 + 3 * nu) * rho / 8 * r ** 2
+        return u, s_r, s_t
+    return field
+
+
+def _prestress_ode(disc: Disc, rim_pull: float, bore: str):
+    """Linearly tapered thickness: the axisymmetric plane-stress ODE, shooting.
+
+    With ``S = h r sigma_r`` (radial force per radian), per speed^2::
+
+        u' = S / (C1 h r) - nu u / r
+        S' = nu S / r + E h u / r - rho h r^2
+
+    (equilibrium ``(h r s_r)' - h s_t + rho h r^2 = 0`` and Hooke's law,
+    ``s_t = nu s_r + E u / r``), integrated in the variables ``x = r / b``,
+    ``U = u E / (rho b^3)``, ``Sb = S / (rho h_b b^3)`` by DOP853 (rtol
+    1e-12) from the bore, where the unknown bore value (``S`` for a fixed
+    bore, ``u`` for a free one) is fixed by the rim condition ``S(b) =
+    rim_pull / (2 pi)`` (the problem is linear: one particular and one
+    homogeneous solution).
+    """
+    E, rho, nu = disc.material.E, disc.material.rho, disc.material.nu
+    a, b = disc.inner_radius, disc.outer_radius
+    h0, h1 = disc.thickness_ends
+
+    def eta(x):
+        return (h0 + (h1 - h0) * (x * b - a) / (b - a)) / h1
+
+    def rhs(x, y, forced):
+        U, Sb = y
+        e = eta(x)
+        return [(1 - nu ** 2) * Sb / (e * x) - nu * U / x,
+                nu * Sb / x + e * U / x - (e * x ** 2 if forced else 0.0)]
+
+    x0 = a / b
+    opts = dict(method="DOP853", rtol=1e-12, atol=1e-14, dense_output=True)
+    part = solve_ivp(rhs, (x0, 1.0), [0.0, 0.0], args=(True,), **opts)
+    hom = solve_ivp(rhs, (x0, 1.0), [0.0, 1.0] if bore == "fixed" else [1.0, 0.0],
+                    args=(False,), **opts)
+    target = rim_pull / (2 * np.pi * rho * h1 * b ** 3)
+    c = (target - part.y[1, -1]) / hom.y[1, -1]
+
+    def field(r):
+        r = np.asarray(r, float)
+        x = np.clip(r / b, x0, 1.0)
+        U, Sb = part.sol(x.ravel()) + c * hom.sol(x.ravel())
+        U, Sb = U.reshape(r.shape), Sb.reshape(r.shape)
+        s_r = rho * b ** 2 * Sb / (eta(x) * x)
+        s_t = nu * s_r + rho * b ** 2 * U / x
+        return rho * b ** 3 / E * U, s_r, s_t
+    return field
+
+
+def _prestress_field(disc: Disc, rim_pull: float, bore: str):
+    h0, h1 = disc.thickness_ends
+    if h0 == h1:
+        return _prestress_closed_form(disc, rim_pull, bore)
+    return _prestress_ode(disc, rim_pull, bore)
+
+
+def disc_prestress(disc: Disc, radius=None, *, rim_pull: float = 0.0,
+                   bore: str = "fixed") -> Prestress:
+    """Centrifugal stresses of the spinning disc per unit speed^2.
+
+    Axisymmetric plane stress, closed form for a uniform thickness
+    (Timoshenko and Goodier, Theory of Elasticity, 3rd ed., sec. 32) and the
+    numerical solution of the axisymmetric ODE for a tapered one.
+
+    Parameters
+    ----------
+    disc : Disc
+    radius : array_like, optional
+        Radii [m] in ``[inner_radius, outer_radius]`` (default the node radii).
+    rim_pull : float, optional
+        Total radial pull on the rim per unit speed^2 [kg m] (``N int rho A r
+        dr`` of an attached blade row, :func:`row_rim_pull`), spread evenly
+        over the rim circumference. Default 0 (free rim).
+    bore : {"fixed", "free"}, optional
+        Radial condition at the bore: ``"fixed"`` (``u = 0``, a disc fitted
+        on a rigid shaft; the default and the one of :func:`disc_matrices`)
+        or ``"free"`` (``sigma_r = 0``).
+
+    Returns
+    -------
+    Prestress
+    """
+    if not isinstance(disc, Disc):
+        raise ValueError(f"disc_prestress: disc = {disc!r}: expected a Disc")
+    rim_pull = _check_rim_pull("disc_prestress", rim_pull)
+    bore = _check_bore("disc_prestress", bore)
+    r = disc.node_radii if radius is None else np.asarray(radius, float)
+    u, s_r, s_t = _prestress_field(disc, rim_pull, bore)(r)
+    return Prestress(r, u, s_r, s_t)
+
+
+# ---------------------------------------------------------------- matrices
+
+def _shape(xi: np.ndarray, dr: np.ndarray) -> dict[str, tuple]:
+    """Radial shape functions and r-derivatives at ``xi``, shape ``(n_el, n_q, k)``."""
+    x = np.broadcast_to(xi[None, :], (dr.size, xi.size))
+    h = dr[:, None]
+    lin = np.stack([1 - x, x], axis=-1)
+    lin_d = np.stack([-1 / h + 0 * x, 1 / h + 0 * x], axis=-1)
+    her = np.stack([1 - 3 * x**2 + 2 * x**3, h * (x - 2 * x**2 + x**3),
+                    3 * x**2 - 2 * x**3, h * (x**3 - x**2)], axis=-1)
+    her_d = np.stack([(-6 * x + 6 * x**2) / h, 1 - 4 * x + 3 * x**2,
+                      (6 * x - 6 * x**2) / h, 3 * x**2 - 2 * x], axis=-1)
+    her_dd = np.stack([(-6 + 12 * x) / h**2, (-4 + 6 * x) / h,
+                       (6 - 12 * x) / h**2, (6 * x - 2) / h], axis=-1)
+    zero = np.zeros_like(lin)
+    return {"lin": (lin, lin_d, zero), "her": (her, her_d, her_dd)}
+
+
+def _angle_factor(kind, th):
+    """``g(th)``, ``dg/dth``, ``d2g/dth2`` of a field's angular factor."""
+    sgn, f = kind
+    if f == _COS:
+        return sgn * np.cos(th), -sgn * np.sin(th), -sgn * np.cos(th)
+    if f == _SIN:
+        return sgn * np.sin(th), sgn * np.cos(th), -sgn * np.sin(th)
+    one = np.ones_like(th)
+    return one, 0 * one, 0 * one
+
+
+def _n_gauss(r0: np.ndarray, dr: np.ndarray) -> int:
+    """Gauss points per element for the ``1/r`` factors of polar coordinates.
+
+    The integrands are polynomials (degree <= 10) times powers of ``1/r``
+    (and, for the prestress, ``1/r^2``): analytic but for the pole at
+    ``r = 0``. Gauss-Legendre converges like ``rho^(-2 n)``, ``rho`` the
+    Bernstein-ellipse parameter of the pole; ``n`` is chosen for ``1e-15``.
+    """
+    x = (r0 + dr / 2) / (dr / 2)                # pole distance in half-lengths
+    rho = np.min(x + np.sqrt(x * x - 1))
+    n = int(np.ceil(15 * np.log(10) / (2 * np.log(rho))))
+    return int(min(max(n, 8), 64))
+
+
+def _element_matrices(disc: Disc, rim_pull: float, bore: str) -> dict[str, np.ndarray]:
+    """Element matrices ``(n_el, 30, 30)`` on (hub, inner node, outer node)."""
+    radii = disc.node_radii
+    r0, dr = radii[:-1], np.diff(radii)
+    ne = r0.size
+    xi, wq = gauss01(_n_gauss(r0, dr))
+    nq = xi.size
+    sh = _shape(xi, dr)
+    th = 2 * np.pi * np.arange(_N_ANGLES) / _N_ANGLES
+    c, s = np.cos(th), np.sin(th)
+
+    # Displacement (u, v, w) and its derivatives in th and r, per component:
+    # arrays (n_el, n_q, n_th, 30) over the element DOFs.
+    shp = (ne, nq, th.size, _N_EL_DOFS)
+    names = ("S", "S_t", "S_tt", "S_r", "S_rr", "S_rt")
+    F = {k: np.zeros((3,) + shp) for k in names}
+    for idx, interp, comp, kind in _FIELDS:
+        g, g_t, g_tt = (a[None, None, :, None] for a in _angle_factor(kind, th))
+        f, f_d, f_dd = (a[:, :, None, :] for a in sh[interp])
+        cols = [N_HUB_DOFS + node * N_NODE_DOFS + k for node in (0, 1) for k in idx]
+        F["S"][comp][..., cols] += g * f
+        F["S_t"][comp][..., cols] += g_t * f
+        F["S_tt"][comp][..., cols] += g_tt * f
+        F["S_r"][comp][..., cols] += g * f_d
+        F["S_rr"][comp][..., cols] += g * f_dd
+        F["S_rt"][comp][..., cols] += g_t * f_d
+    S, S_t, S_tt, S_r, S_rr, S_rt = (F[k] for k in names)
+
+    r = r0[:, None] + dr[:, None] * xi[None, :]                              # (n_el, n_q)
+    rq = np.broadcast_to(r[:, :, None], (ne, nq, th.size))
+    cq = np.broadcast_to(c, rq.shape)
+    sq = np.broadcast_to(s, rq.shape)
+
+    # Kinetic energy, as the blade row: V1 = A q' + speed B q (rotating frame).
+    A = np.zeros(shp[:3] + (3, _N_EL_DOFS))
+    A[..., :, N_HUB_DOFS:] = np.moveaxis(S, 0, -2)[..., N_HUB_DOFS:]
+    A[..., 0, 0], A[..., 1, 0] = cq, -sq               # Rz(th)^T (x', 0, 0)
+    A[..., 0, 1], A[..., 1, 1] = sq, cq                # Rz(th)^T (0, y', 0)
+    A[..., 2, 2] = 1.0                                 # z'
+    A[..., 2, 3] = rq * sq                             # rx' tilts w
+    A[..., 2, 4] = -rq * cq                            # ry'
+    A[..., 1, 5] = rq                                  # rz' moves v
+    # B q = e3 x s + ds/dth (spin of the deflection and of the harmonic pattern)
+    B = np.zeros_like(A)
+    B[..., 0, :] = -S[1] + S_t[0]
+    B[..., 1, :] = S[0] + S_t[1]
+    B[..., 2, :] = S_t[2]
+    B[..., :N_HUB_DOFS] = 0.0
+    # V0 . V2 = speed r q'^T D q (second-order velocity against V0 = speed r e_v)
+    D = np.zeros(shp[:3] + (_N_EL_DOFS, _N_EL_DOFS))
+    D[..., 2, 3], D[..., 2, 4] = cq, sq                # z' (rx cos + ry sin)
+    D[..., 0, 5], D[..., 1, 5] = -cq, -sq              # -rz (x' cos + y' sin)
+    D[..., 3, 4] = rq                                  # r rx' ry (polar inertia)
+    D[..., 3, :] += -cq[..., None] * S[2]              # -(rx' cos + ry' sin) w
+    D[..., 4, :] += -sq[..., None] * S[2]
+    D[..., 5, :] += S[0]                               # rz' u
+
+    mat = disc.material
+    E, rho, nu = mat.E, mat.rho, mat.nu
+    h = disc.thickness_at(r)
+    wl = wq[None, :] * dr[:, None] * r * (2 * np.pi / _N_ANGLES)              # r dr dphi
+    rho_h = rho * h
+    M = np.einsum("eq,eqtci,eqtcj->eij", wl * rho_h, A, A)
+    Nm = (np.einsum("eq,eqtci,eqtcj->eij", wl * rho_h, A, B)
+          + np.einsum("eq,eqtij->eij", wl * rho_h * r, D))
+    G = Nm - np.swapaxes(Nm, 1, 2)
+    M_ni = np.einsum("eq,eqtci,eqtcj->eij", wl * rho_h, B, B)
+
+    def form(coef, X, Y):
+        return np.einsum("eq,eqti,eqtj->eij", wl * coef, X, Y)
+
+    rr = rq[..., None]
+    # Kirchhoff plate bending, polar curvatures with the twist term.
+    k_r = S_rr[2]
+    k_t = S_r[2] / rr + S_tt[2] / rr ** 2
+    k_rt = S_rt[2] / rr - S_t[2] / rr ** 2
+    Db = E * h ** 3 / (12 * (1 - nu ** 2))
+    K = (form(Db, k_r, k_r) + form(Db, k_t, k_t) + nu * (form(Db, k_r, k_t) + form(Db, k_t, k_r))
+         + 2 * (1 - nu) * form(Db, k_rt, k_rt))
+    # Plane-stress membrane.
+    e_r = S_r[0]
+    e_t = (S[0] + S_t[1]) / rr
+    gam = S_r[1] - S[1] / rr + S_t[0] / rr
+    Cm = E * h / (1 - nu ** 2)
+    K = K + (form(Cm, e_r, e_r) + form(Cm, e_t, e_t) + nu * (form(Cm, e_r, e_t)
+             + form(Cm, e_t, e_r)) + 0.5 * (1 - nu) * form(Cm, gam, gam))
+    # Geometric stiffness: the prestress times the quadratic part of the
+    # Green strain (all three displacement gradients).
+    _, s_r, s_t = _prestress_field(disc, rim_pull, bore)(r)
+    K_w = (form(h * s_r, S_r[0], S_r[0]) + form(h * s_r, S_r[1], S_r[1])
+           + form(h * s_r, S_r[2], S_r[2])
+           + form(h * s_t, (S_t[0] - S[1]) / rr, (S_t[0] - S[1]) / rr)
+           + form(h * s_t, (S_t[1] + S[0]) / rr, (S_t[1] + S[0]) / rr)
+           + form(h * s_t, S_t[2] / rr, S_t[2] / rr))
+    return {"M": M, "G": G, "K": K, "K_w": K_w, "M_ni": M_ni}
+
+
+def _local_families(n_radial_nodes: int) -> list[str]:
+    hub = [LATERAL, LATERAL, AXIAL_TORSIONAL, LATERAL, LATERAL, AXIAL_TORSIONAL]
+    node = [AXIAL_TORSIONAL if d in ZERO_ND_DOFS else LATERAL for d in NODE_DOFS]
+    return hub + node * n_radial_nodes
+
+
+def disc_matrices(disc: Disc, rim_pull: float = 0.0, *, bore: str = "fixed"
+                  ) -> dict[str, np.ndarray]:
+    """Matrices of a flexible disc on its local DOFs.
+
+    Parameters
+    ----------
+    disc : Disc
+    rim_pull : float, optional
+        Total radial pull on the rim per unit speed^2 [kg m], e.g. the
+        centrifugal pull of a blade row attached at the rim,
+        :func:`row_rim_pull`. It enters the prestress, hence ``K_w`` only.
+        Default 0 (free rim).
+    bore : {"fixed", "free"}, optional
+        Radial condition of the prestress at the bore (:func:`disc_prestress`).
+        The bore-node DOFs are in the matrices either way.
+
+    Returns
+    -------
+    dict
+        Dense arrays ``M``, ``G`` (per unit speed, skew), ``K``, ``K_w``
+        (geometric stiffness per speed^2) and ``M_ni`` (spin softening per
+        speed^2, entering with a minus sign), each of size ``6 + 12 (n + 1)``
+        square: the hub DOFs ``x, y, z, rx, ry, rz`` then :data:`NODE_DOFS`
+        of radial node 0 (bore), 1, ..., n (rim). For a disc clamped to its
+        shaft node the assembly sets the 12 bore-node DOFs to zero.
+    """
+    if not isinstance(disc, Disc):
+        raise ValueError(f"disc_matrices: disc = {disc!r}: expected a Disc")
+    rim_pull = _check_rim_pull("disc_matrices", rim_pull)
+    bore = _check_bore("disc_matrices", bore)
+    el = _element_matrices(disc, rim_pull, bore)
+    ne = el["M"].shape[0]
+    n = N_HUB_DOFS + N_NODE_DOFS * (ne + 1)
+    dof = np.empty((ne, _N_EL_DOFS), dtype=int)
+    dof[:, :N_HUB_DOFS] = np.arange(N_HUB_DOFS)
+    base = N_HUB_DOFS + N_NODE_DOFS * np.arange(ne)[:, None]
+    dof[:, N_HUB_DOFS:] = base + np.arange(2 * N_NODE_DOFS)[None, :]
+    rows = np.broadcast_to(dof[:, :, None], el["M"].shape).ravel()
+    cols = np.broadcast_to(dof[:, None, :], el["M"].shape).ravel()
+    out = {}
+    for k, X in el.items():
+        Y = np.zeros((n, n))
+        np.add.at(Y, (rows, cols), X.ravel())
+        out[k] = Y
+    # The zero and one nodal diameter harmonics are orthogonal: the blocks
+    # between the families vanish analytically (the angle sums leave ~1e-17
+    # relative rounding), so set them to exact zeros.
+    lat = np.array([f == LATERAL for f in _local_families(ne + 1)])
+    for Y in out.values():
+        Y[np.ix_(lat, ~lat)] = 0.0
+        Y[np.ix_(~lat, lat)] = 0.0
+    for k in ("M", "K", "K_w", "M_ni"):
+        out[k] = 0.5 * (out[k] + out[k].T)
+    out["G"] = 0.5 * (out["G"] - out["G"].T)
+    return out
+
+
+def disc_dofs(disc: Disc, name: str) -> tuple[tuple[str, ...], tuple[str, ...],
+                                              tuple[tuple[int, int, float], ...]]:
+    """Labels, families and complex pairs of the local DOFs of a disc.
+
+    Parameters
+    ----------
+    disc : Disc
+    name : str
+        Disc name used in the labels.
+
+    Returns
+    -------
+    labels : tuple of str
+        One per local DOF of :func:`disc_matrices` (``6 + 12 (n + 1)``): the
+        shaft's ``x_<node>`` ... ``rz_<node>``, then ``<name>.r<j>.<dof>``
+        for radial node ``j`` (0 = bore) and each of :data:`NODE_DOFS`, e.g.
+        ``"disc1.r3.w0"``.
+    families : tuple of str
+        ``"lateral"`` or ``"axial-torsional"`` per local DOF.
+    pairs : tuple of (int, int, float)
+        Complex pairs ``(a, b, sign)`` of the disc's own lateral DOFs, local
+        indices: ``q[a] + i sign q[b]`` whirls like ``x + i y`` of the hub.
+        The hub pairs ``(x, y, +1)``, ``(ry, rx, -1)`` belong to the shaft.
+    """
+    if not isinstance(disc, Disc):
+        raise ValueError(f"disc_dofs: disc = {disc!r}: expected a Disc")
+    if not isinstance(name, str) or not name:
+        raise ValueError(f"disc_dofs: name = {name!r}: expected a non-empty string")
+    labels = [f"{d}_{disc.node}" for d in HUB_DOFS]
+    pairs = []
+    pos = {d: k for k, d in enumerate(NODE_DOFS)}
+    for j in range(disc.n_radial_nodes):
+        base = N_HUB_DOFS + N_NODE_DOFS * j
+        labels += [f"{name}.r{j}.{d}" for d in NODE_DOFS]
+        pairs += [(base + pos[a], base + pos[b], s) for a, b, s in LATERAL_PAIRS]
+    return tuple(labels), tuple(_local_families(disc.n_radial_nodes)), tuple(pairs)
+
+
+def bore_indices(disc: Disc) -> np.ndarray:
+    """Local indices of the 12 bore-node DOFs (zero for a disc clamped at the bore)."""
+    return N_HUB_DOFS + np.arange(N_NODE_DOFS)
+
+
+def rim_indices(disc: Disc) -> np.ndarray:
+    """Local indices of the 12 rim-node DOFs (the columns of the transition)."""
+    return N_HUB_DOFS + N_NODE_DOFS * disc.n_elements + np.arange(N_NODE_DOFS)
+
+
+def hub_fixed_indices(disc: Disc, family: str | None = None) -> np.ndarray:
+    """Local indices of the DOFs left with the hub fixed and the bore clamped.
+
+    Parameters
+    ----------
+    disc : Disc
+    family : str, optional
+        None for all, or a key of :data:`SUB_FAMILIES`.
+    """
+    if family is not None and family not in SUB_FAMILIES:
+        raise ValueError(f"family = {family!r}: expected None or one of {sorted(SUB_FAMILIES)}")
+    keep = NODE_DOFS if family is None else SUB_FAMILIES[family]
+    sel = np.array([d in keep for d in NODE_DOFS])
+    mask = np.concatenate([np.zeros(N_HUB_DOFS + N_NODE_DOFS, bool),
+                           np.tile(sel, disc.n_elements)])
+    return np.flatnonzero(mask)
+
+
+def disc_frequencies_hub_fixed(disc: Disc, speed: float, n_modes: int | None = None,
+                               family: str | None = None, rim_pull: float = 0.0
+                               ) -> np.ndarray:
+    """Natural frequencies of a disc on a fixed hub, clamped at the bore.
+
+    The hub DOFs and the 12 bore DOFs are eliminated; the frequencies are the
+    imaginary parts of the eigenvalues of ``M q'' + speed G q' + (K + speed^2
+    (K_w - M_ni)) q = 0``. The one-nodal-diameter frequencies are those of
+    the inertial frame: a rotating-frame frequency ``lambda`` appears as
+    ``lambda + speed`` (forward) and ``|lambda - speed|`` (backward).
+
+    Parameters
+    ----------
+    disc : Disc
+    speed : float
+        Spin speed [rad/s].
+    n_modes : int, optional
+        Number of frequencies returned (default all).
+    family : str, optional
+        A DOF subset of :data:`SUB_FAMILIES` (``"axial"``: ``w0``;
+        ``"lateral-out-of-plane"``: ``wx, wy``; ...). It must be decoupled
+        from the rest of the disc, otherwise a ``ValueError`` says so.
+    rim_pull : float, optional
+        Radial rim pull per speed^2 [kg m] (:func:`disc_matrices`).
+
+    Returns
+    -------
+    numpy.ndarray
+        Frequencies [Hz], ascending.
+    """
+    speed = check.finite("disc_frequencies_hub_fixed", "speed", speed, "rad/s")
+    m = disc_matrices(disc, rim_pull)
+    free = hub_fixed_indices(disc)
+    keep = hub_fixed_indices(disc, family)
+    other = np.setdiff1d(free, keep)
+    Keff = m["K"] + speed ** 2 * (m["K_w"] - m["M_ni"])
+    if other.size:
+        for nm, X in (("M", m["M"]), ("G", speed * m["G"]), ("K", Keff)):
+            scale = np.abs(X[np.ix_(free, free)]).max(initial=0.0)
+            if np.abs(X[np.ix_(keep, other)]).max(initial=0.0) > 1e-12 * scale:
+                raise ValueError(f"family = {family!r}: these DOFs are coupled to the rest of "
+                                 f"the disc through {nm} (e.g. u0 and v0 by Coriolis when "
+                                 "spinning); use a wider family")
+    ix = np.ix_(keep, keep)
+    return gyroscopic_frequencies(m["M"][ix], speed * m["G"][ix], Keff[ix], n_modes)
+
+
+def gyroscopic_frequencies(M, D, K, n_modes=None):
+    """Frequencies [Hz] of ``M q'' + D q' + K q = 0`` (``D`` skew), ascending.
+
+    With ``K = Lk Lk^T`` positive definite, ``q = Lk^-T p`` and ``s = 1 / mu``
+    give ``mu^2 p + mu Dt p + Mt p = 0``; in the eigenvectors of ``Mt = V S^2
+    V^T`` its first-order form ``[[0, S], [-S, -V^T Dt V]]`` is real
+    skew-symmetric, so ``mu = i nu`` with ``nu`` the eigenvalues of a
+    Hermitian matrix: the low frequencies come out to full relative accuracy
+    even when the stiffnesses span many decades (a very stiff disc carrying
+    soft blades). Otherwise a general dense eigen-solve of the pencil is used.
+    (The algorithm of the blade row's hub-fixed solver.)
+    """
+    n = M.shape[0]
+    skew = np.abs(D + D.T).max(initial=0.0) <= 1e-13 * max(np.abs(D).max(initial=0.0), 1e-300)
+    try:
+        Lk = np.linalg.cholesky(K)
+    except np.linalg.LinAlgError:
+        Lk = None
+    if Lk is not None and skew:
+        X = la.solve_triangular(Lk, M, lower=True)
+        Mt = la.solve_triangular(Lk, X.T, lower=True)
+        X = la.solve_triangular(Lk, D, lower=True)
+        Dt = la.solve_triangular(Lk, X.T, lower=True).T
+        sig2, V = np.linalg.eigh(0.5 * (Mt + Mt.T))
+        S = np.diag(np.sqrt(np.maximum(sig2, 0.0)))
+        Dh = V.T @ Dt @ V
+        A = np.block([[np.zeros((n, n)), S], [-S, -0.5 * (Dh - Dh.T)]])
+        nu = np.linalg.eigvalsh(-1j * A)
+        f = -1.0 / nu[nu < 0]
+    else:
+        Z, I = np.zeros((n, n)), np.eye(n)
+        s = la.eigvals(np.block([[Z, I], [-K, -D]]), np.block([[I, Z], [Z, M]]))
+        s = s[np.isfinite(s)]
+        f = s.imag[s.imag > 0]
+    f = np.sort(f) / (2 * np.pi)
+    return f if n_modes is None else f[:n_modes]
+
+
+# ---------------------------------------------------------------- transition
+
+def row_rim_pull(row) -> float:
+    """Centrifugal pull of a blade row on its root per unit speed^2 [kg m].
+
+    ``N int_root^tip rho A r dr`` (exact for the linear area of each segment):
+    the ``rim_pull`` of the disc that carries the row (the paper's
+    ``P_rw(root)`` of eq. (26), times the number of blades).
+    """
+    from .blade_row import BladeRow   # local: blade_row does not import disc
+
+    if not isinstance(row, BladeRow):
+        raise ValueError(f"row_rim_pull: row = {row!r}: expected a BladeRow")
+    xi, w = gauss01(2)
+    total, r0 = 0.0, row.root_radius
+    for seg in row.blade_segments:
+        a0, a1 = seg.area if isinstance(seg.area, tuple) else (seg.area, seg.area)
+        r = r0 + seg.length * xi
+        total += seg.material.rho * seg.length * np.sum(w * (a0 + (a1 - a0) * xi) * r)
+        r0 += seg.length
+    return float(row.n_blades * total)
+
+
+def disc_blade_transition(disc: Disc, row) -> np.ndarray:
+    """The disc-blade transition (Genta and Tonoli 1997, sec. 5) as a constraint.
+
+    The blade root section is clamped to the rim material point at its angle:
+    ``q_root = T q_rim``, with ``q_root`` the 14 DOFs of radial node 0 of the
+    row (``blade_row.NODE_DOFS`` order) and ``q_rim`` the 12 rim-node DOFs of
+    the disc (:data:`NODE_DOFS` order, local indices :func:`rim_indices`).
+    Both elements describe deviations from the same rigid hub frame at the
+    same angle ``th``, so the hub DOFs are shared as they are and do not
+    enter ``T``. With ``b`` the rim radius:
+
+    * displacement continuity, harmonic by harmonic: ``ux, uy, vx, vy, v0``
+      and ``wx, wy, w0`` of the root equal those of the rim;
+    * out-of-plane slope continuity: ``beta_v* = d w*/dr`` equal;
+    * in-plane rotation (the paper's eq. 35, "blades remain perpendicular to
+      the disc outer radius even if it is subject to a tangential
+      displacement field"): the blade axis stays normal to the deformed rim,
+      i.e. the root turns about the axis with the rim tangent, by ``(v -
+      du/dth) / b``: ``beta_w0 = v0 / b``, ``beta_wx = (vx - ux) / b``,
+      ``beta_wy = (vy - uy) / b``. A rigid rotation of the rim turns the
+      blade roots rigidly; a rigid translation (``ux = vx``) does not turn
+      them. (The scan's ``beta = 0`` would shear the blades against a
+      rigidly rotating rim.)
+    * the paper's eq. (36), ``phi_y - i phi_x = (w_y - i w_x) / r``,
+      ``phi_z = v0 / r``, converts the rotation-type rim coordinates of its
+      disc element [13] into the blade's displacement coefficients; here both
+      elements use displacement coefficients, so it is the identity above.
+    * the disc's breathing ``u0`` does not drive the blades: the blade
+      element has no zero-harmonic radial term (its column of ``T`` is zero).
+
+    Parameters
+    ----------
+    disc : Disc
+    row : BladeRow
+        With ``root_radius == disc.outer_radius`` (relative 1e-9) and
+        ``node`` None or ``disc.node``.
+
+    Returns
+    -------
+    numpy.ndarray
+        ``T``, shape ``(14, 12)``.
+    """
+    from .blade_row import NODE_DOFS as ROW_DOFS, BladeRow
+
+    if not isinstance(disc, Disc):
+        raise ValueError(f"disc_blade_transition: disc = {disc!r}: expected a Disc")
+    if not isinstance(row, BladeRow):
+        raise ValueError(f"disc_blade_transition: row = {row!r}: expected a BladeRow")
+    b = disc.outer_radius
+    if abs(row.root_radius - b) > 1e-9 * b:
+        raise ValueError(f"disc_blade_transition: row.root_radius = {row.root_radius!r} must "
+                         f"equal disc.outer_radius = {b!r} [m] (the blades are clamped at the rim)")
+    if row.node is not None and row.node != disc.node:
+        raise ValueError(f"disc_blade_transition: row.node = {row.node!r} differs from "
+                         f"disc.node = {disc.node!r}")
+    d = {k: i for i, k in enumerate(NODE_DOFS)}
+    T = np.zeros((len(ROW_DOFS), N_NODE_DOFS))
+    for i, k in enumerate(ROW_DOFS):
+        if k in d:                                  # ux uy vx vy wx wy beta_v* v0 w0
+            T[i, d[k]] = 1.0
+    rows = {k: i for i, k in enumerate(ROW_DOFS)}
+    T[rows["beta_w0"], d["v0"]] = 1.0 / b
+    T[rows["beta_wx"], d["vx"]], T[rows["beta_wx"], d["ux"]] = 1.0 / b, -1.0 / b
+    T[rows["beta_wy"], d["vy"]], T[rows["beta_wy"], d["uy"]] = 1.0 / b, -1.0 / b
+    return T
