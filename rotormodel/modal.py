@@ -91,6 +91,7 @@ class ModalResult:
     node_positions: np.ndarray | None = None
     all_dofs: DofMap | None = None
     free: np.ndarray | None = None
+    transformation: object = None
 
     @property
     def n_modes(self) -> int:
@@ -107,11 +108,18 @@ class ModalResult:
         return np.abs(self.eigenvalues) / (2 * np.pi)
 
     def shape(self, mode: int, label: str) -> complex:
-        """Complex amplitude of DOF ``label`` in mode ``mode`` (0 if constrained)."""
+        """Complex amplitude of DOF ``label`` in mode ``mode``.
+
+        0 for a constrained DOF; for a dependent one (the root of a blade
+        row on a flexible disc) the value the transition gives it.
+        """
         if label in self.dofs:
             return complex(self.mode_shapes[self.dofs.index(label), mode])
         if self.all_dofs is not None and label in self.all_dofs:
-            return 0.0j
+            if self.transformation is None:
+                return 0.0j
+            row = self.transformation[[self.all_dofs.index(label)], :]
+            return complex(np.asarray(row @ self.mode_shapes[:, mode]).ravel()[0])
         self.dofs.index(label)  # raises with the list of labels
         raise AssertionError
 
@@ -273,19 +281,31 @@ class ProjectedSolver:
         self._extend(np.concatenate(blocks, axis=1))
 
     def _extend(self, W: np.ndarray) -> int:
-        """Append the M-orthonormalized part of ``W`` not yet in the basis."""
+        """Append the M-orthonormalized part of ``W`` not yet in the basis.
+
+        A direction whose part outside the basis is below 1e-7 of the
+        largest column of ``W`` (M-norm) is round-off of a vector already in
+        the basis: normalizing it would add a near-copy of a basis vector and
+        make the reduced mass matrix singular, so it is dropped.
+        """
         M = self.model.M
         W = np.asarray(W, float)
+        scale = float(np.max(np.einsum("ij,ij->j", W, np.asarray(M @ W)), initial=0.0))
         for _ in range(2):  # two Gram-Schmidt passes against the current basis
             if self.V.shape[1]:
                 W = W - self.V @ (self.V.T @ (M @ W))
         G = W.T @ (M @ W)
         G = 0.5 * (G + G.T)
         lam, Q = la.eigh(G)
-        keep = lam > 1e-12 * max(lam.max(), 1e-300)
+        keep = (lam > 1e-12 * max(lam.max(), 1e-300)) & (lam > 1e-14 * scale)
         if not np.any(keep):
             return 0
         Wn = W @ (Q[:, keep] / np.sqrt(lam[keep]))
+        if self.V.shape[1]:  # a last pass: orthonormal to working accuracy
+            Wn = Wn - self.V @ (self.V.T @ (M @ Wn))
+            Gn = Wn.T @ (M @ Wn)
+            L = np.linalg.cholesky(0.5 * (Gn + Gn.T))
+            Wn = la.solve_triangular(L, Wn.T, lower=True).T
         self.V = np.concatenate([self.V, Wn], axis=1)
         mats = {}
         for name in ("M", "C", "G", "K", "K_w", "M_ni"):
@@ -466,4 +486,5 @@ def build_result(model, speed: float, s: np.ndarray, Phi: np.ndarray, rigid: np.
         log_decrement=logdec, family=family, whirl=whirl, mode_shapes=Phi, dofs=model.dofs,
         is_rigid_body=np.asarray(rigid, bool), kinetic_share=shares,
         node_positions=model.node_positions, all_dofs=model.all_dofs, free=model.free,
+        transformation=getattr(model, "transformation", None),
     )

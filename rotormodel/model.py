@@ -22,7 +22,9 @@ class Model:
 
         M q'' + (C + speed G) q' + (K + speed^2 (K_w - M_ni)) q = f
 
-    on the free DOFs ``q`` (constrained DOFs are eliminated).
+    on the free DOFs ``q``: constrained DOFs are eliminated, and DOFs tied
+    to others by a linear constraint (the roots of a blade row on a flexible
+    disc) are expressed through them, ``q_all = transformation @ q``.
 
     Attributes
     ----------
@@ -34,9 +36,14 @@ class Model:
     dofs : DofMap
         Labels of the free DOFs (rows of the matrices).
     all_dofs : DofMap
-        Labels of all DOFs, constrained ones included.
+        Labels of all DOFs, constrained and dependent ones included.
     free : ndarray of int
         Positions of the free DOFs in ``all_dofs``.
+    transformation : scipy.sparse.csr_array
+        ``S``, shape ``(all_dofs.n_dofs, n_dofs)``: ``q_all = S q``. Its rows
+        are unit rows at the free DOFs (``S[free] = I``), zero at the DOFs
+        fixed to zero, and the disc-blade transition ``T`` at the dependent
+        blade-root DOFs; each matrix is ``S^T X_all S``.
     rotor : Rotor
         The description the model was assembled from.
     K_amb : scipy.sparse.csr_array
@@ -67,6 +74,7 @@ class Model:
     C_out: sp.csr_array | None = None
     input_names: tuple = ()
     output_names: tuple = ()
+    transformation: sp.csr_array | None = None
     _cache: dict = field(default_factory=dict, init=False, repr=False, compare=False)
 
     @property
@@ -81,9 +89,48 @@ class Model:
 
     @property
     def constrained_labels(self) -> tuple[str, ...]:
-        """Labels of the DOFs removed by constraints."""
-        keep = set(self.free.tolist())
+        """Labels of the DOFs fixed to zero and eliminated.
+
+        Those of ``Constraint``s, the bore DOFs of flexible discs (clamped to
+        the shaft) and the root DOFs of blade rows on a rigid hub. The root
+        DOFs of a row on a flexible disc are not zero: they are in
+        :attr:`dependent_labels`.
+        """
+        keep = set(self.free.tolist()) | set(self._dependent().tolist())
         return tuple(l for i, l in enumerate(self.all_dofs.labels) if i not in keep)
+
+    @property
+    def dependent_labels(self) -> tuple[str, ...]:
+        """Labels of the DOFs expressed through free ones (``transformation``).
+
+        The root DOFs of blade rows on a flexible disc, ``q_root = T q_rim``.
+        """
+        return tuple(self.all_dofs.labels[i] for i in self._dependent())
+
+    def _dependent(self) -> np.ndarray:
+        """Positions in ``all_dofs`` of the DOFs that are neither free nor zero."""
+        if self.transformation is None:
+            return np.zeros(0, dtype=np.int64)
+        S = self.transformation.tocsr()
+        has_entries = np.diff(S.indptr) > 0
+        has_entries[self.free] = False
+        return np.flatnonzero(has_entries)
+
+    def expand(self, q: np.ndarray) -> np.ndarray:
+        """Values on all DOFs (``all_dofs``) from values on the free DOFs.
+
+        ``q`` of shape ``(n_dofs,)`` or ``(n_dofs, k)`` (mode shapes):
+        zero at the constrained DOFs, ``T q_rim`` at dependent blade roots.
+        """
+        q = np.asarray(q)
+        if q.shape[0] != self.n_dofs:
+            raise ValueError(f"Model.expand: q has {q.shape[0]} rows, expected {self.n_dofs} "
+                             "(the free DOFs)")
+        if self.transformation is None:
+            out = np.zeros((self.all_dofs.n_dofs,) + q.shape[1:], dtype=q.dtype)
+            out[self.free] = q
+            return out
+        return np.asarray(self.transformation @ q)
 
     def dynamic_matrices(self, speed: float) -> tuple[sp.csr_array, sp.csr_array, sp.csr_array]:
         """``M``, ``C + speed G`` and ``K + speed^2 (K_w - M_ni)`` at ``speed`` [rad/s]."""

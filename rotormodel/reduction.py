@@ -44,6 +44,7 @@ import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
 from . import _validate as check
+from .dofs import AXIAL_TORSIONAL, LATERAL
 from .state_space import LPVStateSpace, lpv_from_matrices
 
 METHODS = ("craig-bampton", "modal", "guyan")
@@ -170,7 +171,10 @@ class ReducedModel:
             if limit is None:
                 n_req = n_modes or max(1, self.n_coordinates // 4)
             else:
-                n_req = min(full.n_dofs, max(n_modes or 0, self.n_coordinates + 10))
+                # as many full-model modes as the plant has below the limit, and a margin
+                sr = self.eigenvalues(float(w))
+                n_below = int(np.count_nonzero((np.abs(sr) / (2 * np.pi) <= limit) & (sr.imag >= 0)))
+                n_req = min(full.n_dofs, max(n_modes or 0, n_below + 8))
             res = full.modes(float(w), n_modes=n_req)
             s = res.eigenvalues
             keep = ~res.is_rigid_body
@@ -220,6 +224,39 @@ def _modes_below(K, M, cutoff_hz: float, shift: float, max_modes: int):
     if top_hz <= cutoff_hz and k < n - 2:
         warnings.warn(f"reduce: stopped at {k} modes below {cutoff_hz} Hz (max_modes)", RuntimeWarning)
     return lam[keep], Phi[:, keep]
+
+
+SPEED_CORRECTION_RTOL = 1e-3
+"""Spin-correction directions whose part outside the basis is below this share of
+the largest are dropped (the plant stays within 1e-5 of the full model)."""
+
+
+_AXIAL_SUFFIXES = (".w0", ".beta_v0")
+
+
+def _motion_groups(dofs) -> list[np.ndarray]:
+    """Masks of the lateral, the axial and the torsional DOFs."""
+    lat = dofs.mask(family=LATERAL)
+    axial = np.array([l.startswith("z_") or l.endswith(_AXIAL_SUFFIXES) for l in dofs.labels])
+    axial &= ~lat
+    return [lat, axial, ~lat & ~axial]
+
+
+def _compress(W: np.ndarray, M, V: np.ndarray, rtol: float) -> np.ndarray:
+    """M-orthonormal directions of ``W`` outside span(V), keeping the significant ones.
+
+    Each column of ``W`` is scaled to unit M-norm, its part in span(V) removed,
+    and the remainder compressed by an SVD (in the M inner product): directions
+    with singular values below ``rtol`` times the largest are dropped.
+    """
+    W = W / np.sqrt(np.maximum(np.einsum("ij,ij->j", W, M @ W), 1e-300))
+    for _ in range(2):
+        W = W - V @ (V.T @ (M @ W))
+    Gm = W.T @ (M @ W)
+    lam, Q = la.eigh(0.5 * (Gm + Gm.T))
+    sv = np.sqrt(np.maximum(lam, 0.0))
+    keep = sv > rtol * max(sv.max(initial=0.0), 1e-300)
+    return W @ (Q[:, keep] / sv[keep])
 
 
 def _first_mode_hz(K, M, shift) -> float:
@@ -311,10 +348,12 @@ def reduce(model, method: str = "modal", *, cutoff_hz: float | None = None,
         its response worse).
     tol : float or None
         ``craig-bampton`` and ``modal``: the kept mode range is enlarged (by
-        1.5 each time) until every flexible mode of the plant below the cutoff
-        matches the full model within ``tol`` (relative eigenvalue error) at
-        the reference speed; ``None`` skips the check. What was reached is in
-        ``kept["reference_error"]`` and ``kept["mode_range_factor"]``.
+        1.5 each time) until every mode of the plant below the cutoff is an
+        eigenpair of the full model with a backward error below ``tol`` at the
+        reference speed (a residual check, no full eigen-solve); ``None`` skips
+        it. What was reached is in ``kept["reference_error"]`` and
+        ``kept["mode_range_factor"]``; :meth:`ReducedModel.check` compares
+        eigenvalues with the full model at any speed.
     max_modes : int
         Safety limit on the number of modes computed.
 
@@ -359,10 +398,18 @@ def reduce(model, method: str = "modal", *, cutoff_hz: float | None = None,
         # enlarge the kept mode range until the plant's modes below the cutoff
         # match the full model at the reference speed
         factor = factor0
+        lu_M = spla.splu(M)
+
+        def error(r):
+            # modal: residual of the plant's eigenpairs in the full model (cheap);
+            # Craig-Bampton vectors carry the boundary's static reactions, which that
+            # norm overweights, so compare eigenvalues with the full model instead
+            if method == "modal":
+                return _residual_error(r, model, w_ref, cutoff_hz, lu_M)
+            return float(r.check([w_ref]).max_relative_error[0])
+
+        err = error(red)
         for _ in range(8):
-            err = float(red.check([w_ref]).max_relative_error[0])
-            kept["reference_error"] = err
-            kept["mode_range_factor"] = factor
             if err <= tol:
                 break
             factor *= 1.5
@@ -374,10 +421,42 @@ def reduce(model, method: str = "modal", *, cutoff_hz: float | None = None,
                 V, names = _craig_bampton_basis(model, Ks, M, shift, factor * cutoff_hz, max_modes,
                                                 rigid_torsion, kept)
             red = _project(model, method, V, names, kept, w_ref, cutoff_hz)
-        else:
+            err = error(red)
+        kept["reference_error"] = err
+        kept["mode_range_factor"] = factor
+        if err > tol:
             warnings.warn(f"reduce: the reduced plant's modes below {cutoff_hz} Hz still differ by "
                           f"{err:.2e} from the full model (tol {tol:g})", RuntimeWarning, stacklevel=2)
     return red
+
+
+def _residual_error(red, model, speed, cutoff_hz, lu_M) -> float:
+    """Largest backward error, in the full model, of the plant's modes below the cutoff.
+
+    For each reduced eigenpair ``(s, y)`` the residual ``r = (s^2 M + s D +
+    K) V y`` of the full plant is measured against the size of its three terms
+    (``M^-1`` norm): the normwise backward error, which bounds the relative
+    eigenvalue error of a well-separated mode. No full-model eigen-solve is
+    needed.
+    """
+    A = red.lpv().A(speed)
+    s, Y = la.eig(A)
+    n = red.n_coordinates
+    wn = np.abs(s) / (2 * np.pi)
+    sel = (wn <= cutoff_hz) & (np.abs(s) > 1e-6 * max(np.abs(s).max(), 1e-300)) & (s.imag >= 0)
+    if not np.any(sel):
+        return 0.0
+    s, Phi = s[sel], red.basis @ Y[:n, sel]
+    Mf, Df, Kf = model.dynamic_matrices(speed)
+    Kf = Kf + model.K_amb
+
+    def norm(X):
+        Z = lu_M.solve(np.ascontiguousarray(X.real)) + 1j * lu_M.solve(np.ascontiguousarray(X.imag))
+        return np.sqrt(np.abs(np.sum(np.conj(X) * Z, axis=0)))
+
+    Mp, Dp, Kp = (Mf @ Phi) * s**2, (Df @ Phi) * s, Kf @ Phi
+    eta = norm(Mp + Dp + Kp) / np.maximum(norm(Mp) + norm(Dp) + norm(Kp), 1e-300)
+    return float(eta.max())
 
 
 def _project(model, method, V, names, kept, w_ref, cutoff_hz) -> ReducedModel:
@@ -421,7 +500,17 @@ def _modal_basis(model, Ks, M, shift, cutoff_hz, max_modes, rigid_torsion, kept,
         extra = [lu.solve(np.asarray(X @ V)) for X in (model.K_w - model.M_ni, model.G)
                  if X.nnz and abs(X).max() > 0]
         if extra:
-            E, _ = _m_orthonormalize(np.concatenate(extra, axis=1), M, against=V, tol=1e-8)
+            W = np.concatenate(extra, axis=1)
+            # compress group by group (lateral, axial, torsional): a truncated
+            # direction mixing groups would couple motions the rotor keeps apart
+            # (axial and torsional ones are exactly decoupled without stagger)
+            parts = []
+            for mask in _motion_groups(model.dofs):
+                Wf = np.where(mask[:, None], W, 0.0)
+                Wf = Wf[:, np.abs(Wf).max(axis=0) > 0]
+                if Wf.shape[1]:
+                    parts.append(_compress(Wf, M, V, SPEED_CORRECTION_RTOL))
+            E = np.concatenate(parts, axis=1) if parts else np.zeros((M.shape[0], 0))
             names += [f"speed correction {k}" for k in range(E.shape[1])]
             kept["speed_corrections"] = E.shape[1]
             V = np.concatenate([V, E], axis=1)

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import math
+import warnings
 from dataclasses import dataclass, field
 from typing import Sequence
 
@@ -10,6 +12,7 @@ import numpy as np
 from . import _validate as check
 from .assembly import MATRIX_NAMES, CooCollector
 from .dofs import AXIAL_TORSIONAL, LATERAL, DofMap
+from .elements.disc import Disc
 from .elements.rigid_disc import RigidDisc
 from .elements.shaft import N_NODE_DOFS, NODE_DOFS, ShaftElement, shaft_matrices
 from .elements.supports import Bearing, Constraint
@@ -27,9 +30,14 @@ class Rotor:
     shaft : sequence of ShaftElement
         Elements from node 0 to node ``len(shaft)``; node ``i`` sits at the
         sum of the first ``i`` element lengths.
-    discs : sequence of RigidDisc, optional
+    discs : sequence of RigidDisc or Disc, optional
+        Rigid discs (lumped at their node) and flexible harmonic discs
+        (:class:`~rotormodel.elements.disc.Disc`, named ``Disc.name`` or
+        ``disc1``, ``disc2``, ... in the order of the flexible ones), whose
+        bore moves rigidly with the shaft section at their node.
     blade_rows : sequence, optional
-        Blade rows (harmonic blade-array elements).
+        Blade rows (harmonic blade-array elements), on a rigid hub at a shaft
+        node or on the rim of a flexible Disc of ``discs`` (``disc=``).
     bearings : sequence of Bearing, optional
     constraints : sequence of Constraint, optional
     magnetic_bearings : sequence of MagneticBearing, optional
@@ -41,7 +49,7 @@ class Rotor:
     """
 
     shaft: Sequence[ShaftElement]
-    discs: Sequence[RigidDisc] = ()
+    discs: Sequence[RigidDisc | Disc] = ()
     blade_rows: Sequence = ()
     bearings: Sequence[Bearing] = ()
     constraints: Sequence[Constraint] = ()
@@ -59,9 +67,25 @@ class Rotor:
             if not isinstance(e, ShaftElement):
                 raise ValueError(f"Rotor.shaft[{i}] = {e!r}: expected a ShaftElement")
         n_nodes = self.n_nodes
+        for i, item in enumerate(self.discs):
+            if not isinstance(item, (RigidDisc, Disc)):
+                raise ValueError(f"Rotor.discs[{i}] = {item!r}: expected a RigidDisc or a Disc")
         for group in ("discs", "bearings", "constraints"):
             for i, item in enumerate(getattr(self, group)):
                 check.node_index(f"Rotor.{group}[{i}] ({type(item).__name__})", item.node, n_nodes)
+        disc_names, k = [], 0
+        for i, item in enumerate(self.discs):
+            if isinstance(item, Disc):
+                k += 1
+                for j in range(i):
+                    if self.discs[j] is item:
+                        raise ValueError(f"Rotor.discs[{i}] is the same Disc object as "
+                                         f"Rotor.discs[{j}]; give each disc once")
+                disc_names.append(item.name or f"disc{k}")
+                self._check_bore(i, item, disc_names[-1])
+            else:
+                disc_names.append(None)
+        object.__setattr__(self, "_disc_names", tuple(disc_names))
         from .elements.blade_row import BladeRow
 
         names = []
@@ -70,11 +94,21 @@ class Rotor:
                 raise ValueError(f"Rotor.blade_rows[{i}] = {row!r}: expected a BladeRow")
             if row.node is None:
                 raise ValueError(f"Rotor.blade_rows[{i}].node = None: give the shaft node of the "
-                                 "rigid hub (node=)")
+                                 "rigid hub (node=) or the flexible Disc that carries the row "
+                                 "(disc=)")
+            if row.disc is not None and not any(d is row.disc for d in self.discs):
+                raise ValueError(f"Rotor.blade_rows[{i}].disc: the Disc the row is attached to "
+                                 f"({row.disc!r}) is not in Rotor.discs; add that same Disc "
+                                 "object to discs=")
             check.node_index(f"Rotor.blade_rows[{i}] (BladeRow)", row.node, n_nodes)
             names.append(row.name or f"row{i + 1}")
         if len(set(names)) != len(names):
             raise ValueError(f"Rotor.blade_rows: names {names} are not unique")
+        owners = [n for n in disc_names if n is not None] + names
+        dup = sorted({n for n in owners if owners.count(n) > 1})
+        if dup:
+            raise ValueError(f"Rotor: the names {dup} are used by more than one disc or blade "
+                             "row (DOF labels must be unique)")
         object.__setattr__(self, "_row_names", tuple(names))
         from .elements.magnetic_bearing import DisplacementOutput, ForceInput, MagneticBearing
 
@@ -93,6 +127,21 @@ class Rotor:
         if dup:
             raise ValueError(f"Rotor: signal component names {dup} are used more than once")
 
+    def _check_bore(self, i: int, disc: Disc, name: str) -> None:
+        """Warn if a Disc's bore radius differs from the shaft radius at its node."""
+        n = disc.node
+        adjacent = [self.shaft[e] for e in (n - 1, n) if 0 <= e < len(self.shaft)]
+        r_shaft = max(e.outer_diameter for e in adjacent) / 2.0
+        if math.isclose(disc.inner_radius, r_shaft, rel_tol=1e-9):
+            return
+        diff = disc.inner_radius - r_shaft
+        warnings.warn(
+            f"Rotor.discs[{i}] (Disc {name!r}).inner_radius = {disc.inner_radius:.6g} m "
+            f"{'exceeds' if diff > 0 else 'is smaller than'} the shaft's outer radius "
+            f"{r_shaft:.6g} m at node {n} by {abs(diff) * 1e3:.4g} mm "
+            f"({abs(diff) / r_shaft * 100:.3g} %); the bore is still clamped rigidly to the "
+            "shaft section, as if the two met", UserWarning, stacklevel=4)
+
     @property
     def n_nodes(self) -> int:
         """Number of shaft nodes [-]."""
@@ -109,19 +158,47 @@ class Rotor:
         return self._row_names
 
     @property
+    def disc_names(self) -> tuple[str | None, ...]:
+        """Names of the discs, one per entry of ``discs``: ``Disc.name`` or
+        ``disc1``, ``disc2``, ... for the flexible ones, None for RigidDiscs."""
+        return self._disc_names
+
+    @property
     def mass(self) -> float:
-        """Total mass of shaft, discs and blade rows [kg]."""
+        """Total mass of shaft, discs (rigid and flexible) and blade rows [kg]."""
         return (sum(e.mass for e in self.shaft) + sum(d.mass for d in self.discs)
                 + sum(r.mass for r in self.blade_rows))
 
     def assemble(self) -> "Model":
         """Assemble the sparse matrices of the rotor.
 
+        All DOFs are numbered first (``Model.all_dofs``): the shaft nodes',
+        then each flexible Disc's own DOFs, then each blade row's. Three
+        kinds of DOFs are not independent:
+
+        * fixed to zero: the DOFs of a ``Constraint``, the 12 bore DOFs of
+          a Disc (the shaft-disc transition: the bore moves rigidly with the
+          shaft section, the disc's deviations from the hub frame vanish
+          there) and the 14 root DOFs of a row on a rigid hub;
+        * dependent: the 14 root DOFs of a row on a Disc, ``q_root = T
+          q_rim`` (``disc_blade_transition``, ``q_rim`` the disc's rim-node
+          DOFs);
+        * free: the rest (``Model.free``, ``Model.dofs``).
+
+        With the sparse transformation ``S`` (``Model.transformation``,
+        ``q_all = S q``: unit rows at the free DOFs, zero rows at the fixed
+        ones, the rows of ``T`` at the dependent ones) every matrix on the
+        free DOFs is ``S^T X S`` of the one assembled on all DOFs.
+
         Returns
         -------
         Model
-            Matrices on the free DOFs (constrained DOFs eliminated).
+            Matrices on the free DOFs.
         """
+        from .elements.blade_row import N_HUB_DOFS, N_NODE_DOFS as N_ROW_NODE_DOFS
+        from .elements.blade_row import blade_row_dofs, blade_row_matrices
+        from .elements.disc import (bore_indices, disc_blade_transition, disc_dofs,
+                                    disc_matrices, rim_indices, row_rim_pull)
         from .model import Model
 
         n_nodes = self.n_nodes
@@ -136,25 +213,42 @@ class Rotor:
         for n in range(n_nodes):
             o = N_NODE_DOFS * n
             pairs += [(o + 0, o + 1, 1.0), (o + 4, o + 3, -1.0)]  # x + i y, ry - i rx
-        # blade rows: hub DOFs are the shaft node's, the harmonic DOFs are new;
-        # the 14 root DOFs are clamped to the rigid hub (eliminated below)
-        from .elements.blade_row import N_HUB_DOFS, N_NODE_DOFS as N_ROW_NODE_DOFS
-        from .elements.blade_row import blade_row_dofs, blade_row_matrices
 
-        row_blocks, root_dofs = [], []
-        for row, name in zip(self.blade_rows, self.row_names):
-            r_labels, r_families, r_pairs = blade_row_dofs(row, name)
+        def append_element(el_labels, el_families, el_pairs, node, name):
+            """Append an element's own DOFs (after its 6 hub DOFs); its global DOFs."""
             start = len(labels)
-            n_own = len(r_labels) - N_HUB_DOFS
-            glob = np.concatenate([N_NODE_DOFS * row.node + np.arange(N_NODE_DOFS),
+            n_own = len(el_labels) - N_HUB_DOFS
+            glob = np.concatenate([N_NODE_DOFS * node + np.arange(N_NODE_DOFS),
                                    start + np.arange(n_own)])
-            labels += list(r_labels[N_HUB_DOFS:])
-            families += list(r_families[N_HUB_DOFS:])
-            components += [name] * n_own
-            nodes += [-1] * n_own
-            pairs += [(int(glob[a]), int(glob[b]), float(sg)) for a, b, sg in r_pairs]
+            labels.extend(el_labels[N_HUB_DOFS:])
+            families.extend(el_families[N_HUB_DOFS:])
+            components.extend([name] * n_own)
+            nodes.extend([-1] * n_own)
+            pairs.extend((int(glob[a]), int(glob[b]), float(sg)) for a, b, sg in el_pairs)
+            return glob
+
+        fixed = []
+        # flexible discs: hub DOFs are the shaft node's, the harmonic DOFs are
+        # new; the 12 bore DOFs are clamped to the shaft section (eliminated)
+        disc_glob = {}
+        for disc, name in zip(self.discs, self.disc_names):
+            if isinstance(disc, Disc):
+                glob = append_element(*disc_dofs(disc, name), disc.node, name)
+                disc_glob[id(disc)] = glob
+                fixed += glob[bore_indices(disc)].tolist()
+        # blade rows: hub DOFs are the shaft node's, the harmonic DOFs are new;
+        # the 14 root DOFs are clamped to the rigid hub (eliminated), or follow
+        # the rim of their disc through the transition (dependent)
+        row_blocks, dependent = [], []          # dependent: (root DOFs, rim DOFs, T)
+        for row, name in zip(self.blade_rows, self.row_names):
+            glob = append_element(*blade_row_dofs(row, name), row.node, name)
             row_blocks.append((glob, blade_row_matrices(row)))
-            root_dofs += list(start + np.arange(N_ROW_NODE_DOFS))
+            root = glob[N_HUB_DOFS:N_HUB_DOFS + N_ROW_NODE_DOFS]
+            if row.disc is None:
+                fixed += root.tolist()
+            else:
+                rim = disc_glob[id(row.disc)][rim_indices(row.disc)]
+                dependent.append((root, rim, disc_blade_transition(row.disc, row)))
         all_dofs = DofMap(tuple(labels), tuple(families), tuple(components), np.array(nodes),
                           tuple(pairs))
         n_all = all_dofs.n_dofs
@@ -168,7 +262,16 @@ class Rotor:
         sm = shaft_matrices(self.shaft)
         for name in ("M", "G", "K"):
             coo.add(name, el_dofs, sm[name])
+        disc_mats = {}                          # one disc_matrices call per disc
         for disc in self.discs:
+            if isinstance(disc, Disc):
+                if id(disc) not in disc_mats:
+                    pull = sum(row_rim_pull(r) for r in self.blade_rows if r.disc is disc)
+                    disc_mats[id(disc)] = disc_matrices(disc, pull)
+                glob, mats = disc_glob[id(disc)], disc_mats[id(disc)]
+                for name, mat in mats.items():
+                    coo.add(name, glob[None, :], mat[None])
+                continue
             dofs = N_NODE_DOFS * disc.node + np.arange(N_NODE_DOFS)
             for name, mat in disc.matrices().items():
                 coo.add(name, dofs, mat)
@@ -177,16 +280,17 @@ class Rotor:
             for name, mat in brg.matrices().items():
                 coo.add(name, dofs, mat)
 
-        fixed = set(int(i) for i in root_dofs)
         for c in self.constraints:
             for d in c.dofs:
-                fixed.add(all_dofs.index(node=c.node, dof=d))
-        free = np.array([i for i in range(n_all) if i not in fixed], dtype=np.int64)
+                fixed.append(all_dofs.index(node=c.node, dof=d))
+        S, free = _transformation(n_all, fixed, dependent)
         full = {name: coo.matrix(name, n_all) for name in MATRIX_NAMES}
-        mats = {name: full[name][free][:, free].tocsr() for name in MATRIX_NAMES}
+        ST = S.T.tocsr()
+        mats = {name: _clean(ST @ full[name] @ S) for name in MATRIX_NAMES}
         dofs = all_dofs.subset(free)
         signals = self._signals(dofs, all_dofs)
-        return Model(rotor=self, all_dofs=all_dofs, free=free, dofs=dofs, **mats, **signals)
+        return Model(rotor=self, all_dofs=all_dofs, free=free, dofs=dofs, transformation=S,
+                     **mats, **signals)
 
     def _signals(self, dofs: DofMap, all_dofs: DofMap) -> dict:
         """Input and output maps on the free DOFs, and the AMBs' negative stiffness."""
@@ -231,3 +335,42 @@ class Rotor:
                              shape=(n, n))
         return {"K_amb": K_amb, "B": B, "C_out": Cq, "input_names": tuple(in_names),
                 "output_names": tuple(out_names)}
+
+
+def _transformation(n_all: int, fixed, dependent):
+    """``S`` with ``q_all = S q`` and the positions ``free`` of ``q`` in ``q_all``.
+
+    ``fixed``: indices set to zero; ``dependent``: ``(rows, cols, T)`` with
+    ``q_all[rows] = T q_all[cols]``, the ``cols`` being free (or fixed) DOFs.
+    Returns a CSR array of shape ``(n_all, n_free)``.
+    """
+    import scipy.sparse as sp
+
+    is_dependent = np.zeros(n_all, dtype=bool)
+    for rows, _, _ in dependent:
+        is_dependent[rows] = True
+    removed = is_dependent.copy()
+    removed[np.asarray(fixed, dtype=np.int64)] = True
+    free = np.flatnonzero(~removed).astype(np.int64)
+    column = np.full(n_all, -1, dtype=np.int64)
+    column[free] = np.arange(free.size)
+    r, c, v = [free], [np.arange(free.size)], [np.ones(free.size)]
+    for rows, cols, T in dependent:
+        if np.any(is_dependent[cols]):
+            raise AssertionError("a dependent DOF is expressed through another dependent DOF")
+        i, j = np.nonzero(T)
+        keep = column[cols[j]] >= 0          # a fixed master DOF contributes nothing
+        r.append(rows[i[keep]])
+        c.append(column[cols[j[keep]]])
+        v.append(T[i[keep], j[keep]])
+    S = sp.coo_array((np.concatenate(v), (np.concatenate(r), np.concatenate(c))),
+                     shape=(n_all, free.size)).tocsr()
+    return S, free
+
+
+def _clean(X):
+    """CSR with sorted indices and no stored zeros."""
+    X = X.tocsr()
+    X.eliminate_zeros()
+    X.sort_indices()
+    return X

@@ -1,7 +1,10 @@
 """Harmonic blade-array element (Genta and Tonoli, J. Sound Vib. 1997).
 
 A row of ``N`` equal blades, equally spaced, clamped at ``root_radius`` to a
-rigid hub that follows one shaft node. The blades are Euler-Bernoulli beams
+rigid hub that follows one shaft node (or, through the disc-blade transition
+of ``rotormodel.elements.disc``, to the rim of a flexible disc: the root
+then follows the rim's deformation instead of staying clamped in the hub
+frame). The blades are Euler-Bernoulli beams
 along the radial direction whose sections are mass points on the blade axis.
 Only the zero and one nodal diameter deflections are kept: they are the only
 ones coupled to the axial, torsional and lateral motion of the shaft.
@@ -69,6 +72,7 @@ from .. import _validate as check
 from ..dofs import AXIAL_TORSIONAL, LATERAL
 from ..materials import Material
 from ..quadrature import gauss01
+from .disc import Disc
 
 HUB_DOFS = ("x", "y", "z", "rx", "ry", "rz")
 """Hub (shaft node) DOFs, first in the local DOF vector of a row."""
@@ -199,9 +203,11 @@ def _validate_section(obj, owner: str) -> None:
 
 @dataclass(frozen=True)
 class BladeRow:
-    """A row of equal, equally spaced blades on a rigid hub (harmonic element).
+    """A row of equal, equally spaced blades on a rigid hub or a flexible disc.
 
-    Either a uniform or linearly varying blade from ``root_radius`` to
+    The paper's harmonic element. The blades are clamped either to a rigid
+    hub that follows a shaft node (``node=``) or to the rim of a flexible
+    :class:`~rotormodel.elements.disc.Disc` (``disc=``). Either a uniform or linearly varying blade from ``root_radius`` to
     ``tip_radius`` (``area``, ``i2``, ``i3``, ``stagger``, ``material``,
     ``n_elements``), or a blade made of ``segments`` root to tip.
 
@@ -230,8 +236,15 @@ class BladeRow:
         Number of radial elements of a uniform blade.
     node : int, optional
         Shaft node that carries the rigid hub (range checked by the rotor).
-    disc : optional
-        A flexible ``Disc`` to attach to: not available yet, must be None.
+        With ``disc=`` it is taken from the disc (if given, it must equal
+        ``disc.node``).
+    disc : Disc, optional
+        A flexible :class:`~rotormodel.elements.disc.Disc` whose rim carries
+        the blades, instead of a rigid hub: ``root_radius`` must equal
+        ``disc.outer_radius`` (relative 1e-9), and the same Disc object must
+        be in ``Rotor.discs``. The row's root DOFs then follow the rim through
+        the disc-blade transition (``disc_blade_transition``) and its
+        centrifugal pull (``row_rim_pull``) prestresses the disc.
     segments : sequence of BladeSegment, optional
         Blade segments from root to tip.
     name : str, optional
@@ -248,7 +261,7 @@ class BladeRow:
     material: Material | None = None
     n_elements: int | None = None
     node: int | None = None
-    disc: object = None
+    disc: Disc | None = None
     segments: Sequence[BladeSegment] | None = None
     name: str | None = None
 
@@ -266,15 +279,26 @@ class BladeRow:
                           UserWarning, stacklevel=3)
         object.__setattr__(self, "root_radius",
                            check.non_negative(o, "root_radius", self.root_radius, "m"))
-        if self.disc is not None:
-            raise ValueError(f"{o}.disc = {self.disc!r}: attaching blades to a flexible Disc "
-                             "needs the flexible Disc element, which is not available yet; "
-                             "use node= (rigid hub on a shaft node)")
         if self.node is not None:
             if isinstance(self.node, bool) or not isinstance(self.node, (int, np.integer)):
                 raise ValueError(f"{o}.node = {self.node!r}: expected an integer shaft node "
                                  "index >= 0 (or None)")
             object.__setattr__(self, "node", check.node_index(o, int(self.node)))
+        if self.disc is not None:
+            if not isinstance(self.disc, Disc):
+                raise ValueError(f"{o}.disc = {self.disc!r}: expected a rotormodel.Disc (the "
+                                 "flexible disc whose rim carries the blades) or None; for a "
+                                 "rigid hub give node= instead")
+            if self.node is not None and self.node != self.disc.node:
+                raise ValueError(f"{o}.node = {self.node!r}: differs from disc.node = "
+                                 f"{self.disc.node!r}; with disc= the row sits on the disc's "
+                                 "node (omit node=)")
+            b = self.disc.outer_radius
+            if abs(self.root_radius - b) > 1e-9 * b:
+                raise ValueError(f"{o}.root_radius = {self.root_radius!r}: must equal "
+                                 f"disc.outer_radius = {b!r} [m] (the blades are clamped at "
+                                 "the rim of the disc)")
+            object.__setattr__(self, "node", self.disc.node)
         if self.name is not None and (not isinstance(self.name, str) or not self.name):
             raise ValueError(f"{o}.name = {self.name!r}: expected a non-empty string or None")
 

@@ -67,7 +67,6 @@ from dataclasses import dataclass
 
 import numpy as np
 import scipy.linalg as la
-from scipy.integrate import solve_ivp
 
 from .. import _validate as check
 from ..dofs import AXIAL_TORSIONAL, LATERAL
@@ -342,6 +341,8 @@ def _prestress_ode(disc: Disc, rim_pull: float, bore: str):
     rim_pull / (2 pi)`` (the problem is linear: one particular and one
     homogeneous solution).
     """
+    from scipy.integrate import solve_ivp   # here: keeps `import rotormodel` fast
+
     E, rho, nu = disc.material.E, disc.material.rho, disc.material.nu
     a, b = disc.inner_radius, disc.outer_radius
     h0, h1 = disc.thickness_ends
@@ -779,7 +780,7 @@ def row_rim_pull(row) -> float:
     the ``rim_pull`` of the disc that carries the row (the paper's
     ``P_rw(root)`` of eq. (26), times the number of blades).
     """
-    from .blade_row import BladeRow   # local: blade_row does not import disc
+    from .blade_row import BladeRow   # local: blade_row imports disc
 
     if not isinstance(row, BladeRow):
         raise ValueError(f"row_rim_pull: row = {row!r}: expected a BladeRow")
