@@ -497,7 +497,11 @@ def _modal_basis(model, Ks, M, shift, cutoff_hz, max_modes, rigid_torsion, kept,
     if speed_correction:
         # first-order corrections of the basis for spin: the shape change from
         # centrifugal stiffening / spin softening and from gyroscopic coupling
-        extra = [lu.solve(np.asarray(X @ V)) for X in (model.K_w - model.M_ni, model.G)
+        # only for the modes in the band of interest (and the static vectors):
+        # the modes kept above the cutoff serve the response near it, their
+        # own spin sensitivity matters little there
+        in_band = np.concatenate([kept["modes_hz"] <= cutoff_hz, np.ones(Ws.shape[1], bool)])
+        extra = [lu.solve(np.asarray(X @ V[:, in_band])) for X in (model.K_w - model.M_ni, model.G)
                  if X.nnz and abs(X).max() > 0]
         if extra:
             W = np.concatenate(extra, axis=1)
