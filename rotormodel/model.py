@@ -57,6 +57,9 @@ class Model:
         Output map, shape ``(n_outputs, n_dofs)``: sensor and probe readings.
     input_names, output_names : tuple of str
         Signal names ``"<component>.<signal>"``.
+    K_support : scipy.sparse.csr_array
+        The bearings' share of ``K`` [N/m]; ``K - K_support`` is the rotor's
+        own structure (used for modal damping of the free rotor).
     """
 
     rotor: object
@@ -75,6 +78,7 @@ class Model:
     input_names: tuple = ()
     output_names: tuple = ()
     transformation: sp.csr_array | None = None
+    K_support: sp.csr_array | None = None
     _cache: dict = field(default_factory=dict, init=False, repr=False, compare=False)
 
     @property

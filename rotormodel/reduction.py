@@ -307,7 +307,8 @@ def _describe_mode(j, lam):
 def reduce(model, method: str = "modal", *, cutoff_hz: float | None = None,
            masters=None, reference_speed: float = 0.0, rigid_torsion: str = "remove",
            mode_range_factor: float = 2.0, speed_correction: bool = True,
-           tol: float | None = 1e-3, max_modes: int = 400) -> ReducedModel:
+           tol: float | None = 1e-3, modal_damping: float | None = None,
+           max_modes: int = 400) -> ReducedModel:
     """Reduce an assembled model to a small plant.
 
     Parameters
@@ -354,6 +355,14 @@ def reduce(model, method: str = "modal", *, cutoff_hz: float | None = None,
         it. What was reached is in ``kept["reference_error"]`` and
         ``kept["mode_range_factor"]``; :meth:`ReducedModel.check` compares
         eigenvalues with the full model at any speed.
+    modal_damping : float, optional
+        Structural damping ratio ``zeta`` [-] of the rotating structure: given
+        to every flexible mode of the rotor at rest, without bearing and AMB
+        stiffness, as a constant damping matrix added to ``C``
+        (``C_s = M Psi diag(2 zeta omega_k) Psi^T M`` on the reduced
+        coordinates, ``Psi`` the mass-normalized free-rotor modes of the plant,
+        rigid-body modes undamped). Typical blade and disc values are 1e-4 to
+        1e-3. It acts in the fixed frame (non-rotating).
     max_modes : int
         Safety limit on the number of modes computed.
 
@@ -427,7 +436,31 @@ def reduce(model, method: str = "modal", *, cutoff_hz: float | None = None,
         if err > tol:
             warnings.warn(f"reduce: the reduced plant's modes below {cutoff_hz} Hz still differ by "
                           f"{err:.2e} from the full model (tol {tol:g})", RuntimeWarning, stacklevel=2)
+    if modal_damping is not None:
+        zeta = check.non_negative("reduce", "modal_damping", modal_damping)
+        if zeta >= 1.0:
+            raise ValueError(f"reduce: modal_damping = {modal_damping!r}: expected a damping ratio "
+                             "in [0, 1)")
+        red = _with_modal_damping(red, model, zeta)
     return red
+
+
+def _with_modal_damping(red: ReducedModel, model, zeta: float) -> ReducedModel:
+    """Add the constant modal damping matrix of the free rotor at rest."""
+    import dataclasses
+
+    V = red.basis
+    Ks = V.T @ np.asarray((model.K - (model.K_support if model.K_support is not None else 0 * model.K)) @ V)
+    Ks = 0.5 * (Ks + Ks.T)
+    lam, Psi = la.eigh(Ks, red.M)               # Psi^T M Psi = I
+    lam_max = max(float(np.abs(lam).max()), 1e-300)
+    omega = np.sqrt(np.maximum(lam, 0.0))
+    flexible = lam > 1e-9 * lam_max
+    MP = red.M @ Psi[:, flexible]
+    Cs = MP @ np.diag(2.0 * zeta * omega[flexible]) @ MP.T
+    kept = dict(red.kept, modal_damping=zeta, damped_modes=int(flexible.sum()))
+    red2 = dataclasses.replace(red, C=red.C + 0.5 * (Cs + Cs.T), kept=kept)
+    return red2
 
 
 def _residual_error(red, model, speed, cutoff_hz, lu_M) -> float:

@@ -275,10 +275,12 @@ class Rotor:
             dofs = N_NODE_DOFS * disc.node + np.arange(N_NODE_DOFS)
             for name, mat in disc.matrices().items():
                 coo.add(name, dofs, mat)
+        support = CooCollector()   # bearing stiffness alone, for modal damping at rest
         for brg in self.bearings:
             dofs = N_NODE_DOFS * brg.node + np.arange(N_NODE_DOFS)
             for name, mat in brg.matrices().items():
                 coo.add(name, dofs, mat)
+            support.add("K", dofs, brg.matrices()["K"])
 
         for c in self.constraints:
             for d in c.dofs:
@@ -287,6 +289,7 @@ class Rotor:
         full = {name: coo.matrix(name, n_all) for name in MATRIX_NAMES}
         ST = S.T.tocsr()
         mats = {name: _clean(ST @ full[name] @ S) for name in MATRIX_NAMES}
+        mats["K_support"] = _clean(ST @ support.matrix("K", n_all) @ S)
         dofs = all_dofs.subset(free)
         signals = self._signals(dofs, all_dofs)
         return Model(rotor=self, all_dofs=all_dofs, free=free, dofs=dofs, transformation=S,
