@@ -10,7 +10,7 @@ and the :class:`Model` that ``Rotor.assemble()`` returns, whose analyses
 from .campbell import CampbellResult, CriticalSpeed
 from .complex_form import ComplexLateralModel, complex_form
 from .dofs import AXIAL_TORSIONAL, LATERAL, DofMap
-from .elements import Bearing, Constraint, RigidDisc, ShaftElement
+from .elements import Bearing, Constraint, RigidDisc, RotatingDamping, ShaftElement
 from .elements.blade_row import BladeRow, BladeSegment
 from .elements.disc import Disc
 from .elements.magnetic_bearing import MU_0, DisplacementOutput, ForceInput, MagneticBearing
@@ -28,6 +28,6 @@ __all__ = [
     "CampbellResult",
     "ComplexLateralModel", "Constraint", "CriticalSpeed", "Disc", "DisplacementOutput", "DofMap",
     "ForceInput", "LPVStateSpace", "MagneticBearing", "Material", "ModalResult", "Model",
-    "ReducedModel", "ReductionCheck", "RigidDisc", "Rotor", "ShaftElement", "complex_form",
+    "ReducedModel", "ReductionCheck", "RigidDisc", "RotatingDamping", "Rotor", "ShaftElement", "complex_form",
     "control_name", "reduce",
 ]

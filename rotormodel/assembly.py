@@ -7,7 +7,7 @@ from collections import defaultdict
 import numpy as np
 import scipy.sparse as sp
 
-MATRIX_NAMES = ("M", "C", "G", "K", "K_w", "M_ni")
+MATRIX_NAMES = ("M", "C", "G", "K", "K_w", "M_ni", "K_c")
 
 
 class CooCollector:

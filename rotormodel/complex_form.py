@@ -44,12 +44,15 @@ class ComplexLateralModel:
     K_w: np.ndarray
     M_ni: np.ndarray
     labels: tuple
+    K_c: np.ndarray | None = None
 
     def eigenvalues(self, speed: float) -> np.ndarray:
         """All ``2 n`` eigenvalues of the complex equations at ``speed`` [rad/s]."""
         n = self.M.shape[0]
         D = self.C - 1j * speed * self.G
         K = self.K + speed**2 * (self.K_w - self.M_ni)
+        if self.K_c is not None:
+            K = K + speed * self.K_c
         A = np.block([[np.zeros((n, n)), np.eye(n)],
                       [-la.solve(self.M, K), -la.solve(self.M, D)]])
         return la.eigvals(A)
@@ -73,8 +76,9 @@ def complex_form(model, rtol: float = 1e-10) -> ComplexLateralModel:
         raise ValueError("complex_form: some lateral DOFs have no partner (constrain x and y, "
                          "rx and ry of a node together)")
     out = {}
-    for name in ("M", "C", "G", "K", "K_w", "M_ni"):
-        X = getattr(model, name).toarray()
+    for name in ("M", "C", "G", "K", "K_w", "M_ni", "K_c"):
+        X = getattr(model, name, None)
+        X = X.toarray() if X is not None else np.zeros((model.n_dofs, model.n_dofs))
         other = np.setdiff1d(np.arange(model.n_dofs), lat)
         if other.size and np.max(np.abs(X[np.ix_(lat, other)]), initial=0.0) > rtol * max(np.abs(X).max(), 1e-300):
             raise ValueError(f"complex_form: {name} couples lateral and axial-torsional DOFs")

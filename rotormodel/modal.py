@@ -170,9 +170,7 @@ class ModalResult:
 
 
 def _effective(model, speed: float) -> tuple[sp.csr_array, sp.csr_array, sp.csr_array]:
-    D = model.C + speed * model.G
-    K = model.K + speed**2 * (model.K_w - model.M_ni)
-    return model.M, D.tocsr(), K.tocsr()
+    return model.dynamic_matrices(speed)
 
 
 def _quadratic_eig_dense(M: np.ndarray, D: np.ndarray, K: np.ndarray):
@@ -220,11 +218,13 @@ def _select(s: np.ndarray, V: np.ndarray, n_modes: int, zero_tol: float):
     osc = rest & (im > imag_tol)
     real = rest & (np.abs(im) <= imag_tol)
     idx = np.concatenate([np.flatnonzero(osc), np.flatnonzero(real)])
-    freq = np.where(np.abs(s[idx].imag) <= imag_tol[idx], 0.0, s[idx].imag)
-    order = np.lexsort((np.abs(s[idx]), freq))
-    idx = idx[order]
+    # the lowest modes are those of smallest natural frequency |s| (so that
+    # heavily overdamped modes far away do not crowd out oscillating ones);
+    # they are then reported in ascending damped frequency
     n_take = max(0, n_modes - n_rigid)
-    idx = idx[:n_take]
+    idx = idx[np.argsort(np.abs(s[idx]), kind="stable")[:n_take]]
+    freq = np.where(np.abs(s[idx].imag) <= imag_tol[idx], 0.0, s[idx].imag)
+    idx = idx[np.lexsort((np.abs(s[idx]), freq))]
     s_out = np.concatenate([np.zeros(n_rigid, complex), s[idx]])
     V_out = np.concatenate([rigid_vecs, V[:, idx]], axis=1)
     rigid = np.zeros(s_out.size, bool)
@@ -273,7 +273,8 @@ class ProjectedSolver:
         order = np.argsort(lam)
         lam, Phi = lam[order], Phi[:, order]
         blocks = [Phi]
-        for X in (model.G, model.C, model.K_w, model.M_ni, model.K - Ks):
+        extra = [model.K_c] if getattr(model, "K_c", None) is not None else []
+        for X in [model.G, model.C, model.K_w, model.M_ni, model.K - Ks] + extra:
             if X.nnz and abs(X).max() > 0:
                 blocks.append(self._lu.solve(np.asarray(X @ Phi)))
         self.omega_top = float(np.sqrt(max(lam[-1], 0.0)))
@@ -308,8 +309,11 @@ class ProjectedSolver:
             Wn = la.solve_triangular(L, Wn.T, lower=True).T
         self.V = np.concatenate([self.V, Wn], axis=1)
         mats = {}
-        for name in ("M", "C", "G", "K", "K_w", "M_ni"):
-            X = getattr(self.model, name)
+        for name in ("M", "C", "G", "K", "K_w", "M_ni", "K_c"):
+            X = getattr(self.model, name, None)
+            if X is None:
+                mats[name] = np.zeros((self.V.shape[1], self.V.shape[1]))
+                continue
             mats[name] = self.V.T @ np.asarray(X @ self.V)
         mats["M"] = 0.5 * (mats["M"] + mats["M"].T)
         self.reduced = mats
@@ -332,7 +336,7 @@ class ProjectedSolver:
             r = self.reduced
             Mr = r["M"]
             Dr = r["C"] + speed * r["G"]
-            Kr = r["K"] + speed**2 * (r["K_w"] - r["M_ni"])
+            Kr = r["K"] + speed * r["K_c"] + speed**2 * (r["K_w"] - r["M_ni"])
             s, Y = _quadratic_eig_dense(Mr, Dr, Kr)
             zero_tol = 1e-6 * max(self.omega_top, 1e-300)
             s_sel, Y_sel, rigid, _ = _select(s, Y, n_modes, zero_tol)

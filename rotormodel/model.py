@@ -20,7 +20,7 @@ class Model:
 
     The equations of motion at spin speed ``speed`` [rad/s] are::
 
-        M q'' + (C + speed G) q' + (K + speed^2 (K_w - M_ni)) q = f
+        M q'' + (C + speed G) q' + (K + speed K_c + speed^2 (K_w - M_ni)) q = f
 
     on the free DOFs ``q``: constrained DOFs are eliminated, and DOFs tied
     to others by a linear constraint (the roots of a blade row on a flexible
@@ -72,6 +72,7 @@ class Model:
     K: sp.csr_array
     K_w: sp.csr_array
     M_ni: sp.csr_array
+    K_c: sp.csr_array | None = None
     K_amb: sp.csr_array | None = None
     B: sp.csr_array | None = None
     C_out: sp.csr_array | None = None
@@ -139,7 +140,10 @@ class Model:
     def dynamic_matrices(self, speed: float) -> tuple[sp.csr_array, sp.csr_array, sp.csr_array]:
         """``M``, ``C + speed G`` and ``K + speed^2 (K_w - M_ni)`` at ``speed`` [rad/s]."""
         speed = check.finite("Model", "speed", speed, "rad/s")
-        return self.M, (self.C + speed * self.G).tocsr(), (self.K + speed**2 * (self.K_w - self.M_ni)).tocsr()
+        K = self.K + speed**2 * (self.K_w - self.M_ni)
+        if self.K_c is not None:
+            K = K + speed * self.K_c
+        return self.M, (self.C + speed * self.G).tocsr(), K.tocsr()
 
     # -- analyses ------------------------------------------------------------
 
@@ -223,6 +227,7 @@ class Model:
                              "plant; use rotormodel.reduce(model, ...) first")
         if "lpv" not in self._cache:
             d = {k: getattr(self, k).toarray() for k in ("M", "C", "G", "K", "K_w", "M_ni", "K_amb")}
+            d["K_c"] = self.K_c.toarray() if self.K_c is not None else np.zeros_like(d["K"])
             self._cache["lpv"] = lpv_from_matrices(
                 **d, B_u=self.B.toarray(), C_q=self.C_out.toarray(), input_names=self.input_names,
                 output_names=self.output_names, coordinate_names=self.dofs.labels)

@@ -79,7 +79,7 @@ class ReducedModel:
     method : str
     basis : ndarray
         ``V``, shape ``(n_full, n_reduced)``.
-    M, C, G, K, K_w, M_ni, K_amb : ndarray
+    M, C, G, K, K_w, M_ni, K_amb, K_c : ndarray
         Reduced matrices ``V^T X V`` (same units and roles as in ``Model``).
     B, C_out : ndarray
         Reduced input and output maps.
@@ -103,6 +103,7 @@ class ReducedModel:
     K_w: np.ndarray
     M_ni: np.ndarray
     K_amb: np.ndarray
+    K_c: np.ndarray
     B: np.ndarray
     C_out: np.ndarray
     input_names: tuple
@@ -128,7 +129,7 @@ class ReducedModel:
             self._cache["lpv"] = lpv_from_matrices(
                 self.M, self.C, self.G, self.K, self.K_w, self.M_ni, self.K_amb, self.B, self.C_out,
                 input_names=self.input_names, output_names=self.output_names,
-                coordinate_names=self.coordinate_names)
+                coordinate_names=self.coordinate_names, K_c=self.K_c)
         return self._cache["lpv"]
 
     def state_space(self, speed: float, *, name: str = "plant", inputs=None, outputs=None):
@@ -494,9 +495,9 @@ def _residual_error(red, model, speed, cutoff_hz, lu_M) -> float:
 
 def _project(model, method, V, names, kept, w_ref, cutoff_hz) -> ReducedModel:
     mats = {}
-    for name in ("M", "C", "G", "K", "K_w", "M_ni", "K_amb"):
-        X = getattr(model, name)
-        mats[name] = V.T @ np.asarray(X @ V)
+    for name in ("M", "C", "G", "K", "K_w", "M_ni", "K_amb", "K_c"):
+        X = getattr(model, name, None)
+        mats[name] = V.T @ np.asarray(X @ V) if X is not None else np.zeros((V.shape[1], V.shape[1]))
     for name in ("M", "K_w", "M_ni", "K_amb"):
         mats[name] = 0.5 * (mats[name] + mats[name].T)
     mats["G"] = 0.5 * (mats["G"] - mats["G"].T)

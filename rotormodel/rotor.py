@@ -46,6 +46,8 @@ class Rotor:
         Further force inputs of the plant (disturbances, unbalance).
     outputs : sequence of DisplacementOutput, optional
         Further displacement outputs of the plant (probes).
+    rotating_damping : RotatingDamping, optional
+        Internal damping of the spinning structure (circulatory terms).
     """
 
     shaft: Sequence[ShaftElement]
@@ -56,6 +58,7 @@ class Rotor:
     magnetic_bearings: Sequence = ()
     force_inputs: Sequence = ()
     outputs: Sequence = ()
+    rotating_damping: object = None
 
     def __post_init__(self) -> None:
         for name in ("shaft", "discs", "blade_rows", "bearings", "constraints", "magnetic_bearings",
@@ -70,6 +73,11 @@ class Rotor:
         for i, item in enumerate(self.discs):
             if not isinstance(item, (RigidDisc, Disc)):
                 raise ValueError(f"Rotor.discs[{i}] = {item!r}: expected a RigidDisc or a Disc")
+        from .elements.supports import RotatingDamping
+
+        if self.rotating_damping is not None and not isinstance(self.rotating_damping, RotatingDamping):
+            raise ValueError(f"Rotor.rotating_damping = {self.rotating_damping!r}: expected a "
+                             "RotatingDamping or None")
         for group in ("discs", "bearings", "constraints"):
             for i, item in enumerate(getattr(self, group)):
                 check.node_index(f"Rotor.{group}[{i}] ({type(item).__name__})", item.node, n_nodes)
@@ -254,14 +262,17 @@ class Rotor:
         n_all = all_dofs.n_dofs
 
         coo = CooCollector()
+        structure = CooCollector()  # elastic stiffness of the spinning parts (rotating damping)
         for glob, mats in row_blocks:
             for name, mat in mats.items():
                 coo.add(name, glob[None, :], mat[None])
+            structure.add("K", glob[None, :], mats["K"][None])
         el = np.arange(len(self.shaft))
         el_dofs = N_NODE_DOFS * el[:, None] + np.arange(2 * N_NODE_DOFS)[None, :]
         sm = shaft_matrices(self.shaft)
         for name in ("M", "G", "K"):
             coo.add(name, el_dofs, sm[name])
+        structure.add("K", el_dofs, sm["K"])
         disc_mats = {}                          # one disc_matrices call per disc
         for disc in self.discs:
             if isinstance(disc, Disc):
@@ -271,6 +282,7 @@ class Rotor:
                 glob, mats = disc_glob[id(disc)], disc_mats[id(disc)]
                 for name, mat in mats.items():
                     coo.add(name, glob[None, :], mat[None])
+                structure.add("K", glob[None, :], mats["K"][None])
                 continue
             dofs = N_NODE_DOFS * disc.node + np.arange(N_NODE_DOFS)
             for name, mat in disc.matrices().items():
@@ -291,6 +303,10 @@ class Rotor:
         mats = {name: _clean(ST @ full[name] @ S) for name in MATRIX_NAMES}
         mats["K_support"] = _clean(ST @ support.matrix("K", n_all) @ S)
         dofs = all_dofs.subset(free)
+        if self.rotating_damping is not None and self.rotating_damping.stiffness_coefficient > 0:
+            C_r = self.rotating_damping.stiffness_coefficient * _clean(ST @ structure.matrix("K", n_all) @ S)
+            mats["C"] = (mats["C"] + C_r).tocsr()
+            mats["K_c"] = _clean(-(C_r @ _rotation(dofs)))
         signals = self._signals(dofs, all_dofs)
         return Model(rotor=self, all_dofs=all_dofs, free=free, dofs=dofs, transformation=S,
                      **mats, **signals)
@@ -338,6 +354,19 @@ class Rotor:
                              shape=(n, n))
         return {"K_amb": K_amb, "B": B, "C_out": Cq, "input_names": tuple(in_names),
                 "output_names": tuple(out_names)}
+
+
+def _rotation(dofs: DofMap):
+    """``R``: each complex pair ``a + i s b`` multiplied by ``i`` (a +90 degree turn)."""
+    import scipy.sparse as sp
+
+    rows, cols, vals = [], [], []
+    for a, b, sg in dofs.pairs:
+        rows += [a, b]
+        cols += [b, a]
+        vals += [-sg, sg]
+    return sp.csr_array((np.array(vals, float), (np.array(rows, int), np.array(cols, int))),
+                        shape=(dofs.n_dofs, dofs.n_dofs))
 
 
 def _transformation(n_all: int, fixed, dependent):

@@ -1,7 +1,8 @@
 """State-space form of second-order models, as python-control systems.
 
 States are ``x = [q; q']`` of the (reduced or full) coordinates ``q``; with
-``D(speed) = C + speed G`` and ``K(speed) = K + K_amb + speed^2 (K_w - M_ni)``::
+``D(speed) = C + speed G`` and
+``K(speed) = K + K_amb + speed K_c + speed^2 (K_w - M_ni)``::
 
     A(speed) = [[0, I], [-M^-1 K(speed), -M^-1 D(speed)]]
              = A0 + speed A1 + speed^2 A2
@@ -84,14 +85,15 @@ class LPVStateSpace:
 
 
 def lpv_from_matrices(M, C, G, K, K_w, M_ni, K_amb, B_u, C_q, *, input_names, output_names,
-                      coordinate_names) -> LPVStateSpace:
+                      coordinate_names, K_c=None) -> LPVStateSpace:
     """Build the LPV state-space family from dense second-order matrices."""
     n = M.shape[0]
     Minv = la.inv(0.5 * (M + M.T))
     Z = np.zeros((n, n))
     I = np.eye(n)
     A0 = np.block([[Z, I], [-Minv @ (K + K_amb), -Minv @ C]])
-    A1 = np.block([[Z, Z], [Z, -Minv @ G]])
+    Kc = np.zeros_like(K) if K_c is None else K_c
+    A1 = np.block([[Z, Z], [-Minv @ Kc, -Minv @ G]])
     A2 = np.block([[Z, Z], [-Minv @ (K_w - M_ni), Z]])
     Bs = np.vstack([np.zeros((n, B_u.shape[1])), Minv @ B_u])
     Cs = np.hstack([C_q, np.zeros((C_q.shape[0], n))])

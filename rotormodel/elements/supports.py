@@ -81,3 +81,42 @@ class Constraint:
         if bad or not dofs:
             raise ValueError(f"Constraint.dofs = {self.dofs!r}: each must be one of {NODE_DOFS}")
         object.__setattr__(self, "dofs", dofs)
+
+
+@dataclass(frozen=True)
+class RotatingDamping:
+    """Internal (rotating) damping of the spinning structure.
+
+    Stiffness-proportional viscous damping ``C_r = beta K_s`` of the shaft,
+    blade-row and flexible-disc elements, acting on deformation rates seen in
+    the rotating frame (so rigid-body motion is not damped). In the inertial
+    frame it adds ``C_r`` to the damping and, for lateral and one-nodal-
+    diameter motion, the circulatory stiffness ``speed K_c`` with
+    ``K_c = -C_r R`` (``R`` turns each complex pair by +90 degrees): the
+    mechanism of the classical supercritical instability of rotors with
+    internal damping (Jeffcott rotor: unstable for
+    ``speed > omega_n (1 + c_n / c_r)``). Zero-nodal-diameter (axial,
+    torsional) motion gets no circulatory term.
+
+    Parameters
+    ----------
+    stiffness_coefficient : float
+        ``beta`` [s], >= 0.
+    """
+
+    stiffness_coefficient: float = 0.0
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "stiffness_coefficient", check.non_negative(
+            "RotatingDamping", "stiffness_coefficient", self.stiffness_coefficient, "s"))
+
+    @classmethod
+    def from_loss_factor(cls, loss_factor: float, frequency_hz: float) -> "RotatingDamping":
+        """Viscous equivalent of a material loss factor ``eta`` at ``frequency_hz``.
+
+        ``beta = eta / omega``: the modes near that frequency get the damping
+        ratio ``eta / 2``.
+        """
+        eta = check.non_negative("RotatingDamping.from_loss_factor", "loss_factor", loss_factor)
+        f = check.positive("RotatingDamping.from_loss_factor", "frequency_hz", frequency_hz, "Hz")
+        return cls(stiffness_coefficient=eta / (2 * np.pi * f))
