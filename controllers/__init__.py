@@ -1,8 +1,21 @@
 """AMB controllers and closed-loop analyses for rotormodel plants.
 
-This package holds the PID and LQ magnetic-bearing controllers and the
-closed-loop stability checks; it depends on ``rotormodel`` and never the
-other way round. Nothing is exported yet.
+Controllers are python-control systems whose inputs are the plant's sensor
+outputs (``amb_a_x`` [m]) and whose outputs are its current inputs
+(``amb_a_i_x`` [A]), with the same names, so that they join the plant by name:
+
+- :func:`pid`: decentralized PID per AMB axis (filtered derivative, optional
+  amplifier, sensor filter, loop delay, sampling); :func:`tune_pid` picks the
+  gains from a target stiffness and damping ratio.
+- :func:`lq`: LQR state feedback with a Kalman estimator (LQG), optional
+  integral action.
+- :func:`close_loop`, :func:`closed_loop_poles`: the closed loop.
+
+This package depends on ``rotormodel`` and never the other way round.
 """
 
-__all__: list[str] = []
+from .loop import close_loop, closed_loop_poles
+from .lq import lq
+from .pid import PIDGains, pid, tune_pid
+
+__all__ = ["PIDGains", "close_loop", "closed_loop_poles", "lq", "pid", "tune_pid"]

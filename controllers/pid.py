@@ -1,0 +1,248 @@
+"""Decentralized PID control of magnetic bearings.
+
+One channel per AMB axis: the sensor reading ``x`` [m] of the axis gives the
+coil-current command ``i`` [A] of the same axis (Schweitzer and Maslen,
+*Magnetic Bearings*, Springer 2009, sec. 8.3)::
+
+    i(s) = -(k_p + k_i_pid / s + k_d s / (1 + s / omega_d))
+           * 1 / (1 + s / omega_a)          (amplifier, optional)
+           * 1 / (1 + s / omega_s)          (sensor low-pass, optional)
+           * pade(T, n)(s) x(s)             (loop delay, optional)
+
+Negative feedback: on a rigid mass ``m`` on one axis, ``m x'' = k_s x + k_i i``,
+the ideal PD gives the characteristic polynomial
+``m s^2 + k_i k_d s + (k_i k_p - k_s)``; the closed loop is stable only if
+``k_i k_p > k_s`` (the bearing's negative stiffness is overcome). The names of
+the controller's inputs and outputs are those of the plant's sensor outputs and
+current inputs, so that the two connect by name (:func:`controllers.close_loop`).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from ._channels import Channel, bearings, block_diagonal, channels, per_channel
+
+
+@dataclass(frozen=True)
+class PIDGains:
+    """PID gains per AMB axis, from :func:`tune_pid`.
+
+    Attributes
+    ----------
+    kp : dict of str to float
+        Proportional gain per axis (``"amb_a.x"``) [A/m].
+    kd : dict of str to float
+        Derivative gain per axis [A s/m].
+    ki : dict of str to float
+        Integral gain per axis [A/(m s)] (zero unless asked for).
+
+    Pass them on as ``pid(plant, kp=g.kp, kd=g.kd, ki=g.ki, ...)``.
+    """
+
+    kp: dict
+    kd: dict
+    ki: dict
+
+
+def tune_pid(plant_or_ambs, mass, stiffness, damping_ratio, *, ki=0.0, axes=None) -> PIDGains:
+    """PD gains that place a rigid mass on an AMB axis at a target stiffness and damping.
+
+    For a mass ``m`` on one axis with ``m x'' = k_s x + k_i i`` and the ideal
+    PD ``i = -(k_p x + k_d x')`` the closed loop is
+    ``m x'' + k_i k_d x' + (k_i k_p - k_s) x = 0``; asking for the stiffness
+    ``k`` and the damping ratio ``zeta`` gives::
+
+        k_i k_p - k_s = k,        k_i k_d = 2 zeta sqrt(k m)
+
+    The derivative filter, amplifier and delay of :func:`pid` are not part of
+    the formula: keep their corner frequencies well above ``sqrt(k / m)``.
+
+    Parameters
+    ----------
+    plant_or_ambs : ReducedModel, Model, Rotor, MagneticBearing or sequence of them
+        Where ``k_i`` [N/A] and ``k_s`` [N/m] come from (a ``control.StateSpace``
+        does not carry them).
+    mass : float or dict
+        Mass seen by each axis [kg] (e.g. half the rotor mass for each of two
+        radial bearings at equal distances from the centre of mass).
+    stiffness : float or dict
+        Target closed-loop stiffness ``k`` [N/m], > 0.
+    damping_ratio : float or dict
+        Target damping ratio ``zeta`` [-], > 0.
+    ki : float or dict
+        Integral gain passed through [A/(m s)].
+    axes : sequence of str, optional
+        Bearings (``"amb_a"``) or axes (``"amb_a.x"``) to tune; default all.
+
+    Returns
+    -------
+    PIDGains
+    """
+    owner = "tune_pid"
+    ambs = bearings(plant_or_ambs, owner)
+    chans = [Channel(name, a, f"{name}_i_{a}", f"{name}_{a}") for name, b in ambs.items()
+             for a in b.axes]
+    if axes is not None:
+        from ._channels import matches
+        keys = [axes] if isinstance(axes, str) else list(axes)
+        for key in keys:
+            if not any(matches(c, key) for c in chans):
+                raise ValueError(f"{owner}.axes: {key!r} matches no magnetic bearing axis; axes are "
+                                 f"{[c.label for c in chans]}")
+        chans = [c for c in chans if any(matches(c, k) for k in keys)]
+    m = per_channel(owner, "mass", mass, chans, "kg", allow_zero=False)
+    k = per_channel(owner, "stiffness", stiffness, chans, "N/m", allow_zero=False)
+    z = per_channel(owner, "damping_ratio", damping_ratio, chans, "-", allow_zero=False)
+    i = per_channel(owner, "ki", ki, chans, "A/(m s)")
+    kp, kd, kis = {}, {}, {}
+    for c in chans:
+        b = ambs[c.amb]
+        kp[c.label] = (k[c] + b.k_s) / b.k_i
+        kd[c.label] = 2.0 * z[c] * math.sqrt(k[c] * m[c]) / b.k_i
+        kis[c.label] = i[c]
+    return PIDGains(kp, kd, kis)
+
+
+def pid(plant, *, kp, ki=0.0, kd, derivative_cutoff_hz, amplifier_bandwidth_hz=None,
+        sensor_cutoff_hz=None, delay=None, pade_order: int = 2, dt=None,
+        discretization: str = "tustin", axes=None, ambs=None, name: str = "pid"):
+    """Decentralized PID controller for the AMB axes of ``plant``.
+
+    Parameters
+    ----------
+    plant : control.StateSpace
+        Plant with current inputs ``"<amb>_i_<axis>"`` [A] and sensor outputs
+        ``"<amb>_<axis>"`` [m] (``reduced.state_space(speed)``).
+    kp : float or dict
+        Proportional gain [A/m], >= 0; a dict gives it per bearing
+        (``"amb_a"``) or axis (``"amb_a.x"`` or ``"amb_a_x"``).
+    ki : float or dict
+        Integral gain [A/(m s)], >= 0 (0: no integrator).
+    kd : float or dict
+        Derivative gain [A s/m], >= 0.
+    derivative_cutoff_hz : float
+        Corner frequency ``omega_d / 2 pi`` of the derivative's first-order
+        roll-off [Hz], > 0.
+    amplifier_bandwidth_hz : float, optional
+        Bandwidth ``omega_a / 2 pi`` of the first-order current amplifier [Hz].
+    sensor_cutoff_hz : float, optional
+        Corner frequency ``omega_s / 2 pi`` of a first-order sensor low-pass [Hz].
+    delay : float, optional
+        Loop delay ``T`` [s] (sampling, computation), as a Pade approximation
+        of order ``pade_order`` (``control.pade``).
+    dt : float, optional
+        Sampling time [s]: returns the discrete-time equivalent of the
+        continuous law by ``control.c2d(..., method=discretization)``.
+    discretization : {"tustin", "zoh"}
+        Discretization of the continuous law; default Tustin (bilinear).
+    axes : sequence of str, optional
+        Restrict the controller to these bearings or axes; default all AMB
+        axes found in the plant.
+    ambs : ReducedModel, Model, Rotor or MagneticBearing(s), optional
+        Where ``k_i``, ``k_s`` come from; if given, each axis must have
+        ``k_i kp > k_s`` (``ValueError`` otherwise).
+    name : str
+        Name of the returned system.
+
+    Returns
+    -------
+    control.StateSpace
+        Inputs: the sensor outputs of the chosen axes [m]; outputs: their
+        current inputs [A] (same names as in the plant). Discrete if ``dt``.
+    """
+    import control
+
+    owner = "pid"
+    chans = channels(plant, axes, owner)
+    every = channels(plant, None, owner)
+    gains = {n: per_channel(owner, n, v, chans, u, known=every) for n, v, u in
+             (("kp", kp, "A/m"), ("ki", ki, "A/(m s)"), ("kd", kd, "A s/m"))}
+    w_d = 2 * np.pi * _positive(owner, "derivative_cutoff_hz", derivative_cutoff_hz, "Hz")
+    w_a = None if amplifier_bandwidth_hz is None else \
+        2 * np.pi * _positive(owner, "amplifier_bandwidth_hz", amplifier_bandwidth_hz, "Hz")
+    w_s = None if sensor_cutoff_hz is None else \
+        2 * np.pi * _positive(owner, "sensor_cutoff_hz", sensor_cutoff_hz, "Hz")
+    T = None if delay is None else _positive(owner, "delay", delay, "s")
+    if isinstance(pade_order, bool) or not isinstance(pade_order, (int, np.integer)) or pade_order < 1:
+        raise ValueError(f"{owner}.pade_order = {pade_order!r}: expected an integer >= 1")
+    if dt is not None:
+        dt = _positive(owner, "dt", dt, "s")
+        if discretization not in ("tustin", "zoh"):
+            raise ValueError(f"{owner}.discretization = {discretization!r}: expected 'tustin' or 'zoh'")
+    if ambs is not None:
+        table = bearings(ambs, owner)
+        for c in chans:
+            if c.amb not in table:
+                raise ValueError(f"{owner}.ambs: no magnetic bearing {c.amb!r} among {list(table)}")
+            b = table[c.amb]
+            if b.k_i * gains["kp"][c] <= b.k_s:
+                raise ValueError(
+                    f"{owner}.kp = {gains['kp'][c]!r} A/m on {c.label}: k_i kp = "
+                    f"{b.k_i * gains['kp'][c]:.6g} N/m does not exceed k_s = {b.k_s:.6g} N/m, so "
+                    "the controller cannot overcome the negative stiffness; see tune_pid")
+
+    filters = []
+    if w_a is not None:
+        filters.append(control.ss(-w_a, w_a, 1.0, 0.0))
+    if w_s is not None:
+        filters.append(control.ss(-w_s, w_s, 1.0, 0.0))
+    if T is not None:
+        filters.append(control.ss(control.tf(*control.pade(T, int(pade_order)))))
+    blocks = []
+    for c in chans:
+        law = _pid_state_space(gains["kp"][c], gains["ki"][c], gains["kd"][c], w_d)
+        for f in filters:
+            law = control.series(law, f)
+        blocks.append(_balanced(law))
+    A, B, C, D = block_diagonal(blocks)
+    states = [f"{c.sensor}_{name}{k}" for c, b in zip(chans, blocks) for k in range(b.nstates)]
+    sys = control.ss(A, B, C, D, inputs=[c.sensor for c in chans],
+                     outputs=[c.current for c in chans], states=states, name=name)
+    if dt is not None:
+        sys = control.c2d(sys, dt, method=discretization, name=name)
+    return sys
+
+
+def _balanced(sys):
+    """Diagonal similarity that balances ``[[A, B], [C, 0]]`` (Pade blocks are badly scaled)."""
+    import control
+    import scipy.linalg as la
+
+    n = sys.nstates
+    if n == 0:
+        return sys
+    S = np.block([[sys.A, sys.B], [sys.C, np.zeros((sys.noutputs, sys.ninputs))]])
+    _, (scale, _) = la.matrix_balance(np.abs(S), permute=False, separate=True)
+    t = scale[:n] / scale[n]                     # keep the input and output scaling
+    return control.ss(sys.A * (1 / t)[:, None] * t[None, :], sys.B / t[:, None],
+                      sys.C * t[None, :], sys.D)
+
+
+def _pid_state_space(kp: float, ki: float, kd: float, w_d: float):
+    """``-(kp + ki/s + kd s/(1 + s/w_d))`` as a minimal state-space block."""
+    import control
+
+    # derivative: kd s/(1 + s/w_d) = kd w_d - kd w_d^2/(s + w_d); integral: ki/s
+    A, B, C = [], [], []
+    D = -(kp + kd * w_d)
+    if kd > 0:
+        A.append(-w_d); B.append(1.0); C.append(kd * w_d**2)
+    if ki > 0:
+        A.append(0.0); B.append(1.0); C.append(-ki)
+    if not A:
+        return control.ss(np.zeros((0, 0)), np.zeros((0, 1)), np.zeros((1, 0)), [[D]])
+    return control.ss(np.diag(A), np.array(B)[:, None], np.array(C)[None, :], [[D]])
+
+
+def _positive(owner: str, name: str, value, unit: str) -> float:
+    try:
+        v = float(value)
+    except (TypeError, ValueError):
+        raise ValueError(f"{owner}.{name} = {value!r}: expected a finite number [{unit}]") from None
+    if not math.isfinite(v) or v <= 0:
+        raise ValueError(f"{owner}.{name} = {value!r}: must be finite and > 0 [{unit}]")
+    return v
