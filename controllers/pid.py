@@ -7,6 +7,7 @@ coil-current command ``i`` [A] of the same axis (Schweitzer and Maslen,
     i(s) = -(k_p + k_i_pid / s + k_d s / (1 + s / omega_d))
            * 1 / (1 + s / omega_a)          (amplifier, optional)
            * 1 / (1 + s / omega_s)          (sensor low-pass, optional)
+           * omega_r^2 / (s^2 + 2 zeta_r omega_r s + omega_r^2)   (roll-off, optional)
            * pade(T, n)(s) x(s)             (loop delay, optional)
 
 Negative feedback: on a rigid mass ``m`` on one axis, ``m x'' = k_s x + k_i i``,
@@ -108,7 +109,8 @@ def tune_pid(plant_or_ambs, mass, stiffness, damping_ratio, *, ki=0.0, axes=None
 
 
 def pid(plant, *, kp, ki=0.0, kd, derivative_cutoff_hz, amplifier_bandwidth_hz=None,
-        sensor_cutoff_hz=None, delay=None, pade_order: int = 2, dt=None,
+        sensor_cutoff_hz=None, rolloff_hz=None, rolloff_damping: float = 0.7,
+        delay=None, pade_order: int = 2, dt=None,
         discretization: str = "tustin", axes=None, ambs=None, name: str = "pid"):
     """Decentralized PID controller for the AMB axes of ``plant``.
 
@@ -131,6 +133,12 @@ def pid(plant, *, kp, ki=0.0, kd, derivative_cutoff_hz, amplifier_bandwidth_hz=N
         Bandwidth ``omega_a / 2 pi`` of the first-order current amplifier [Hz].
     sensor_cutoff_hz : float, optional
         Corner frequency ``omega_s / 2 pi`` of a first-order sensor low-pass [Hz].
+    rolloff_hz : float, optional
+        Natural frequency of a second-order roll-off low-pass
+        ``omega_r^2 / (s^2 + 2 zeta_r omega_r s + omega_r^2)`` [Hz] (noise
+        and high-frequency gain reduction of industrial AMB controllers).
+    rolloff_damping : float
+        Its damping ratio ``zeta_r`` [-], > 0. Default 0.7.
     delay : float, optional
         Loop delay ``T`` [s] (sampling, computation), as a Pade approximation
         of order ``pade_order`` (``control.pade``).
@@ -167,6 +175,8 @@ def pid(plant, *, kp, ki=0.0, kd, derivative_cutoff_hz, amplifier_bandwidth_hz=N
     w_s = None if sensor_cutoff_hz is None else \
         2 * np.pi * _positive(owner, "sensor_cutoff_hz", sensor_cutoff_hz, "Hz")
     T = None if delay is None else _positive(owner, "delay", delay, "s")
+    w_r = None if rolloff_hz is None else 2 * np.pi * _positive(owner, "rolloff_hz", rolloff_hz, "Hz")
+    z_r = _positive(owner, "rolloff_damping", rolloff_damping, "-")
     if isinstance(pade_order, bool) or not isinstance(pade_order, (int, np.integer)) or pade_order < 1:
         raise ValueError(f"{owner}.pade_order = {pade_order!r}: expected an integer >= 1")
     if dt is not None:
@@ -190,6 +200,8 @@ def pid(plant, *, kp, ki=0.0, kd, derivative_cutoff_hz, amplifier_bandwidth_hz=N
         filters.append(control.ss(-w_a, w_a, 1.0, 0.0))
     if w_s is not None:
         filters.append(control.ss(-w_s, w_s, 1.0, 0.0))
+    if w_r is not None:
+        filters.append(control.ss(control.tf([w_r**2], [1.0, 2 * z_r * w_r, w_r**2])))
     if T is not None:
         filters.append(control.ss(control.tf(*control.pade(T, int(pade_order)))))
     blocks = []

@@ -231,3 +231,16 @@ def test_bad_input():
     with pytest.raises(ValueError, match=r"close_loop: controller input 'amb_b_x' is not a plant output"):
         K = control.ss([], [], [], [[1.0]], inputs=["amb_b_x"], outputs=["amb_a_i_x"], name="k")
         ct.close_loop(P, K)
+
+
+def test_pid_rolloff_filter_law():
+    # Closed form of the documented law with the second-order roll-off
+    # w_r^2 / (s^2 + 2 z_r w_r s + w_r^2), at three frequencies (1e-10, round-off).
+    P = mass_on_amb()
+    wd, wr, zr = 2 * np.pi * 1.5e3, 2 * np.pi * 500.0, 0.5
+    C = ct.pid(P, kp=KP, kd=KD, derivative_cutoff_hz=1.5e3, rolloff_hz=500.0, rolloff_damping=zr)
+    s = 2j * np.pi * np.array([50.0, 500.0, 2000.0])
+    ref = -(KP + KD * s / (1 + s / wd)) * wr**2 / (s**2 + 2 * zr * wr * s + wr**2)
+    np.testing.assert_allclose(np.squeeze(C(s)), ref, rtol=1e-10)
+    with pytest.raises(ValueError, match=r"pid\.rolloff_damping = 0\.0"):
+        ct.pid(P, kp=KP, kd=KD, derivative_cutoff_hz=1.5e3, rolloff_hz=500.0, rolloff_damping=0.0)
