@@ -1,0 +1,101 @@
+"""The paper's warning, reproduced: axial AMB control and staggered blades.
+
+Genta and Tonoli (J. Sound Vib. 1997, introduction and sec. 4.3) warn that the
+stagger of the blades couples axial and torsional motion, so that the active
+control of the axial bearing can destabilize the rotor. This module builds
+that case from the model's physics:
+
+- a shaft on two radial AMBs and a thrust AMB, with a row of the paper's
+  example-2 blades (20 prismatic blades, 64 mm long) at stagger ``psi``;
+- radial loops: PD with a filtered derivative, tuned for the rigid rotor;
+- the axial loop: a typical industrial chain (PD with filtered derivative,
+  first-order sensor low-pass and amplifier, a second-order roll-off and a
+  1.5-sample delay of a 10 kHz digital controller), tuned for the rigid rotor,
+  whose phase is negative from about 300 Hz to 1 kHz;
+- structural damping ``zeta_s`` of the rotating structure (modal damping).
+
+Why it goes unstable: the first zero-nodal-diameter blade mode (about 400 Hz
+at rest, the blades' tangential bending) is torsional for ``psi = 0`` and the
+axial bearing cannot see or move it. With stagger, the product of inertia
+``I_vw = (I3 - I2) sin psi cos psi`` gives it an axial component; the axial
+loop then acts on it with the controller's phase at that frequency. A
+negative phase there means the feedback force lags the motion: negative
+damping, which takes from the mode's structural damping an amount that grows
+like ``sin^2 psi``. Below that structural damping the mode is unstable, while
+a rigid-disc model of the same rotor, which has no such mode, is stable.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+
+@dataclass(frozen=True)
+class WarningCase:
+    """One rotor of the example with its plant and controller."""
+
+    rotor: object
+    reduced: object
+    controller: object
+    axial_controller: object
+
+
+def staggered_rotor(stagger: float, *, rigid_disc: bool = False, n: int = 16):
+    """The example rotor; ``rigid_disc`` replaces the blade row by a rigid disc."""
+    import rotormodel as rm
+
+    steel = rm.Material(E=211e9, rho=7810.0)
+    alu = rm.Material(E=72e9, rho=2800.0)
+    shaft = [rm.ShaftElement(0.5 / n, 0.06 if i in (n // 2 - 1, n // 2) else 0.04, steel) for i in range(n)]
+    row = rm.BladeRow(20, 0.066, 0.130, area=16e-6, i2=16 / 3 * 1e-12, i3=256 / 3 * 1e-12,
+                      stagger=stagger, material=alu, n_elements=6, node=n // 2, name="row1")
+    hub = rm.RigidDisc.from_geometry(n // 2, 0.06, 0.132, 0.02, steel)
+    discs = [hub] + ([rm.RigidDisc(n // 2, row.mass, row.polar_inertia, row.transverse_inertia)]
+                     if rigid_disc else [])
+    ambs = [rm.MagneticBearing("amb_a", 2, k_i=120.0, k_s=3e5),
+            rm.MagneticBearing("amb_b", n - 2, k_i=120.0, k_s=3e5),
+            rm.MagneticBearing("amb_z", 0, axes=("z",), k_i=120.0, k_s=1.5e5)]
+    return rm.Rotor(shaft=shaft, discs=discs, blade_rows=[] if rigid_disc else [row],
+                    magnetic_bearings=ambs)
+
+
+def warning_case(stagger: float, structural_damping: float = 1e-3, *, rigid_disc: bool = False,
+                 cutoff_hz: float = 2500.0) -> WarningCase:
+    """Rotor, reduced plant (with ``structural_damping``) and the controllers."""
+    import control
+
+    import rotormodel as rm
+
+    from .pid import pid, tune_pid
+
+    rotor = staggered_rotor(stagger, rigid_disc=rigid_disc)
+    reduced = rm.reduce(rotor.assemble(), cutoff_hz=cutoff_hz, modal_damping=structural_damping)
+    m = rotor.mass
+    g = tune_pid(reduced, mass={"amb_a": m / 2, "amb_b": m / 2, "amb_z": m}, stiffness=1e6,
+                 damping_ratio=0.4)
+    P0 = reduced.state_space(0.0)
+    radial = pid(P0, kp=g.kp, kd=g.kd, derivative_cutoff_hz=3000.0, axes=["amb_a", "amb_b"],
+                 name="radial")
+    axial = pid(P0, kp=g.kp, kd=g.kd, derivative_cutoff_hz=1500.0, amplifier_bandwidth_hz=2000.0,
+                sensor_cutoff_hz=5000.0, rolloff_hz=500.0, rolloff_damping=0.5, delay=1.5e-4,
+                axes=["amb_z"], name="axial")
+    both = control.append(radial, axial)
+    both = control.ss(both.A, both.B, both.C, both.D,
+                      inputs=radial.input_labels + axial.input_labels,
+                      outputs=radial.output_labels + axial.output_labels, name="amb_controller")
+    return WarningCase(rotor, reduced, both, axial)
+
+
+def least_damped_blade_mode(report, nodal_diameter: int = 0, max_frequency_hz: float = 2500.0):
+    """Per speed of a StabilityReport: (frequency [Hz], damping ratio) of the least
+    damped mode of blade row ``row1`` with the given nodal diameter below
+    ``max_frequency_hz`` (the lower one on a tie)."""
+    out = []
+    tag = f"row1 ({nodal_diameter} ND)"
+    for md in report.modes:
+        idx = [k for k, l in enumerate(md.labels) if l == tag and md.frequencies_hz[k] <= max_frequency_hz]
+        k = min(idx, key=lambda k: (round(md.damping_ratio[k], 12), md.frequencies_hz[k]))
+        out.append((float(md.frequencies_hz[k]), float(md.damping_ratio[k])))
+    return out
