@@ -12,7 +12,8 @@ outputs (``amb_a_x`` [m]) and whose outputs are its current inputs
 - :func:`close_loop`, :func:`closed_loop_poles`: the closed loop.
 - :func:`stability`: closed-loop modes over the speed range, labelled by what
   moves, and per axis the sensitivity peak, its ISO 14839-3 zone and the gain
-  and phase margins (:func:`sensitivity`).
+  and phase margins (:func:`sensitivity`); :func:`stability_map` sweeps a
+  design parameter against speed.
 
 This package depends on ``rotormodel`` and never the other way round.
 """
@@ -20,9 +21,9 @@ This package depends on ``rotormodel`` and never the other way round.
 from .loop import close_loop, closed_loop_poles
 from .lq import lq
 from .pid import PIDGains, pid, tune_pid
-from .stability import (ISO_14839_3_ZONES, AxisSensitivity, StabilityReport, iso_zone, loop_gains,
-                        sensitivity, stability)
+from .stability import (ISO_14839_3_ZONES, AxisSensitivity, StabilityMap, StabilityReport, iso_zone,
+                        loop_gains, sensitivity, stability, stability_map)
 
-__all__ = ["ISO_14839_3_ZONES", "AxisSensitivity", "PIDGains", "StabilityReport", "close_loop",
-           "closed_loop_poles", "iso_zone", "loop_gains", "lq", "pid", "sensitivity", "stability",
-           "tune_pid"]
+__all__ = ["ISO_14839_3_ZONES", "AxisSensitivity", "PIDGains", "StabilityMap", "StabilityReport",
+           "close_loop", "closed_loop_poles", "iso_zone", "loop_gains", "lq", "pid", "sensitivity",
+           "stability", "stability_map", "tune_pid"]

@@ -356,3 +356,87 @@ def stability(reduced, controller, speeds: Sequence[float], *,
                            min_damping_per_speed=np.array(mins), least_damped=tuple(least),
                            unstable_speeds=np.array(unstable), sensitivity=sens,
                            sensitivity_peaks=peaks, iso_zones=zones)
+
+
+@dataclass(frozen=True)
+class StabilityMap:
+    """Minimum closed-loop damping against a design parameter and speed.
+
+    Attributes
+    ----------
+    parameter : str
+        Name of the swept parameter.
+    values : ndarray
+        Its values, shape ``(n_values,)``.
+    speeds : ndarray
+        [rad/s], shape ``(n_speeds,)``.
+    min_damping : ndarray
+        Shape ``(n_values, n_speeds)`` [-]; negative where unstable.
+    least_damped : tuple of tuple of str
+        Label of the least-damped mode per cell.
+    """
+
+    parameter: str
+    values: np.ndarray
+    speeds: np.ndarray
+    min_damping: np.ndarray
+    least_damped: tuple
+
+    @property
+    def stable(self) -> np.ndarray:
+        """Boolean map, True where stable."""
+        return self.min_damping > 0
+
+    def plot(self, ax=None):
+        """Filled contours of the minimum damping ratio with the stability boundary."""
+        import matplotlib.pyplot as plt
+
+        if ax is None:
+            _, ax = plt.subplots(figsize=(7, 4.5))
+        rpm = self.speeds * 60 / (2 * np.pi)
+        if self.values.size > 1 and self.speeds.size > 1:
+            cs = ax.contourf(rpm, self.values, self.min_damping, levels=20, cmap="RdYlGn")
+            ax.figure.colorbar(cs, ax=ax, label="minimum damping ratio [-]")
+            if np.any(self.min_damping < 0) and np.any(self.min_damping > 0):
+                ax.contour(rpm, self.values, self.min_damping, levels=[0.0], colors="k", linewidths=1.5)
+        else:
+            ax.plot(rpm if self.values.size == 1 else self.values, self.min_damping.ravel(), "o-")
+        ax.set_xlabel("speed [rpm]")
+        ax.set_ylabel(self.parameter)
+        ax.set_title("stability map (black line: stability boundary)")
+        return ax
+
+
+def stability_map(make: Callable, values, speeds, *, parameter: str = "parameter",
+                  progress: bool = False) -> StabilityMap:
+    """Sweep a design parameter: ``make(value) -> (reduced, controller)``.
+
+    Parameters
+    ----------
+    make : callable
+        Builds the reduced plant and the controller for one parameter value
+        (e.g. a blade stagger angle, a controller gain, a structural damping).
+    values : sequence of float
+    speeds : sequence of float
+        [rad/s].
+    parameter : str
+        Name of the parameter (axis label).
+    progress : bool
+        Show a progress bar.
+    """
+    values = np.asarray(values, float)
+    speeds = np.asarray(speeds, float)
+    if values.ndim != 1 or values.size < 1:
+        raise ValueError(f"stability_map: values = {values!r}: expected a non-empty sequence")
+    it = values
+    if progress:
+        from tqdm import tqdm
+
+        it = tqdm(values, desc="stability map", unit="value")
+    rows, labels = [], []
+    for v in it:
+        reduced, controller = make(float(v))
+        rep = stability(reduced, controller, speeds, sensitivity_speeds=[])
+        rows.append(rep.min_damping_per_speed)
+        labels.append(rep.least_damped)
+    return StabilityMap(parameter, values, speeds, np.array(rows), tuple(labels))

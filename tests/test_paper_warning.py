@@ -59,3 +59,21 @@ def test_rigid_disc_model_of_the_same_rotor_is_stable_with_the_same_controller()
     # and psi = 0 with the same low damping stays stable
     flat = warning_case(0.0, 1e-4)
     assert ct.stability(flat.reduced, flat.controller, [0.0], sensitivity_speeds=[]).stable
+
+
+def test_stability_map_against_structural_damping_and_speed(tmp_path):
+    # The map must put the stability boundary between the structural damping the axial
+    # loop takes (~1.6e-4 at psi = 0.9, rest) and twice that, at rest.
+    from controllers.examples import warning_case as wc
+
+    def make(zeta_s):
+        c = wc(0.9, zeta_s)
+        return c.reduced, c.controller
+
+    mp = ct.stability_map(make, [0.8e-4, 4e-4], [0.0, 1500.0], parameter="structural damping ratio")
+    assert mp.min_damping.shape == (2, 2)
+    assert mp.min_damping[0, 0] < 0 < mp.min_damping[1, 0]
+    assert "row1 (0 ND)" in mp.least_damped[0][0]
+    ax = mp.plot()
+    ax.figure.savefig(tmp_path / "map.png")
+    assert (tmp_path / "map.png").stat().st_size > 1000
