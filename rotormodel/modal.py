@@ -169,6 +169,11 @@ class ModalResult:
 # solvers
 
 
+def _start_vector(n: int) -> np.ndarray:
+    """A fixed ARPACK start vector: the same model gives the same results every run."""
+    return np.random.default_rng(12345).standard_normal(n)
+
+
 def _effective(model, speed: float) -> tuple[sp.csr_array, sp.csr_array, sp.csr_array]:
     return model.dynamic_matrices(speed)
 
@@ -269,7 +274,7 @@ class ProjectedSolver:
         self._lu = spla.splu((Ks + self.shift * M).tocsc())
         self._lu_M = spla.splu(M)
         k = min(n - 2, max(2 * n_modes + 10, 24))
-        lam, Phi = spla.eigsh(Ks, k=k, M=M, sigma=-self.shift, which="LM")
+        lam, Phi = spla.eigsh(Ks, k=k, M=M, sigma=-self.shift, which="LM", v0=_start_vector(n))
         order = np.argsort(lam)
         lam, Phi = lam[order], Phi[:, order]
         blocks = [Phi]
@@ -445,7 +450,7 @@ def _split_rigid(Phi: np.ndarray, rigid: np.ndarray, dofs: DofMap) -> np.ndarray
     if ri.size == 0:
         return Phi
     R = Phi[:, ri]
-    cols, weights = [], []
+    per_family = {}
     for fam in (LATERAL, AXIAL_TORSIONAL):
         m = dofs.mask(family=fam)
         if not np.any(m):
@@ -453,11 +458,15 @@ def _split_rigid(Phi: np.ndarray, rigid: np.ndarray, dofs: DofMap) -> np.ndarray
         Rf = np.where(m[:, None], R, 0.0)
         U, sv, _ = la.svd(np.concatenate([Rf.real, Rf.imag], axis=1), full_matrices=False)
         keep = sv > 1e-6 * max(sv.max(initial=0.0), 1e-300)
-        cols.append(U[:, keep])
-        weights.append(sv[keep])
-    C = np.concatenate(cols, axis=1)
-    w = np.concatenate(weights)
-    C = C[:, np.sort(np.argsort(-w)[: ri.size])]
+        per_family[fam] = U[:, keep]
+    # More null directions than zero-frequency modes happen for a spinning free
+    # rotor: the two tilts are one zero-frequency precession (the other became
+    # the nutation). Axial and torsional rigid motions always stay zero modes,
+    # so the lateral family gives way; columns come lateral first, then
+    # axial-torsional, so that the order does not depend on the solver.
+    at = per_family.get(AXIAL_TORSIONAL, np.zeros((R.shape[0], 0)))[:, : ri.size]
+    lat = per_family.get(LATERAL, np.zeros((R.shape[0], 0)))[:, : ri.size - at.shape[1]]
+    C = np.concatenate([lat, at], axis=1)
     Phi = Phi.copy()
     Phi[:, ri[: C.shape[1]]] = C
     return Phi

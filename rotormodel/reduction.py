@@ -45,6 +45,7 @@ import scipy.sparse.linalg as spla
 
 from . import _validate as check
 from .dofs import AXIAL_TORSIONAL, LATERAL
+from .modal import _start_vector
 from .state_space import LPVStateSpace, lpv_from_matrices
 
 METHODS = ("craig-bampton", "modal", "guyan")
@@ -214,7 +215,7 @@ def _modes_below(K, M, cutoff_hz: float, shift: float, max_modes: int):
     n = K.shape[0]
     k = min(n - 2, 24)
     while True:
-        lam, Phi = spla.eigsh(K, k=k, M=M, sigma=-shift, which="LM")
+        lam, Phi = spla.eigsh(K, k=k, M=M, sigma=-shift, which="LM", v0=_start_vector(n))
         o = np.argsort(lam)
         lam, Phi = lam[o], Phi[:, o]
         top_hz = np.sqrt(max(lam[-1], 0.0)) / (2 * np.pi)
@@ -262,7 +263,8 @@ def _compress(W: np.ndarray, M, V: np.ndarray, rtol: float) -> np.ndarray:
 
 def _first_mode_hz(K, M, shift) -> float:
     """Lowest undamped frequency of (K, M) [Hz]; 0 for a rotor with rigid-body modes."""
-    lam = spla.eigsh(K, k=1, M=M, sigma=-shift, which="LM", return_eigenvectors=False)
+    lam = spla.eigsh(K, k=1, M=M, sigma=-shift, which="LM", return_eigenvectors=False,
+                     v0=_start_vector(K.shape[0]))
     return float(np.sqrt(max(lam[0], 0.0)) / (2 * np.pi)) if abs(lam[0]) >= 1e-6 * shift else 0.0
 
 
