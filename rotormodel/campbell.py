@@ -9,7 +9,6 @@ from typing import Sequence
 
 import numpy as np
 
-from . import _validate as check
 from .modal import build_result
 
 LOST_MAC = 0.2

@@ -44,7 +44,7 @@ import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
 from . import _validate as check
-from .dofs import AXIAL_TORSIONAL, LATERAL
+from .dofs import LATERAL
 from .modal import _start_vector
 from .state_space import LPVStateSpace, lpv_from_matrices
 

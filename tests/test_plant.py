@@ -8,7 +8,6 @@ import pytest
 import scipy.linalg as la
 import scipy.sparse.linalg as spla
 from scipy.integrate import solve_ivp
-from scipy.optimize import linear_sum_assignment
 
 import rotormodel as rm
 

@@ -1,6 +1,5 @@
 """Sensitivity functions, ISO 14839-3 zones and the closed-loop stability report."""
 
-import control
 import numpy as np
 import pytest
 

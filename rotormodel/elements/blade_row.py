@@ -66,12 +66,12 @@ from dataclasses import dataclass
 from typing import Sequence
 
 import numpy as np
-import scipy.linalg as la
 
 from .. import _validate as check
 from ..dofs import AXIAL_TORSIONAL, LATERAL
 from ..materials import Material
 from ..quadrature import gauss01
+from ._harmonic import gyroscopic_frequencies, scatter_elements
 from .disc import Disc
 
 HUB_DOFS = ("x", "y", "z", "rx", "ry", "rz")
@@ -570,30 +570,8 @@ def blade_row_matrices(row: BladeRow, *, n_gauss: int = 6) -> dict[str, np.ndarr
         raise ValueError(f"blade_row_matrices: n_gauss = {n_gauss!r}: expected an integer >= 4")
     el = _element_matrices(row, int(n_gauss))
     ne = el["M"].shape[0]
-    n = N_HUB_DOFS + N_NODE_DOFS * (ne + 1)
-    # local -> row DOF map per element: hub, node e, node e + 1
-    dof = np.empty((ne, _N_EL_DOFS), dtype=int)
-    dof[:, :N_HUB_DOFS] = np.arange(N_HUB_DOFS)
-    base = N_HUB_DOFS + N_NODE_DOFS * np.arange(ne)[:, None]
-    dof[:, N_HUB_DOFS:] = base + np.arange(2 * N_NODE_DOFS)[None, :]
-    rows = np.broadcast_to(dof[:, :, None], el["M"].shape).ravel()
-    cols = np.broadcast_to(dof[:, None, :], el["M"].shape).ravel()
-    out = {}
-    for k, X in el.items():
-        Y = np.zeros((n, n))
-        np.add.at(Y, (rows, cols), X.ravel())
-        out[k] = Y
-    # The zero and one nodal diameter harmonics are orthogonal: the blocks
-    # between the families vanish analytically (the angle averages leave
-    # ~1e-17 relative rounding there), so set them to exact zeros.
     lat = np.array([f == LATERAL for f in _local_families(ne + 1)])
-    for Y in out.values():
-        Y[np.ix_(lat, ~lat)] = 0.0
-        Y[np.ix_(~lat, lat)] = 0.0
-    # exact symmetry / skew-symmetry (the sums are symmetric up to rounding)
-    for k in ("M", "K", "K_w", "M_ni"):
-        out[k] = 0.5 * (out[k] + out[k].T)
-    out["G"] = 0.5 * (out["G"] - out["G"].T)
+    out = scatter_elements(el, N_HUB_DOFS, N_NODE_DOFS, lat)
     return out
 
 
@@ -711,42 +689,6 @@ def blade_row_frequencies_hub_fixed(row: BladeRow, speed: float, n_modes: int | 
                 raise ValueError(f"family = {family!r}: these DOFs are coupled to the rest of "
                                  f"the row through {nm} (e.g. by stagger); use a wider family")
     ix = np.ix_(keep, keep)
-    return _gyroscopic_frequencies(m["M"][ix], speed * m["G"][ix], Keff[ix], n_modes)
+    return gyroscopic_frequencies(m["M"][ix], speed * m["G"][ix], Keff[ix], n_modes)
 
 
-def _gyroscopic_frequencies(M, D, K, n_modes):
-    """Frequencies [Hz] of ``M q'' + D q' + K q = 0`` (``D`` skew), ascending.
-
-    With ``K = Lk Lk^T`` positive definite, ``q = Lk^-T p`` and ``s = 1 / mu``
-    give ``mu^2 p + mu Dt p + Mt p = 0`` (``Mt = Lk^-1 M Lk^-T``, ``Dt`` skew);
-    in the eigenvectors of ``Mt = V S^2 V^T`` its first-order form
-    ``[[0, S], [-S, -V^T Dt V]]`` is real skew-symmetric, so ``mu = i nu`` with
-    ``nu`` the eigenvalues of a Hermitian matrix: the low frequencies (large
-    ``|mu|``) come out to full relative accuracy even when the element
-    stiffnesses span twenty decades (the pendulum). Otherwise (an unstable or
-    neutral ``K``) a general dense eigen-solve of the pencil is used.
-    """
-    n = M.shape[0]
-    skew = np.abs(D + D.T).max(initial=0.0) <= 1e-13 * max(np.abs(D).max(initial=0.0), 1e-300)
-    try:
-        Lk = np.linalg.cholesky(K)
-    except np.linalg.LinAlgError:
-        Lk = None
-    if Lk is not None and skew:
-        X = la.solve_triangular(Lk, M, lower=True)
-        Mt = la.solve_triangular(Lk, X.T, lower=True)           # Lk^-1 M Lk^-T
-        X = la.solve_triangular(Lk, D, lower=True)
-        Dt = la.solve_triangular(Lk, X.T, lower=True).T         # Lk^-1 D Lk^-T
-        sig2, V = np.linalg.eigh(0.5 * (Mt + Mt.T))
-        S = np.diag(np.sqrt(np.maximum(sig2, 0.0)))
-        Dh = V.T @ Dt @ V
-        A = np.block([[np.zeros((n, n)), S], [-S, -0.5 * (Dh - Dh.T)]])
-        nu = np.linalg.eigvalsh(-1j * A)                        # mu = i nu, s = -i / nu
-        f = -1.0 / nu[nu < 0]
-    else:
-        Z, I = np.zeros((n, n)), np.eye(n)
-        s = la.eigvals(np.block([[Z, I], [-K, -D]]), np.block([[I, Z], [Z, M]]))
-        s = s[np.isfinite(s)]
-        f = s.imag[s.imag > 0]
-    f = np.sort(f) / (2 * np.pi)
-    return f if n_modes is None else f[:n_modes]
