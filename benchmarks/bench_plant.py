@@ -45,9 +45,10 @@ def main() -> None:
           f"{len(model.output_names)} outputs; assembly {t_asm:.3f} s")
     for method in ("modal", "craig-bampton"):
         t0 = time.perf_counter()
-        red = rm.reduce(model, method, cutoff_hz=3000.0)
+        red = rm.reduce(model, method, cutoff_hz=3000.0, max_speed=3000.0)
         t_red = time.perf_counter() - t0
         speeds = np.linspace(0.0, 3000.0, 100)
+        red.state_space(0.0)   # warm-up: the first call imports python-control (~1 s, once)
         t0 = time.perf_counter()
         for w in speeds:
             plant = red.state_space(w)

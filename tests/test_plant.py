@@ -38,12 +38,12 @@ def full_plant_eigenvalues(model, speed, n):
     return res
 
 
-@pytest.mark.parametrize("method", ["craig-bampton", "modal"])
-def test_reduced_eigenvalues_match_full_model_over_speed_range(method):
+@pytest.mark.parametrize("method,max_speed", [("craig-bampton", None), ("modal", None), ("modal", 3000.0)])
+def test_reduced_eigenvalues_match_full_model_over_speed_range(method, max_speed):
     # Internal (DESIGN.md): the reduced plant's eigenvalues equal the full model's for
     # every mode below the cutoff within 0.5 % over the speed range.
     model = amb_rotor(probe=("x", "y", "z")).assemble()
-    red = rm.reduce(model, method, cutoff_hz=2500.0)
+    red = rm.reduce(model, method, cutoff_hz=2500.0, max_speed=max_speed)
     chk = red.check(np.linspace(0.0, 3000.0, 4))
     assert np.all(chk.n_compared >= 10)
     assert chk.max_relative_error.max() < 5e-3
@@ -66,8 +66,8 @@ def _frf_full(model, speed, omegas):
     return np.array(out)
 
 
-@pytest.mark.parametrize("method,band", [("modal", 1.0)])
-def test_frequency_response_matches_full_model_up_to_cutoff(method, band):
+@pytest.mark.parametrize("method,band,max_speed", [("modal", 1.0, None), ("modal", 1.0, 3000.0)])
+def test_frequency_response_matches_full_model_up_to_cutoff(method, band, max_speed):
     # Internal: each input-output frequency response within 1 % of the full model up to
     # the cutoff (the default modal method; Craig-Bampton of similar size shows up to 3 %
     # errors next to resonances on this rotor and is covered by the eigenvalue test).
@@ -76,7 +76,7 @@ def test_frequency_response_matches_full_model_up_to_cutoff(method, band):
     # points near anti-resonances (|G| below 1e-3 of the channel's peak) are skipped.
     model = amb_rotor().assemble()
     cutoff = 2500.0
-    red = rm.reduce(model, method, cutoff_hz=cutoff)
+    red = rm.reduce(model, method, cutoff_hz=cutoff, max_speed=max_speed)
     speed = 2000.0
     omegas = 2 * np.pi * np.geomspace(5.0, band * cutoff, 80)
     G = _frf_full(model, speed, omegas)
