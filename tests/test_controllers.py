@@ -244,3 +244,15 @@ def test_pid_rolloff_filter_law():
     np.testing.assert_allclose(np.squeeze(C(s)), ref, rtol=1e-10)
     with pytest.raises(ValueError, match=r"pid\.rolloff_damping = 0\.0"):
         ct.pid(P, kp=KP, kd=KD, derivative_cutoff_hz=1.5e3, rolloff_hz=500.0, rolloff_damping=0.0)
+
+
+def test_lqg_designed_on_the_plant_stabilizes_it_at_every_speed():
+    # Separation principle: an LQG controller designed on a stabilizable and detectable
+    # plant stabilizes that plant. Checked on a bladed AMB rotor (modal damping makes
+    # every flexible mode stabilizable), redesigned at each speed.
+    import controllers.examples as ex
+
+    red = rm.reduce(ex.staggered_rotor(0.5).assemble(), cutoff_hz=2000.0, modal_damping=1e-3,
+                    max_speed=3000.0)
+    rep = ct.stability(red, lambda plant, speed: ct.lq(plant), [0.0, 3000.0], sensitivity_speeds=[])
+    assert rep.stable and rep.min_damping_ratio > 0
