@@ -110,7 +110,7 @@ def tune_pid(plant_or_ambs, mass, stiffness, damping_ratio, *, ki=0.0, axes=None
 
 def pid(plant, *, kp, ki=0.0, kd, derivative_cutoff_hz, amplifier_bandwidth_hz=None,
         sensor_cutoff_hz=None, rolloff_hz=None, rolloff_damping: float = 0.7,
-        delay=None, pade_order: int = 2, dt=None,
+        delay=None, pade_order: int = 2, dt=None, delay_samples: int = 0,
         discretization: str = "tustin", axes=None, ambs=None, name: str = "pid"):
     """Decentralized PID controller for the AMB axes of ``plant``.
 
@@ -145,6 +145,10 @@ def pid(plant, *, kp, ki=0.0, kd, derivative_cutoff_hz, amplifier_bandwidth_hz=N
     dt : float, optional
         Sampling time [s]: returns the discrete-time equivalent of the
         continuous law by ``control.c2d(..., method=discretization)``.
+    delay_samples : int
+        With ``dt``: an exact delay of this many samples, ``z^-k`` (the
+        computation delay of a digital controller; one sample is typical, a
+        ZOH adds about half a sample more). 0 by default.
     discretization : {"tustin", "zoh"}
         Discretization of the continuous law; default Tustin (bilinear).
     axes : sequence of str, optional
@@ -216,7 +220,39 @@ def pid(plant, *, kp, ki=0.0, kd, derivative_cutoff_hz, amplifier_bandwidth_hz=N
                      outputs=[c.current for c in chans], states=states, name=name)
     if dt is not None:
         sys = control.c2d(sys, dt, method=discretization, name=name)
+        if isinstance(delay_samples, bool) or not isinstance(delay_samples, (int, np.integer)) \
+                or delay_samples < 0:
+            raise ValueError(f"{owner}.delay_samples = {delay_samples!r}: expected an integer >= 0")
+        if delay_samples:
+            sys = _delayed(sys, int(delay_samples), name)
+    elif delay_samples:
+        raise ValueError(f"{owner}.delay_samples = {delay_samples!r}: needs dt (a discrete controller); "
+                         "use delay= for a continuous one")
     return sys
+
+
+def _delayed(sys, k: int, name: str):
+    """``z^-k`` on every output of a discrete system: a shift register of ``k`` states per output."""
+    import control
+
+    p = sys.noutputs
+    n = sys.nstates
+    m = sys.ninputs
+    nd = k * p
+    A = np.zeros((n + nd, n + nd))
+    B = np.zeros((n + nd, m))
+    C = np.zeros((p, n + nd))
+    A[:n, :n] = sys.A
+    B[:n] = sys.B
+    # first register stage takes the undelayed output y = C x + D u
+    A[n:n + p, :n] = sys.C
+    B[n:n + p] = sys.D
+    for j in range(1, k):
+        A[n + j * p:n + (j + 1) * p, n + (j - 1) * p:n + j * p] = np.eye(p)
+    C[:, n + (k - 1) * p:] = np.eye(p)
+    states = list(sys.state_labels) + [f"{o}_delay{j + 1}" for j in range(k) for o in sys.output_labels]
+    return control.ss(A, B, C, np.zeros((p, m)), sys.dt, inputs=sys.input_labels,
+                      outputs=sys.output_labels, states=states, name=name)
 
 
 def _balanced(sys):

@@ -256,3 +256,25 @@ def test_lqg_designed_on_the_plant_stabilizes_it_at_every_speed():
                     max_speed=3000.0)
     rep = ct.stability(red, lambda plant, speed: ct.lq(plant), [0.0, 3000.0], sensitivity_speeds=[])
     assert rep.stable and rep.min_damping_ratio > 0
+
+
+def test_discrete_pid_exact_sample_delay():
+    # Exact z^-k: the delayed controller's frequency response is the undelayed one
+    # times exp(-j w k dt) (1e-10), and its impulse response is shifted by k samples.
+    P = mass_on_amb()
+    dt = 1e-4
+    C0 = ct.pid(P, kp=KP, kd=KD, derivative_cutoff_hz=2e3, dt=dt)
+    C2 = ct.pid(P, kp=KP, kd=KD, derivative_cutoff_hz=2e3, dt=dt, delay_samples=2)
+    w = 2 * np.pi * np.array([10.0, 300.0, 2000.0])
+    z = np.exp(1j * w * dt)
+    np.testing.assert_allclose(np.squeeze(C2(z)), np.squeeze(C0(z)) * z**-2, rtol=1e-10)
+    y0 = control.impulse_response(C0, T=np.arange(10) * dt).outputs
+    y2 = control.impulse_response(C2, T=np.arange(10) * dt).outputs
+    np.testing.assert_allclose(np.ravel(y2)[2:], np.ravel(y0)[:-2], rtol=1e-12, atol=1e-12)
+    assert C2.input_labels == C0.input_labels and C2.output_labels == C0.output_labels
+    # the closed loop with a two-sample delay stays stable for these gains (sample rate 10 kHz)
+    assert np.all(np.abs(ct.closed_loop_poles(P, C2)) < 1.0)
+    with pytest.raises(ValueError, match=r"pid\.delay_samples = 1: needs dt"):
+        ct.pid(P, kp=KP, kd=KD, derivative_cutoff_hz=2e3, delay_samples=1)
+    with pytest.raises(ValueError, match=r"pid\.delay_samples = -1"):
+        ct.pid(P, kp=KP, kd=KD, derivative_cutoff_hz=2e3, dt=dt, delay_samples=-1)
