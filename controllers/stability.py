@@ -315,6 +315,9 @@ def stability(reduced, controller, speeds: Sequence[float], *,
     """
     import scipy.linalg as la
 
+    if not hasattr(reduced, "state_space") or not hasattr(reduced, "basis"):
+        raise ValueError(f"stability: reduced = {type(reduced).__name__}: expected a rotormodel.ReducedModel "
+                         "(rotormodel.reduce(model, ...)); for one plant use sensitivity() or close_loop()")
     speeds = np.asarray(speeds, float)
     if speeds.ndim != 1 or speeds.size < 1 or not np.all(np.isfinite(speeds)):
         raise ValueError(f"stability: speeds = {speeds!r}: expected finite speeds [rad/s]")

@@ -93,3 +93,13 @@ def test_stability_report_over_speed(tmp_path):
     assert bad.min_damping_ratio < 0
     with pytest.raises(ValueError, match="frequencies_hz"):
         ct.sensitivity(red.state_space(0.0), C, frequencies_hz=[-1.0, 2.0])
+
+
+def test_stability_needs_a_reduced_model():
+    red, g = _rigid_rotor_plant()
+    P = red.state_space(0.0)
+    C = ct.pid(P, kp=g.kp, kd=g.kd, derivative_cutoff_hz=3000.0)
+    with pytest.raises(ValueError, match=r"stability: reduced = StateSpace: expected a rotormodel\.ReducedModel"):
+        ct.stability(P, C, [0.0])
+    with pytest.raises(ValueError, match=r"stability: speeds"):
+        ct.stability(red, C, [float("nan")])
