@@ -6,6 +6,59 @@ import numpy as np
 import scipy.linalg as la
 
 
+def rotating_frame_operators(S, S_th, cq, sq, rq, n_hub: int):
+    """Velocity operators of a material point of a harmonic element (rotating frame).
+
+    For a point at radius ``r`` and rigid angle ``th`` whose deviation
+    ``s = (u, v, w) = S q`` (blade frame), exact to second order in the DOFs
+    ``q`` (hub ``x, y, z, rx, ry, rz`` first, ``n_hub`` of them), its velocity
+    in the point's rotating frame is ``V = V0 + V1 + V2`` with
+    ``V0 = speed r e_v``, ``V1 = A q' + speed B q`` and
+    ``V0 . V2 = speed r q'^T D q``. ``T2 = 1/2 |V1|^2 + V0 . V2`` per unit mass
+    then gives ``M = <A^T A>``, ``speed G = speed (<A^T B + r D> - transpose)``
+    and ``speed^2 M_ni = speed^2 <B^T B>`` (``<>``: mass-weighted integral).
+
+    Parameters
+    ----------
+    S, S_th : ndarray
+        ``(3, ..., n_dofs)``: the deviation per DOF and its derivative with
+        respect to ``th`` (the transport of the harmonic pattern).
+    cq, sq, rq : ndarray
+        ``cos th``, ``sin th`` and ``r`` broadcast to the point grid ``...``.
+
+    Returns
+    -------
+    A, B : ndarray ``(..., 3, n_dofs)``
+    D : ndarray ``(..., n_hub, n_dofs)``
+        Only hub rates appear in ``V0 . V2``, so only the hub rows are returned.
+    """
+    shp = cq.shape
+    n_dofs = S.shape[-1]
+    A = np.zeros(shp + (3, n_dofs))
+    A[..., :, n_hub:] = np.moveaxis(S, 0, -2)[..., n_hub:]
+    A[..., 0, 0], A[..., 1, 0] = cq, -sq               # Rz(th)^T (x', 0, 0)
+    A[..., 0, 1], A[..., 1, 1] = sq, cq                # Rz(th)^T (0, y', 0)
+    A[..., 2, 2] = 1.0                                 # z'
+    A[..., 2, 3] = rq * sq                             # r e_u x Omega1: rx' tilts w
+    A[..., 2, 4] = -rq * cq                            # ry'
+    A[..., 1, 5] = rq                                  # rz' moves v
+    # B q = e3 x s + ds/dth (transport by the spin of the deflection and of
+    # the harmonic pattern)
+    B = np.zeros_like(A)
+    B[..., 0, :] = -S[1] + S_th[0]
+    B[..., 1, :] = S[0] + S_th[1]
+    B[..., 2, :] = S_th[2]
+    B[..., :n_hub] = 0.0
+    D = np.zeros(shp + (n_hub, n_dofs))
+    D[..., 2, 3], D[..., 2, 4] = cq, sq                # z' (rx cos + ry sin)
+    D[..., 0, 5], D[..., 1, 5] = -cq, -sq              # -rz (x' cos + y' sin)
+    D[..., 3, 4] = rq                                  # r rx' ry  (polar inertia)
+    D[..., 3, :] += -cq[..., None] * S[2]              # -(rx' cos + ry' sin) w
+    D[..., 4, :] += -sq[..., None] * S[2]
+    D[..., 5, :] += S[0]                               # rz' u
+    return A, B, D
+
+
 def scatter_elements(el: dict, n_hub: int, n_node: int, lateral: np.ndarray) -> dict:
     """Sum radial-element matrices into the matrices of the whole row or disc.
 

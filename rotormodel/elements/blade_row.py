@@ -71,7 +71,7 @@ from .. import _validate as check
 from ..dofs import AXIAL_TORSIONAL, LATERAL
 from ..materials import Material
 from ..quadrature import gauss01
-from ._harmonic import gyroscopic_frequencies, scatter_elements
+from ._harmonic import gyroscopic_frequencies, rotating_frame_operators, scatter_elements
 from .disc import Disc
 
 HUB_DOFS = ("x", "y", "z", "rx", "ry", "rz")
@@ -479,32 +479,8 @@ def _element_matrices(row: BladeRow, n_gauss: int) -> dict[str, np.ndarray]:
     cq = np.broadcast_to(c, rq.shape)
     sq = np.broadcast_to(s, rq.shape)
 
-    # A: velocity (blade frame) per unit DOF rate. V1 = A q' + speed B q.
-    A = np.zeros(shp[:3] + (3, _N_EL_DOFS))
-    A[..., :, N_HUB_DOFS:] = np.moveaxis(S, 0, -2)[..., N_HUB_DOFS:]
-    A[..., 0, 0], A[..., 1, 0] = cq, -sq               # Rz(th)^T (x', 0, 0)
-    A[..., 0, 1], A[..., 1, 1] = sq, cq                # Rz(th)^T (0, y', 0)
-    A[..., 2, 2] = 1.0                                 # z'
-    A[..., 2, 3] = rq * sq                             # r e_u x Omega1: rx' tilts w
-    A[..., 2, 4] = -rq * cq                            # ry'
-    A[..., 1, 5] = rq                                  # rz' moves v
-    # B q = e3 x s + ds/dth (transport by the spin of the deflection and of
-    # the harmonic pattern).
-    B = np.zeros_like(A)
-    B[..., 0, :] = -S[1] + S_th[0]
-    B[..., 1, :] = S[0] + S_th[1]
-    B[..., 2, :] = S_th[2]
-    B[..., :N_HUB_DOFS] = 0.0
-    # D: V0 . V2 = speed r q'^T D q (second-order velocity against the spin
-    # velocity V0 = speed r e_v); only hub rates appear, so only the six hub
-    # rows of D are stored.
-    D = np.zeros(shp[:3] + (N_HUB_DOFS, _N_EL_DOFS))
-    D[..., 2, 3], D[..., 2, 4] = cq, sq                # z' (rx cos + ry sin)
-    D[..., 0, 5], D[..., 1, 5] = -cq, -sq              # -rz (x' cos + y' sin)
-    D[..., 3, 4] = rq                                  # r rx' ry  (polar inertia)
-    D[..., 3, :] += -cq[..., None] * S[2]              # -(rx' cos + ry' sin) w
-    D[..., 4, :] += -sq[..., None] * S[2]
-    D[..., 5, :] += S[0]                               # rz' u
+    # V1 = A q' + speed B q and V0 . V2 = speed r q'^T D q (blade frame)
+    A, B, D = rotating_frame_operators(S, S_th, cq, sq, rq, N_HUB_DOFS)
 
     # Section properties at the Gauss points (linear in each element).
     lin = lambda a, b: a[:, None] + (b - a)[:, None] * xi[None, :]  # noqa: E731

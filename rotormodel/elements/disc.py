@@ -71,7 +71,7 @@ from .. import _validate as check
 from ..dofs import AXIAL_TORSIONAL, LATERAL
 from ..materials import Material
 from ..quadrature import gauss01
-from ._harmonic import gyroscopic_frequencies, scatter_elements  # noqa: F401 (public here too)
+from ._harmonic import gyroscopic_frequencies, rotating_frame_operators, scatter_elements  # noqa: F401
 
 HUB_DOFS = ("x", "y", "z", "rx", "ry", "rz")
 """Hub (shaft node) DOFs, first in the local DOF vector of a disc."""
@@ -493,29 +493,8 @@ def _element_matrices(disc: Disc, rim_pull: float, bore: str) -> dict[str, np.nd
     cq = np.broadcast_to(c, rq.shape)
     sq = np.broadcast_to(s, rq.shape)
 
-    # Kinetic energy, as the blade row: V1 = A q' + speed B q (rotating frame).
-    A = np.zeros(shp[:3] + (3, _N_EL_DOFS))
-    A[..., :, N_HUB_DOFS:] = np.moveaxis(S, 0, -2)[..., N_HUB_DOFS:]
-    A[..., 0, 0], A[..., 1, 0] = cq, -sq               # Rz(th)^T (x', 0, 0)
-    A[..., 0, 1], A[..., 1, 1] = sq, cq                # Rz(th)^T (0, y', 0)
-    A[..., 2, 2] = 1.0                                 # z'
-    A[..., 2, 3] = rq * sq                             # rx' tilts w
-    A[..., 2, 4] = -rq * cq                            # ry'
-    A[..., 1, 5] = rq                                  # rz' moves v
-    # B q = e3 x s + ds/dth (spin of the deflection and of the harmonic pattern)
-    B = np.zeros_like(A)
-    B[..., 0, :] = -S[1] + S_t[0]
-    B[..., 1, :] = S[0] + S_t[1]
-    B[..., 2, :] = S_t[2]
-    B[..., :N_HUB_DOFS] = 0.0
-    # V0 . V2 = speed r q'^T D q (second-order velocity against V0 = speed r e_v)
-    D = np.zeros(shp[:3] + (_N_EL_DOFS, _N_EL_DOFS))
-    D[..., 2, 3], D[..., 2, 4] = cq, sq                # z' (rx cos + ry sin)
-    D[..., 0, 5], D[..., 1, 5] = -cq, -sq              # -rz (x' cos + y' sin)
-    D[..., 3, 4] = rq                                  # r rx' ry (polar inertia)
-    D[..., 3, :] += -cq[..., None] * S[2]              # -(rx' cos + ry' sin) w
-    D[..., 4, :] += -sq[..., None] * S[2]
-    D[..., 5, :] += S[0]                               # rz' u
+    # Kinetic energy, as the blade row: V1 = A q' + speed B q (rotating frame)
+    A, B, D = rotating_frame_operators(S, S_t, cq, sq, rq, N_HUB_DOFS)
 
     mat = disc.material
     E, rho, nu = mat.E, mat.rho, mat.nu
@@ -523,8 +502,8 @@ def _element_matrices(disc: Disc, rim_pull: float, bore: str) -> dict[str, np.nd
     wl = wq[None, :] * dr[:, None] * r * (2 * np.pi / _N_ANGLES)              # r dr dphi
     rho_h = rho * h
     M = np.einsum("eq,eqtci,eqtcj->eij", wl * rho_h, A, A)
-    Nm = (np.einsum("eq,eqtci,eqtcj->eij", wl * rho_h, A, B)
-          + np.einsum("eq,eqtij->eij", wl * rho_h * r, D))
+    Nm = np.einsum("eq,eqtci,eqtcj->eij", wl * rho_h, A, B)
+    Nm[:, :N_HUB_DOFS, :] += np.einsum("eq,eqtij->eij", wl * rho_h * r, D)
     G = Nm - np.swapaxes(Nm, 1, 2)
     M_ni = np.einsum("eq,eqtci,eqtcj->eij", wl * rho_h, B, B)
 
