@@ -455,6 +455,8 @@ def reduce(model, method: str = "modal", *, cutoff_hz: float | None = None,
         if err > tol:
             warnings.warn(f"reduce: the reduced plant's modes below {cutoff_hz} Hz still differ by "
                           f"{err:.2e} from the full model (tol {tol:g})", RuntimeWarning, stacklevel=2)
+    # Exporters read the speed range the basis was built for (None: not given).
+    red.kept["max_speed"] = w_max
     if modal_damping is not None:
         zeta = check.non_negative("reduce", "modal_damping", modal_damping)
         if zeta >= 1.0:

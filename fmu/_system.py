@@ -1,0 +1,288 @@
+"""What an FMU of a linear system needs to know, in one plain-array form.
+
+Both exports (:mod:`fmu.pythonfmu_export` and :mod:`fmu.native`) start from
+:class:`ExportData`, so that their variables, units, parameters and stepping
+are the same by construction. The form covers three kinds of system:
+
+* a continuous ``control.StateSpace`` (a plant at one speed, a continuous
+  controller): ``x' = A x + B u``, ``y = C x + D u``, stepped by exact
+  zero-order hold over each communication step;
+* a discrete ``control.StateSpace`` with sample time ``dt`` (a digital
+  controller): ``x[k+1] = A x[k] + B u[k]``; a communication step must be a
+  whole number of samples;
+* a reduced rotor model (LPV): ``A(speed) = A0 + speed A1 + speed^2 A2``,
+  with the spin speed ``speed`` [rad/s] as an extra input.
+
+Unbalance: for each force input pair ``<name>.f_x``, ``<name>.f_y`` of a plant
+the FMU has parameters ``<name>.unbalance`` [kg m] and
+``<name>.unbalance_phase`` [rad]; the force ``U speed^2 (cos, sin)(angle +
+phase)`` is added to those inputs, with ``angle`` the integral of the speed
+(zero at the start) and the force held over each step at its value at the start
+of the step, like every other input.
+"""
+
+from __future__ import annotations
+
+import re
+from dataclasses import dataclass, field
+
+import numpy as np
+
+#: Signal suffixes of the project and their units (FMI unit names).
+_UNITS = {
+    "i_x": "A", "i_y": "A", "i_z": "A",
+    "f_x": "N", "f_y": "N", "f_z": "N",
+    "m_x": "N.m", "m_y": "N.m", "m_z": "N.m",
+    "x": "m", "y": "m", "z": "m",
+    "rx": "rad", "ry": "rad", "rz": "rad",
+}
+_SUFFIX = re.compile(r"^(.+?)[._](i_[xyz]|f_[xyz]|m_[xyz]|r[xyz]|[xyz])$")
+
+#: Name of the speed input of an LPV FMU.
+SPEED = "speed"
+
+#: Relative tolerance on the step size below which a cached discretization is reused.
+STEP_RTOL = 1e-9
+
+
+def dotted_name(label: str) -> str:
+    """The project's dotted signal name of a python-control label.
+
+    python-control forbids ``.`` in signal names, so the project spells
+    ``"amb_a.i_x"`` as ``"amb_a_i_x"`` there; FMU variables use the dotted form.
+    Labels that do not end in a known signal suffix are kept as they are.
+    """
+    if "." in label:
+        return label
+    m = _SUFFIX.match(label)
+    return f"{m.group(1)}.{m.group(2)}" if m else label
+
+
+def unit_of(name: str) -> str:
+    """FMI unit of a dotted signal name (``""`` when the suffix is unknown)."""
+    return _UNITS.get(name.rsplit(".", 1)[-1], "") if "." in name else ""
+
+
+@dataclass(frozen=True)
+class ExportData:
+    """A linear system ready for FMU export (plain arrays, numpy only).
+
+    Attributes
+    ----------
+    A0, A1, A2 : ndarray, shape (n, n)
+        ``A(speed) = A0 + speed A1 + speed^2 A2``; ``A1 = A2 = 0`` unless ``lpv``.
+    B : ndarray, shape (n, m)
+    C : ndarray, shape (p, n)
+    D : ndarray, shape (p, m)
+    dt : float
+        Sample time of a discrete system [s]; 0 for a continuous one.
+    input_names, output_names, state_names : tuple of str
+        Dotted names (``"amb_a.i_x"``); FMU variable names.
+    input_units, output_units : tuple of str
+        FMI unit names (``"A"``, ``"N"``, ``"m"``, ``"rad"``, ``""``).
+    lpv : bool
+        True when the FMU has the input :data:`SPEED` [rad/s].
+    speed : float
+        Spin speed of a plant exported at one speed [rad/s] (used for the
+        unbalance force; the start value of the speed input of an LPV FMU).
+    max_speed : float
+        Largest ``|speed|`` input accepted [rad/s] (``inf``: no limit).
+    unbalance : tuple of (str, int, int)
+        ``(name, index of <name>.f_x, index of <name>.f_y)`` per unbalance site.
+    description : str
+        One line for the FMU's description attribute.
+    """
+
+    A0: np.ndarray
+    A1: np.ndarray
+    A2: np.ndarray
+    B: np.ndarray
+    C: np.ndarray
+    D: np.ndarray
+    dt: float
+    input_names: tuple
+    output_names: tuple
+    state_names: tuple
+    input_units: tuple
+    output_units: tuple
+    lpv: bool
+    speed: float
+    max_speed: float
+    unbalance: tuple = field(default=())
+    description: str = ""
+
+    @property
+    def n_states(self) -> int:
+        return self.A0.shape[0]
+
+    def A(self, speed: float) -> np.ndarray:
+        return self.A0 + speed * self.A1 + speed**2 * self.A2
+
+    def feedthrough(self) -> list[list[int]]:
+        """Per output, the indices of the inputs it depends on directly (``D != 0``)."""
+        return [[j for j in range(self.D.shape[1]) if self.D[i, j] != 0.0]
+                for i in range(self.D.shape[0])]
+
+    def save(self, path) -> None:
+        """Write the data as an ``.npz`` file (read back by :meth:`load`, numpy only)."""
+        np.savez(path, A0=self.A0, A1=self.A1, A2=self.A2, B=self.B, C=self.C, D=self.D,
+                 dt=self.dt, input_names=np.array(self.input_names, dtype=str),
+                 output_names=np.array(self.output_names, dtype=str),
+                 state_names=np.array(self.state_names, dtype=str),
+                 input_units=np.array(self.input_units, dtype=str),
+                 output_units=np.array(self.output_units, dtype=str),
+                 lpv=self.lpv, speed=self.speed, max_speed=self.max_speed,
+                 unbalance_names=np.array([u[0] for u in self.unbalance], dtype=str),
+                 unbalance_index=np.array([u[1:] for u in self.unbalance], dtype=int).reshape(-1, 2),
+                 description=self.description)
+
+    @classmethod
+    def load(cls, path) -> "ExportData":
+        with np.load(path, allow_pickle=False) as z:
+            names = lambda k: tuple(str(s) for s in z[k])  # noqa: E731
+            return cls(z["A0"], z["A1"], z["A2"], z["B"], z["C"], z["D"], float(z["dt"]),
+                       names("input_names"), names("output_names"), names("state_names"),
+                       names("input_units"), names("output_units"), bool(z["lpv"]),
+                       float(z["speed"]), float(z["max_speed"]),
+                       tuple((str(n), int(i), int(j))
+                             for n, (i, j) in zip(z["unbalance_names"], z["unbalance_index"])),
+                       str(z["description"]))
+
+
+def _unbalance_sites(input_names) -> tuple:
+    index = {n: i for i, n in enumerate(input_names)}
+    sites = []
+    for n, i in index.items():
+        if n.endswith(".f_x"):
+            base = n[: -len(".f_x")]
+            j = index.get(base + ".f_y")
+            if j is not None:
+                sites.append((base, i, j))
+    return tuple(sites)
+
+
+def export_data(system, *, speed: float | None = None, max_speed: float | None = None,
+                owner: str = "fmu") -> ExportData:
+    """Convert a system to :class:`ExportData`.
+
+    Parameters
+    ----------
+    system : control.StateSpace or ReducedModel
+        A plant at one speed, a controller (continuous or discrete), or a
+        reduced model (LPV: the FMU gets the speed input).
+    speed : float, optional
+        For a ``StateSpace`` plant: the speed it was built at [rad/s], used by
+        the unbalance force (default 0). For a reduced model: the start value
+        of the speed input (default 0).
+    max_speed : float, optional
+        Largest ``|speed|`` the FMU accepts [rad/s]; default: the ``max_speed``
+        the reduced model was built for, else no limit.
+    """
+    import control
+
+    from rotormodel.reduction import ReducedModel
+
+    def bad(name, value, allowed):
+        return ValueError(f"{owner}: {name} = {value!r}: {allowed}")
+
+    if speed is not None and not np.isfinite(float(speed)):
+        raise bad("speed", speed, "expected a finite number [rad/s]")
+    if max_speed is not None and not (np.isfinite(float(max_speed)) and float(max_speed) > 0):
+        raise bad("max_speed", max_speed, "expected a positive finite number [rad/s]")
+
+    if isinstance(system, ReducedModel):
+        lpv = system.lpv()
+        A0, A1, A2, B, C = (np.array(a, dtype=float) for a in (lpv.A0, lpv.A1, lpv.A2, lpv.B, lpv.C))
+        D = np.zeros((C.shape[0], B.shape[1]))
+        inputs = tuple(lpv.input_names)
+        outputs = tuple(lpv.output_names)
+        states = tuple(lpv.state_names)
+        dt = 0.0
+        is_lpv = True
+        w_max = max_speed if max_speed is not None else system.kept.get("max_speed")
+        desc = (f"rotormodel reduced plant ({system.method}, {system.n_states} states), "
+                f"spin speed as input")
+    elif isinstance(system, control.StateSpace):
+        A0, B, C, D = (np.array(a, dtype=float) for a in (system.A, system.B, system.C, system.D))
+        A1 = np.zeros_like(A0)
+        A2 = np.zeros_like(A0)
+        inputs = tuple(dotted_name(s) for s in system.input_labels)
+        outputs = tuple(dotted_name(s) for s in system.output_labels)
+        states = tuple(system.state_labels)
+        if system.dt is True:
+            raise bad("system.dt", True, "a discrete system needs a numeric sample time [s]")
+        dt = float(system.dt or 0.0)
+        is_lpv = False
+        w_max = max_speed
+        desc = (f"rotormodel linear system {system.name!r} ({A0.shape[0]} states, "
+                f"{'discrete, dt = %g s' % dt if dt else 'continuous'})")
+    else:
+        raise TypeError(f"{owner}: system: expected a control.StateSpace or a "
+                        f"rotormodel ReducedModel, got {type(system).__name__}")
+
+    for nm, arr in (("A", A0), ("A1", A1), ("A2", A2), ("B", B), ("C", C), ("D", D)):
+        if not np.all(np.isfinite(arr)):
+            raise bad(f"system.{nm}", "non-finite entries", "every matrix entry must be finite")
+    if A0.shape[0] == 0:
+        raise bad("system", "0 states", "an FMU of a static gain is not supported; "
+                  "the system needs at least one state")
+    for pool, what in ((inputs, "input"), (outputs, "output")):
+        dup = sorted({n for n in pool if pool.count(n) > 1})
+        if dup:
+            raise bad(f"system {what} names", dup, "FMU variable names must be unique")
+    clash = set(inputs) & set(outputs)
+    if clash or (is_lpv and SPEED in set(inputs) | set(outputs)):
+        raise bad("system signal names", sorted(clash | ({SPEED} if is_lpv else set())),
+                  "an input and an output (or the speed input) share a name")
+
+    return ExportData(
+        A0=A0, A1=A1, A2=A2, B=B, C=C, D=D, dt=dt,
+        input_names=inputs, output_names=outputs, state_names=states,
+        input_units=tuple(unit_of(n) for n in inputs),
+        output_units=tuple(unit_of(n) for n in outputs),
+        lpv=is_lpv, speed=float(speed or 0.0),
+        max_speed=float(w_max) if w_max else float("inf"),
+        unbalance=_unbalance_sites(inputs) if dt == 0.0 else (),
+        description=desc)
+
+
+def zoh(A: np.ndarray, B: np.ndarray, h: float) -> tuple[np.ndarray, np.ndarray]:
+    """Exact zero-order-hold discretization ``(expm(A h), int_0^h expm(A s) ds B)``.
+
+    numpy only (the pythonfmu slave may not import scipy): the exponential of
+    the augmented matrix ``[[A, B], [0, 0]] h`` by scaling and squaring with
+    the degree-13 Pade approximant (Higham, SIAM J. Matrix Anal. Appl. 26,
+    2005, Algorithm 2.3, without the lower-degree shortcuts).
+    """
+    n, m = B.shape
+    Z = np.zeros((n + m, n + m))
+    Z[:n, :n] = A * h
+    Z[:n, n:] = B * h
+    E = expm(Z)
+    return E[:n, :n].copy(), E[:n, n:].copy()
+
+
+_PADE13 = (64764752532480000., 32382376266240000., 7771770303897600., 1187353796428800.,
+           129060195264000., 10559470521600., 670442572800., 33522128640., 1323241920.,
+           40840800., 960960., 16380., 182., 1.)
+_THETA13 = 5.371920351148152
+
+
+def expm(X: np.ndarray) -> np.ndarray:
+    """Matrix exponential, numpy only (Pade 13 with scaling and squaring)."""
+    X = np.asarray(X, dtype=float)
+    norm1 = np.abs(X).sum(axis=0).max() if X.size else 0.0
+    s = max(0, int(np.ceil(np.log2(norm1 / _THETA13)))) if norm1 > _THETA13 else 0
+    X = X / 2.0**s
+    b = _PADE13
+    I = np.eye(X.shape[0])
+    X2 = X @ X
+    X4 = X2 @ X2
+    X6 = X4 @ X2
+    U = X @ (X6 @ (b[13] * X6 + b[11] * X4 + b[9] * X2)
+             + b[7] * X6 + b[5] * X4 + b[3] * X2 + b[1] * I)
+    V = X6 @ (b[12] * X6 + b[10] * X4 + b[8] * X2) + b[6] * X6 + b[4] * X4 + b[2] * X2 + b[0] * I
+    F = np.linalg.solve(V - U, V + U)
+    for _ in range(s):
+        F = F @ F
+    return F
