@@ -87,6 +87,67 @@ def warning_case(stagger: float, structural_damping: float = 1e-3, *, rigid_disc
     return WarningCase(rotor, reduced, both, axial)
 
 
+def disc_rotor(*, rigid_disc: bool = False, n: int = 16):
+    """Second example: a short stiff shaft with one thin flexible steel disc.
+
+    A 0.3 m steel shaft (60 mm, 80 mm at the disc seat) on two radial AMBs at
+    nodes 2 and 14 and a thrust AMB at node 0 (same actuators as
+    :func:`staggered_rotor`), with a 10 mm thick disc of 150 mm outer radius
+    at mid-span. The numbers are representative, not from a machine: they put
+    the disc's first one-nodal-diameter (umbrella) mode near 800 Hz and the
+    shaft's first free-free bending mode near 2.5 kHz. ``rigid_disc`` replaces
+    the flexible disc by a rigid disc of the same mass and inertia.
+    """
+    import rotormodel as rm
+
+    steel = rm.Material(E=211e9, rho=7810.0)
+    shaft = [rm.ShaftElement(0.3 / n, 0.08 if i in (n // 2 - 1, n // 2) else 0.06, steel)
+             for i in range(n)]
+    disc = rm.Disc(n // 2, 0.04, 0.15, 0.01, steel, 6, name="disc1")
+    discs = [rm.RigidDisc(n // 2, disc.mass, disc.polar_inertia, disc.transverse_inertia)] if rigid_disc \
+        else [disc]
+    ambs = [rm.MagneticBearing("amb_a", 2, k_i=120.0, k_s=3e5),
+            rm.MagneticBearing("amb_b", n - 2, k_i=120.0, k_s=3e5),
+            rm.MagneticBearing("amb_z", 0, axes=("z",), k_i=120.0, k_s=1.5e5)]
+    return rm.Rotor(shaft=shaft, discs=discs, magnetic_bearings=ambs)
+
+
+def radial_case(structural_damping: float = 1e-3, *, rigid_disc: bool = False, rolloff: bool = True,
+                cutoff_hz: float = 4000.0) -> WarningCase:
+    """The disc rotor with a radial industrial chain tuned for the rigid rotor.
+
+    Radial loops: PD with a 1.5 kHz derivative filter, 2 kHz amplifier,
+    5 kHz sensor low-pass, a 1.5-sample delay of a 20 kHz controller
+    (75 us) and, with ``rolloff``, a second-order roll-off at 800 Hz
+    (damping 0.5) that keeps the shaft's bending mode at 2.5 kHz
+    gain-stabilized. Target: 2e6 N/m and damping ratio 0.4 on the rigid rotor.
+    The axial loop has the same chain without the roll-off (its phase is
+    positive at the disc modes). ``axial_controller`` holds the radial block.
+    """
+    import control
+
+    import rotormodel as rm
+
+    from .pid import pid, tune_pid
+
+    rotor = disc_rotor(rigid_disc=rigid_disc)
+    reduced = rm.reduce(rotor.assemble(), cutoff_hz=cutoff_hz, modal_damping=structural_damping)
+    m = rotor.mass
+    g = tune_pid(reduced, mass={"amb_a": m / 2, "amb_b": m / 2, "amb_z": m}, stiffness=2e6,
+                 damping_ratio=0.4)
+    P0 = reduced.state_space(0.0)
+    chain = dict(derivative_cutoff_hz=1500.0, amplifier_bandwidth_hz=2000.0, sensor_cutoff_hz=5000.0,
+                 delay=7.5e-5)
+    roll = dict(rolloff_hz=800.0, rolloff_damping=0.5) if rolloff else {}
+    radial = pid(P0, kp=g.kp, kd=g.kd, axes=["amb_a", "amb_b"], name="radial", **chain, **roll)
+    axial = pid(P0, kp=g.kp, kd=g.kd, axes=["amb_z"], name="axial", **chain)
+    both = control.append(radial, axial)
+    both = control.ss(both.A, both.B, both.C, both.D,
+                      inputs=radial.input_labels + axial.input_labels,
+                      outputs=radial.output_labels + axial.output_labels, name="amb_controller")
+    return WarningCase(rotor, reduced, both, radial)
+
+
 def least_damped_blade_mode(report, nodal_diameter: int = 0, max_frequency_hz: float = 2500.0):
     """Per speed of a StabilityReport: (frequency [Hz], damping ratio) of the least
     damped mode of blade row ``row1`` with the given nodal diameter below

@@ -77,3 +77,69 @@ def test_stability_map_against_structural_damping_and_speed(tmp_path):
     ax = mp.plot()
     ax.figure.savefig(tmp_path / "map.png")
     assert (tmp_path / "map.png").stat().st_size > 1000
+
+
+# --- Second example: a one-nodal-diameter disc mode destabilized by the radial loops ---
+# controllers.examples.radial_case: a short stiff shaft with a thin flexible disc; the radial
+# chain's 800 Hz roll-off is what gain-stabilizes the shaft's 2.5 kHz bending mode on the
+# rigid-disc model, and its phase lag is what destabilizes the disc's umbrella mode.
+
+from controllers.examples import radial_case  # noqa: E402
+
+RADIAL_SPEEDS = [0.0, 750.0, 1500.0]
+
+
+def _disc_1nd(rep, below_hz=1500.0):
+    out = []
+    for md in rep.modes:
+        idx = [k for k, l in enumerate(md.labels) if l == "disc1 (1 ND)" and md.frequencies_hz[k] < below_hz]
+        k = min(idx, key=lambda k: md.damping_ratio[k])
+        out.append((float(md.frequencies_hz[k]), float(md.damping_ratio[k])))
+    return out
+
+
+def test_rigid_disc_model_accepts_the_radial_design():
+    # Without the disc's own modes the design looks good: stable over the speed range,
+    # every radial axis in ISO 14839-3 zone A (sensitivity peak < 3).
+    case = radial_case(1e-3, rigid_disc=True)
+    rep = ct.stability(case.reduced, case.controller, RADIAL_SPEEDS, sensitivity_speeds=[0.0])
+    assert rep.stable and rep.min_damping_ratio > 0
+    for axis in ("amb_a_i_x", "amb_a_i_y", "amb_b_i_x", "amb_b_i_y"):
+        assert rep.iso_zones[axis] == "A"
+
+
+def test_radial_loops_destabilize_the_one_nodal_diameter_disc_mode():
+    case = radial_case(1e-3)
+    rep = ct.stability(case.reduced, case.controller, RADIAL_SPEEDS, sensitivity_speeds=[])
+    assert not rep.stable
+    assert all(lbl.startswith("disc1 (1 ND)") for lbl in rep.least_damped)
+    (f0, z0), *rest = _disc_1nd(rep)
+    # the mode is the free rotor's first 1 ND disc mode (umbrella mode, 797 Hz on the
+    # free-free rotor at rest); the loop shifts it by less than 5 %
+    free = case.rotor.assemble().modes(speed=0.0, n_modes=10)
+    f_free = min(f for f, d in zip(free.frequencies_hz, free.dominant) if d == "disc1 (1 ND)")
+    assert f0 == pytest.approx(f_free, rel=0.05)
+    assert z0 < 0 and all(z < 0 for _, z in rest)
+    # why: the radial feedback law -C lags the motion at that frequency (phase in (-180, 0))
+    H = case.axial_controller(2j * np.pi * f0)
+    phase = np.degrees(np.angle(-H[0, 0]))
+    assert -180.0 < phase < 0.0
+    # and the damping it takes (about 0.04) is far above any disc's structural damping:
+    # still unstable with zeta_s = 0.01
+    stiff = radial_case(1e-2)
+    rep_s = ct.stability(stiff.reduced, stiff.controller, [0.0], sensitivity_speeds=[])
+    assert not rep_s.stable and rep_s.least_damped[0].startswith("disc1 (1 ND)")
+
+
+def test_without_the_rolloff_the_disc_mode_loses_less_but_bending_goes_unstable():
+    # The trade-off behind the instability: removing the roll-off restores phase at the disc
+    # mode (far less damping taken: -9e-4 instead of -3.7e-2) but leaves the bending mode
+    # without gain stabilization, on the rigid-disc model too.
+    base = radial_case(1e-3)
+    with_roll = _disc_1nd(ct.stability(base.reduced, base.controller, [0.0], sensitivity_speeds=[]))[0][1]
+    case = radial_case(1e-3, rolloff=False)
+    rep = ct.stability(case.reduced, case.controller, [0.0], sensitivity_speeds=[])
+    assert with_roll < 0 and abs(_disc_1nd(rep)[0][1]) < 0.1 * abs(with_roll)
+    rigid = radial_case(1e-3, rigid_disc=True, rolloff=False)
+    rep_r = ct.stability(rigid.reduced, rigid.controller, [0.0], sensitivity_speeds=[])
+    assert not rep_r.stable and rep_r.least_damped[0].startswith("shaft lateral")
