@@ -1,0 +1,1105 @@
+"""Rotor files: a TOML description of a rotor and of the analyses run on it.
+
+The format (``docs/file_format.md``, ``schema_version = 1``) mirrors the
+public API: one table or array of tables per field of :class:`~rotormodel.Rotor`
+(``[[shaft]]``, ``[[discs]]``, ``[[blade_rows]]``, ``[[bearings]]``,
+``[[constraints]]``, ``[[magnetic_bearings]]``, ``[[force_inputs]]``,
+``[[outputs]]``, ``[rotating_damping]``) whose keys are the field names of
+the parameter dataclasses, SI units throughout. Materials are defined once
+(``[materials.<name>]``) and referred to by name; ``steel``
+(:data:`rotormodel.STEEL`) needs no definition. Analysis settings that are
+not part of the rotor (``[speeds]``, ``[reduction]``, ``[controller]``,
+``[check]``) are returned beside it as plain, validated values.
+
+Floats are written with ``repr`` (shortest exact decimal), so that
+save -> load -> save gives the same text and the same assembled matrices.
+
+Errors name the file, the table, the entry (counted from 1) and the key::
+
+    rotor.toml: [[blade_rows]] #2: stagger = "30deg": expected a number in radians, ...
+
+``rotormodel`` does not depend on ``controllers``: controller settings are
+checked against the signatures of ``controllers.pid`` / ``controllers.lq``
+when that package can be imported, else against a fixed list of names.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import difflib
+import importlib.resources
+import inspect
+import math
+import re
+import sys
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Mapping, NamedTuple
+
+import numpy as np
+
+from .elements.blade_row import BladeRow, BladeSegment
+from .elements.disc import Disc
+from .elements.magnetic_bearing import DisplacementOutput, ForceInput, MagneticBearing
+from .elements.rigid_disc import RigidDisc
+from .elements.shaft import ShaftElement
+from .elements.supports import Bearing, Constraint, RotatingDamping
+from .materials import STEEL, Material
+from .rotor import Rotor
+
+if sys.version_info >= (3, 11):
+    import tomllib
+else:  # pragma: no cover - pyproject installs tomli there
+    import tomli as tomllib
+
+__all__ = ["SCHEMA_VERSION", "RotorFile", "RotorFileError", "example_file", "list_example_files",
+           "load_rotor_file", "make_controller", "rotor_from_dict", "rotor_to_dict",
+           "save_rotor_file"]
+
+SCHEMA_VERSION = 1
+"""Version of the rotor-file format this module reads and writes."""
+
+BUILTIN_MATERIALS = {"steel": STEEL}
+"""Materials a file may refer to without defining them."""
+
+ISO_ZONES = ("A", "B", "C", "D")
+"""ISO 14839-3 sensitivity zones, best first."""
+
+
+class RotorFileError(ValueError):
+    """A rotor file (or document) that cannot be read; the message says where."""
+
+
+@dataclass(frozen=True, eq=False)
+class RotorFile:
+    """A rotor with the analysis settings of its file.
+
+    Attributes
+    ----------
+    rotor : Rotor
+    speeds : ndarray or None
+        Spin speeds of the analyses [rad/s] (``[speeds]``).
+    reduction : dict
+        Keyword arguments of :func:`rotormodel.reduce` (``[reduction]``).
+    controller : dict
+        ``{"type": "pid" | "lq", ...}``: keyword arguments of
+        ``controllers.pid`` (or tuning targets of ``controllers.tune_pid``)
+        or of ``controllers.lq`` (``[controller]``); see :func:`make_controller`.
+    check : dict
+        Acceptance criteria, e.g. ``{"zone": "B"}`` (ISO 14839-3).
+    source : Path or None
+        The file read (None for a document built in memory).
+    name, description : str or None
+    header : str or None
+        The comment lines at the top of the file, without their ``#``.
+    materials : dict of str to Material
+        The materials by the names the file uses (kept so that saving
+        again writes the same names).
+    """
+
+    rotor: Rotor
+    speeds: np.ndarray | None = None
+    reduction: dict = field(default_factory=dict)
+    controller: dict = field(default_factory=dict)
+    check: dict = field(default_factory=dict)
+    source: Path | None = None
+    name: str | None = None
+    description: str | None = None
+    header: str | None = None
+    materials: dict = field(default_factory=dict)
+
+
+# ---------------------------------------------------------------------------
+# schema: key -> (kind, unit, required)
+
+
+class _Key(NamedTuple):
+    kind: str
+    unit: str = ""
+    required: bool = False
+
+
+def _req(kind: str, unit: str = "") -> _Key:
+    return _Key(kind, unit, True)
+
+
+def _opt(kind: str, unit: str = "") -> _Key:
+    return _Key(kind, unit, False)
+
+
+MATERIAL_KEYS = {"E": _req("float", "Pa"), "rho": _req("float", "kg/m^3"), "nu": _opt("float"),
+                 "G": _opt("float", "Pa")}
+SHAFT_KEYS = {"length": _req("float", "m"), "outer_diameter": _req("float", "m"),
+              "inner_diameter": _opt("float", "m"), "material": _req("material"),
+              "n_elements": _opt("int")}
+RIGID_DISC_KEYS = {"type": _req("str"), "node": _req("node"), "mass": _req("float", "kg"),
+                   "polar_inertia": _req("float", "kg m^2"),
+                   "transverse_inertia": _req("float", "kg m^2")}
+DISC_KEYS = {"type": _req("str"), "node": _req("node"), "inner_radius": _req("float", "m"),
+             "outer_radius": _req("float", "m"), "thickness": _req("profile", "m"),
+             "material": _req("material"), "n_elements": _req("int"), "name": _opt("str")}
+BLADE_ROW_KEYS = {"n_blades": _req("int"), "root_radius": _req("float", "m"),
+                  "tip_radius": _opt("float", "m"), "area": _opt("profile", "m^2"),
+                  "i2": _opt("profile", "m^4"), "i3": _opt("profile", "m^4"),
+                  "stagger": _opt("profile", "rad"), "material": _opt("material"),
+                  "n_elements": _opt("int"), "node": _opt("node"), "disc": _opt("disc"),
+                  "segments": _opt("tables"), "name": _opt("str")}
+SEGMENT_KEYS = {"length": _req("float", "m"), "area": _req("profile", "m^2"),
+                "i2": _req("profile", "m^4"), "i3": _req("profile", "m^4"),
+                "stagger": _req("profile", "rad"), "material": _req("material"),
+                "n_elements": _req("int")}
+BEARING_KEYS = {"node": _req("node"), "kxx": _req("float", "N/m"), "kyy": _req("float", "N/m"),
+                "kzz": _opt("float", "N/m"), "kxy": _opt("float", "N/m"), "kyx": _opt("float", "N/m"),
+                "cxx": _opt("float", "N s/m"), "cyy": _opt("float", "N s/m"),
+                "czz": _opt("float", "N s/m")}
+CONSTRAINT_KEYS = {"node": _req("node"), "dofs": _req("strings")}
+MAGNETIC_BEARING_KEYS = {"name": _req("str"), "node": _req("node"), "sensor_node": _opt("node"),
+                         "axes": _opt("strings"), "k_i": _req("float", "N/A"),
+                         "k_s": _opt("float", "N/m")}
+FORCE_INPUT_KEYS = {"name": _req("str"), "node": _req("node"), "dofs": _opt("strings")}
+OUTPUT_KEYS = {"name": _req("str"), "node": _req("node"), "dofs": _opt("strings")}
+ROTATING_DAMPING_KEYS = {"stiffness_coefficient": _opt("float", "s")}
+
+SPEEDS_KEYS = {"min": _opt("float", "rad/s"), "max": _opt("float", "rad/s"), "n": _opt("int"),
+               "values": _opt("floats", "rad/s")}
+REDUCTION_KEYS = {"method": _opt("str"), "cutoff_hz": _opt("float", "Hz"), "masters": _opt("masters"),
+                  "reference_speed": _opt("float", "rad/s"), "rigid_torsion": _opt("str"),
+                  "mode_range_factor": _opt("float"), "speed_correction": _opt("bool"),
+                  "tol": _opt("float"), "modal_damping": _opt("float"),
+                  "max_speed": _opt("float", "rad/s"), "max_modes": _opt("int")}
+CHECK_KEYS = {"zone": _opt("str"), "min_damping_ratio": _opt("float")}
+PID_KEYS = {"type": _req("str"), "kp": _opt("gain", "A/m"), "ki": _opt("gain", "A/(m s)"),
+            "kd": _opt("gain", "A s/m"), "derivative_cutoff_hz": _opt("float", "Hz"),
+            "amplifier_bandwidth_hz": _opt("float", "Hz"), "sensor_cutoff_hz": _opt("float", "Hz"),
+            "rolloff_hz": _opt("float", "Hz"), "rolloff_damping": _opt("float"),
+            "delay": _opt("float", "s"), "pade_order": _opt("int"), "dt": _opt("float", "s"),
+            "delay_samples": _opt("int"), "discretization": _opt("str"), "axes": _opt("strings"),
+            "name": _opt("str"),
+            # tuning targets of controllers.tune_pid, instead of kp and kd
+            "stiffness": _opt("gain", "N/m"), "damping_ratio": _opt("gain"), "mass": _opt("gain", "kg")}
+TUNE_TARGETS = ("stiffness", "damping_ratio", "mass")
+LQ_KEYS = {"type": _req("str"), "Q": _opt("matrix"), "R": _opt("matrix", "1/A^2"),
+           "state_weight": _opt("float", "1/m^2"), "control_weight": _opt("float", "1/A^2"),
+           "integral_action": _opt("bool"), "integral_weight": _opt("float", "1/(m^2 s^2)"),
+           "process_noise": _opt("float", "A^2 s"), "measurement_noise": _opt("float", "m^2 s"),
+           "dt": _opt("float", "s"), "discretization": _opt("str"), "name": _opt("str")}
+
+ROTOR_GROUPS = ("shaft", "discs", "blade_rows", "bearings", "constraints", "magnetic_bearings",
+                "force_inputs", "outputs")
+TOP_KEYS = ("schema_version", "name", "description", "materials", *ROTOR_GROUPS,
+            "rotating_damping", "speeds", "reduction", "controller", "check")
+
+_DISC_TYPES = {"rigid": RigidDisc, "flexible": Disc}
+_SIMPLE_GROUPS = {"bearings": (Bearing, BEARING_KEYS), "constraints": (Constraint, CONSTRAINT_KEYS),
+                  "magnetic_bearings": (MagneticBearing, MAGNETIC_BEARING_KEYS),
+                  "force_inputs": (ForceInput, FORCE_INPUT_KEYS),
+                  "outputs": (DisplacementOutput, OUTPUT_KEYS)}
+
+
+# ---------------------------------------------------------------------------
+# reading
+
+
+def _show(value: Any) -> str:
+    """A value as it looks in TOML (strings in double quotes)."""
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if isinstance(value, str):
+        return '"' + value.replace("\\", "\\\\").replace('"', '\\"') + '"'
+    if isinstance(value, list):
+        return "[" + ", ".join(_show(v) for v in value) + "]"
+    if isinstance(value, dict):
+        return "{ " + ", ".join(f"{k} = {_show(v)}" for k, v in value.items()) + " }"
+    return repr(value)
+
+
+def _unit_words(unit: str) -> str:
+    if not unit:
+        return ""
+    return " in radians" if unit == "rad" else f" in {unit}"
+
+
+def _is_number(v: Any) -> bool:
+    return isinstance(v, (int, float)) and not isinstance(v, bool)
+
+
+def _is_int(v: Any) -> bool:
+    return isinstance(v, int) and not isinstance(v, bool)
+
+
+def _suggest(key: str, allowed) -> str:
+    close = difflib.get_close_matches(key, list(allowed), n=1, cutoff=0.6)
+    return f'; did you mean "{close[0]}"?' if close else ""
+
+
+class _Reader:
+    """State while reading one document: where errors point, materials, nodes, discs."""
+
+    def __init__(self, source: str, doc: Mapping):
+        self.source = source
+        self.doc = doc
+        self.materials: dict[str, Material] = {}
+        self.used_materials: dict[str, Material] = {}
+        self.n_nodes: int | None = None
+        self.discs: list = []
+        self.magnetic_bearings: tuple = ()
+
+    # -- errors -------------------------------------------------------------
+
+    def error(self, where: str | None, message: str) -> RotorFileError:
+        loc = f"{self.source}: {where}: " if where else f"{self.source}: "
+        return RotorFileError(loc + message)
+
+    def key_error(self, where: str | None, key: str, value: Any, message: str) -> RotorFileError:
+        return self.error(where, f"{key} = {_show(value)}: {message}")
+
+    # -- one table ----------------------------------------------------------
+
+    def table(self, where: str, table: Any, keys: Mapping[str, _Key], *, required=True) -> dict:
+        """Check the keys of ``table`` against ``keys``; return converted values in schema order."""
+        if not isinstance(table, dict):
+            raise self.error(None, f"{where} = {_show(table)}: expected a table")
+        for key in table:
+            if key not in keys:
+                raise self.error(where, f'unknown key "{key}"{_suggest(key, keys)} (allowed: '
+                                 f"{', '.join(keys)})")
+        out = {}
+        for key, spec in keys.items():
+            if key not in table:
+                if spec.required and required:
+                    raise self.error(where, f'missing required key "{key}"'
+                                     + (f" [{spec.unit}]" if spec.unit else ""))
+                continue
+            out[key] = self.value(where, key, table[key], spec)
+        return out
+
+    def value(self, where: str, key: str, v: Any, spec: _Key) -> Any:
+        kind, unit = spec.kind, spec.unit
+        if kind == "float":
+            if not _is_number(v):
+                raise self.key_error(where, key, v, f"expected a number{_unit_words(unit)}")
+            return float(v)
+        if kind in ("int", "node"):
+            if not _is_int(v):
+                what = "an integer shaft node index" if kind == "node" else "an integer"
+                raise self.key_error(where, key, v, f"expected {what}")
+            if kind == "node" and self.n_nodes is not None and not 0 <= v < self.n_nodes:
+                raise self.key_error(where, key, v, f"the shaft has nodes 0..{self.n_nodes - 1}")
+            if kind == "int" and key in ("n_elements", "n") and v < 1:
+                raise self.key_error(where, key, v, "expected an integer >= 1")
+            return v
+        if kind == "str":
+            if not isinstance(v, str):
+                raise self.key_error(where, key, v, "expected a string")
+            return v
+        if kind == "bool":
+            if not isinstance(v, bool):
+                raise self.key_error(where, key, v, "expected true or false")
+            return v
+        if kind == "profile":
+            if _is_number(v):
+                return float(v)
+            if isinstance(v, list) and len(v) == 2 and all(_is_number(x) for x in v):
+                return (float(v[0]), float(v[1]))
+            raise self.key_error(where, key, v, f"expected a number{_unit_words(unit)}, or a "
+                                 "[root, tip] array of two")
+        if kind == "floats":
+            if not isinstance(v, list) or not all(_is_number(x) for x in v):
+                raise self.key_error(where, key, v, f"expected an array of numbers{_unit_words(unit)}")
+            return [float(x) for x in v]
+        if kind == "strings":
+            if not isinstance(v, list) or not all(isinstance(x, str) for x in v):
+                raise self.key_error(where, key, v, 'expected an array of strings, e.g. ["x", "y"]')
+            return tuple(v)
+        if kind == "masters":
+            if v == "auto":
+                return v
+            if not isinstance(v, list) or not all(isinstance(x, str) for x in v):
+                raise self.key_error(where, key, v, '"auto" or an array of DOF labels ("x_3")')
+            return list(v)
+        if kind == "material":
+            if not isinstance(v, str):
+                raise self.key_error(where, key, v, "expected the name of a material (a string)")
+            known = {**BUILTIN_MATERIALS, **self.materials}
+            if v not in known:
+                raise self.key_error(where, key, v, f'no material "{v}" in [materials] (defined: '
+                                     f"{', '.join(known)}){_suggest(v, known)}")
+            self.used_materials.setdefault(v, known[v])
+            return known[v]
+        if kind == "disc":
+            return self.disc_ref(where, key, v)
+        if kind == "tables":
+            if not isinstance(v, list) or not all(isinstance(x, dict) for x in v) or not v:
+                raise self.key_error(where, key, v, f"expected an array of tables [[...{key}]]")
+            return v
+        if kind == "gain":
+            if _is_number(v):
+                return float(v)
+            if isinstance(v, dict) and all(_is_number(x) for x in v.values()):
+                for k in v:
+                    self.amb_key(where, f"{key}.{k}", k)
+                return {k: float(x) for k, x in v.items()}
+            raise self.key_error(where, key, v, f"expected a number{_unit_words(unit)}, or a table "
+                                 'of numbers per bearing or axis ("amb_a" or "amb_a.x")')
+        if kind == "matrix":
+            if not (isinstance(v, list) and v and all(isinstance(r, list) and len(r) == len(v[0])
+                                                       and all(_is_number(x) for x in r) for r in v)):
+                raise self.key_error(where, key, v, "expected a matrix: an array of equally long "
+                                     "arrays of numbers")
+            return [[float(x) for x in r] for r in v]
+        raise AssertionError(kind)  # pragma: no cover
+
+    def disc_ref(self, where: str, key: str, v: Any):
+        """A Disc of ``[[discs]]`` by 0-based index or by name."""
+        names = []
+        k = 0
+        for d in self.discs:
+            if isinstance(d, Disc):
+                k += 1
+                names.append(d.name or f"disc{k}")
+            else:
+                names.append(None)
+        if _is_int(v):
+            if not 0 <= v < len(self.discs):
+                have = f"indices 0..{len(self.discs) - 1}" if self.discs else "no [[discs]]"
+                raise self.key_error(where, key, v, f"the file has {have}")
+            d = self.discs[v]
+            if not isinstance(d, Disc):
+                raise self.key_error(where, key, v, f'[[discs]] #{v + 1} is type = "rigid"; blades '
+                                     'sit on a type = "flexible" disc, or on a rigid hub (node =)')
+            return d
+        if isinstance(v, str):
+            if v not in names:
+                known = [n for n in names if n]
+                raise self.key_error(where, key, v, f"no flexible disc of that name (names: "
+                                     f"{', '.join(known) or 'none'}){_suggest(v, known)}")
+            return self.discs[names.index(v)]
+        raise self.key_error(where, key, v, "expected the 0-based index of a [[discs]] entry "
+                             "or the name of a flexible disc")
+
+    def amb_key(self, where: str, key: str, name: str) -> None:
+        """``name`` must be a magnetic bearing ("amb_a") or one of its axes ("amb_a.x")."""
+        allowed = []
+        for m in self.magnetic_bearings:
+            allowed += [m.name] + [f"{m.name}.{a}" for a in m.axes] + [f"{m.name}_{a}" for a in m.axes]
+        if not self.magnetic_bearings:
+            raise self.error(where, f"{key}: the rotor has no [[magnetic_bearings]]")
+        if name not in allowed:
+            shown = [m.name for m in self.magnetic_bearings] + [
+                f"{m.name}.{a}" for m in self.magnetic_bearings for a in m.axes]
+            raise self.error(where, f'{key}: "{name}" is no magnetic bearing or axis (have: '
+                             f"{', '.join(shown)}){_suggest(name, allowed)}")
+
+    def make(self, where: str, cls, kwargs: dict):
+        """``cls(**kwargs)`` with the dataclass's own errors pointed at the entry."""
+        try:
+            return cls(**kwargs)
+        except ValueError as e:
+            raise self.error(where, str(e)) from e
+
+    def array(self, key: str) -> list:
+        v = self.doc.get(key, [])
+        if not isinstance(v, list) or not all(isinstance(x, dict) for x in v):
+            raise self.error(None, f"{key} = {_show(v)}: expected an array of tables [[{key}]]")
+        return v
+
+
+def rotor_from_dict(doc: Mapping, source: str | Path = "<dict>") -> RotorFile:
+    """Build a :class:`RotorFile` from a parsed rotor-file document.
+
+    Parameters
+    ----------
+    doc : mapping
+        The document as ``tomllib`` returns it.
+    source : str or Path
+        Name used in error messages (the file name).
+
+    Raises
+    ------
+    RotorFileError
+        Naming the file, table, entry and key at fault.
+    """
+    src = str(source)
+    r = _Reader(src, doc)
+    if not isinstance(doc, Mapping):
+        raise r.error(None, f"expected a table of tables, got {type(doc).__name__}")
+    for key in doc:
+        if key not in TOP_KEYS:
+            raise r.error(None, f'unknown top-level key or table "{key}"{_suggest(key, TOP_KEYS)} '
+                          f"(allowed: {', '.join(TOP_KEYS)})")
+    if "schema_version" not in doc:
+        raise r.error(None, f"schema_version is missing: put schema_version = {SCHEMA_VERSION} "
+                      "at the top of the file")
+    v = doc["schema_version"]
+    if not _is_int(v) or v != SCHEMA_VERSION:
+        raise r.key_error(None, "schema_version", v, f"this version of rotormodel reads "
+                          f"schema_version = {SCHEMA_VERSION}")
+    top = r.table("the top level", {k: doc[k] for k in ("name", "description") if k in doc},
+                  {"name": _opt("str"), "description": _opt("str")})
+
+    mats = doc.get("materials", {})
+    if not isinstance(mats, dict):
+        raise r.error(None, f"materials = {_show(mats)}: expected tables [materials.<name>]")
+    for mname, mt in mats.items():
+        where = f"[materials.{mname}]"
+        kw = r.table(where, mt, MATERIAL_KEYS)
+        r.materials[mname] = r.make(where, Material, kw)
+
+    if "shaft" not in doc:
+        raise r.error(None, 'missing required key "shaft": give at least one [[shaft]] section')
+    shaft = []
+    for i, t in enumerate(r.array("shaft"), 1):
+        where = f"[[shaft]] #{i}"
+        kw = r.table(where, t, SHAFT_KEYS)
+        n = kw.pop("n_elements", 1)
+        # a section of n equal elements: each is exactly length / n
+        kw["length"] = kw["length"] / n
+        el = r.make(where, ShaftElement, kw)
+        shaft += [el] * n
+    if not shaft:
+        raise r.error(None, "shaft = []: give at least one [[shaft]] section")
+    r.n_nodes = len(shaft) + 1
+
+    for i, t in enumerate(r.array("discs"), 1):
+        where = f"[[discs]] #{i}"
+        if not isinstance(t, dict) or "type" not in t:
+            raise r.error(where, 'missing required key "type" ("rigid" or "flexible")')
+        typ = t["type"]
+        if typ not in _DISC_TYPES:
+            raise r.key_error(where, "type", typ, 'expected "rigid" (RigidDisc) or "flexible" '
+                              f"(Disc){_suggest(str(typ), _DISC_TYPES)}")
+        kw = r.table(where, t, RIGID_DISC_KEYS if typ == "rigid" else DISC_KEYS)
+        kw.pop("type")
+        r.discs.append(r.make(where, _DISC_TYPES[typ], kw))
+
+    rows = []
+    for i, t in enumerate(r.array("blade_rows"), 1):
+        where = f"[[blade_rows]] #{i}"
+        kw = r.table(where, t, BLADE_ROW_KEYS)
+        if "segments" in kw:
+            segs = []
+            for j, st in enumerate(kw["segments"], 1):
+                sw = f"{where}: [[blade_rows.segments]] #{j}"
+                segs.append(r.make(sw, BladeSegment, r.table(sw, st, SEGMENT_KEYS)))
+            kw["segments"] = segs
+        else:
+            for key in ("tip_radius", "area", "i2", "i3", "material", "n_elements"):
+                if key not in kw:
+                    raise r.error(where, f'missing required key "{key}" (or describe the blade by '
+                                  "[[blade_rows.segments]])")
+        if "node" not in kw and "disc" not in kw:
+            raise r.error(where, 'missing required key "node" (shaft node of a rigid hub) or '
+                          '"disc" (the flexible disc that carries the row)')
+        rows.append(r.make(where, BladeRow, kw))
+
+    groups = {}
+    for group, (cls, keys) in _SIMPLE_GROUPS.items():
+        items = []
+        for i, t in enumerate(r.array(group), 1):
+            where = f"[[{group}]] #{i}"
+            items.append(r.make(where, cls, r.table(where, t, keys)))
+        groups[group] = items
+    rd = None
+    if "rotating_damping" in doc:
+        rd = r.make("[rotating_damping]", RotatingDamping,
+                    r.table("[rotating_damping]", doc["rotating_damping"], ROTATING_DAMPING_KEYS))
+    try:
+        rotor = Rotor(shaft=shaft, discs=r.discs, blade_rows=rows, rotating_damping=rd, **groups)
+    except ValueError as e:
+        raise r.error(None, str(e)) from e
+    r.magnetic_bearings = rotor.magnetic_bearings
+
+    speeds = _read_speeds(r, doc["speeds"]) if "speeds" in doc else None
+    reduction = _read_reduction(r, doc["reduction"]) if "reduction" in doc else {}
+    controller = _read_controller(r, doc["controller"]) if "controller" in doc else {}
+    check = _read_check(r, doc["check"]) if "check" in doc else {}
+    materials = {k: v for k, v in {**BUILTIN_MATERIALS, **r.materials}.items()
+                 if k in r.materials or k in r.used_materials}
+    return RotorFile(rotor=rotor, speeds=speeds, reduction=reduction, controller=controller,
+                     check=check, source=None if src == "<dict>" else Path(src),
+                     name=top.get("name"), description=top.get("description"), materials=materials)
+
+
+def _read_speeds(r: _Reader, t) -> np.ndarray:
+    where = "[speeds]"
+    kw = r.table(where, t, SPEEDS_KEYS)
+    if "values" in kw:
+        if set(kw) != {"values"}:
+            raise r.error(where, "give either values = [...] or min, max and n, not both")
+        s = np.array(kw["values"], float)
+    else:
+        for key in ("min", "max", "n"):
+            if key not in kw:
+                raise r.error(where, f'missing required key "{key}" (speeds are '
+                              "linspace(min, max, n) [rad/s]; or give values = [...])")
+        if kw["max"] < kw["min"]:
+            raise r.key_error(where, "max", kw["max"], f"must not be below min = {kw['min']!r} [rad/s]")
+        s = np.linspace(kw["min"], kw["max"], kw["n"])
+    if not np.all(np.isfinite(s)):
+        raise r.error(where, "speeds must be finite")
+    return s
+
+
+def _read_reduction(r: _Reader, t) -> dict:
+    where = "[reduction]"
+    kw = r.table(where, t, _signature_keys(REDUCTION_KEYS, "rotormodel.reduction", "reduce",
+                                           drop=("model",)))
+    allowed = {"method": ("modal", "craig-bampton", "guyan"), "rigid_torsion": ("remove", "keep")}
+    for key, options in allowed.items():
+        if key in kw and kw[key] not in options:
+            raise r.key_error(where, key, kw[key], "expected one of "
+                              + ", ".join(_show(o) for o in options) + _suggest(kw[key], options))
+    return kw
+
+
+def _read_check(r: _Reader, t) -> dict:
+    where = "[check]"
+    kw = r.table(where, t, CHECK_KEYS)
+    if "zone" in kw and kw["zone"] not in ISO_ZONES:
+        raise r.key_error(where, "zone", kw["zone"], 'expected an ISO 14839-3 zone: "A", "B", "C" '
+                          'or "D" (the worst zone the sensitivity peaks may reach)')
+    return kw
+
+
+def _signature_keys(fixed: dict, module: str, func: str, drop=(), extra=()) -> dict:
+    """``fixed`` restricted to (and extended by) the parameters of ``module.func``.
+
+    The names come from the function when it can be imported, so that the
+    file follows its signature; the fixed table gives their types. A
+    parameter the table does not know is accepted with any TOML value.
+    """
+    try:
+        mod = importlib.import_module(module)
+        params = inspect.signature(getattr(mod, func)).parameters
+    except (ImportError, AttributeError):
+        return fixed
+    names = [n for n, p in params.items() if n not in drop
+             and p.kind not in (p.VAR_POSITIONAL, p.VAR_KEYWORD)]
+    keep = set(names) | set(extra)
+    out = {k: v for k, v in fixed.items() if k in keep}
+    out.update({n: _opt("any") for n in names if n not in out})
+    return out
+
+
+def _controller_keys(typ: str) -> dict:
+    if typ == "pid":
+        return _signature_keys(PID_KEYS, "controllers.pid", "pid", drop=("plant", "ambs"),
+                               extra=("type",) + TUNE_TARGETS)
+    return _signature_keys(LQ_KEYS, "controllers.lq", "lq", drop=("plant",), extra=("type",))
+
+
+def _read_controller(r: _Reader, t) -> dict:
+    where = "[controller]"
+    if not isinstance(t, dict):
+        raise r.error(None, f"controller = {_show(t)}: expected a table [controller]")
+    if "type" not in t:
+        raise r.error(where, 'missing required key "type" ("pid" or "lq")')
+    typ = t["type"]
+    if typ not in ("pid", "lq"):
+        raise r.key_error(where, "type", typ, 'expected "pid" (controllers.pid) or "lq" '
+                          f"(controllers.lq){_suggest(str(typ), ('pid', 'lq'))}")
+    keys = _controller_keys(typ)
+    kw = r.table(where, t, keys)
+    if kw.get("discretization", "tustin") not in ("tustin", "zoh"):
+        raise r.key_error(where, "discretization", kw["discretization"], 'expected "tustin" or "zoh"')
+    for a in kw.get("axes", ()):
+        r.amb_key(where, "axes", a)
+    if typ == "pid":
+        targets = [k for k in TUNE_TARGETS if k in kw]
+        gains = [k for k in ("kp", "kd") if k in kw]
+        if targets and gains:
+            raise r.error(where, f"{', '.join(gains)} and {', '.join(targets)}: give the gains kp "
+                          "and kd (controllers.pid) or the tuning targets stiffness, damping_ratio "
+                          "and mass (controllers.tune_pid), not both")
+        need = ("stiffness", "damping_ratio", "mass") if targets else ("kp", "kd")
+        need += ("derivative_cutoff_hz",)
+        for key in need:
+            if key not in kw:
+                raise r.error(where, f'missing required key "{key}" (give kp, kd or the tuning '
+                              "targets stiffness, damping_ratio, mass; and derivative_cutoff_hz)")
+    return kw
+
+
+def load_rotor_file(path: str | Path) -> RotorFile:
+    """Read a rotor file.
+
+    Parameters
+    ----------
+    path : str or Path
+        A TOML rotor file (``docs/file_format.md``).
+
+    Returns
+    -------
+    RotorFile
+        The rotor, the analysis settings, and the file's header comment.
+
+    Raises
+    ------
+    RotorFileError
+        (a ``ValueError``) for a TOML syntax error (with its line), a wrong or
+        missing ``schema_version``, unknown or missing keys, wrong types,
+        unknown materials or types, nodes outside the shaft, and invalid
+        parameters; the message names the file, the table, the entry
+        (counted from 1) and the key.
+    """
+    path = Path(path)
+    try:
+        text = path.read_text(encoding="utf-8")
+    except FileNotFoundError:
+        raise RotorFileError(f"{path}: no such rotor file") from None
+    try:
+        doc = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as e:
+        m = re.search(r"line (\d+)", str(e))
+        line = f", line {m.group(1)}" if m else ""
+        raise RotorFileError(f"{path}{line}: TOML syntax error: {e}") from e
+    rf = rotor_from_dict(doc, source=path)
+    return dataclasses.replace(rf, source=path, header=_read_header(text))
+
+
+def _read_header(text: str) -> str | None:
+    """The ``#`` comment lines at the very top of a file, without the ``# ``."""
+    lines = []
+    for line in text.splitlines():
+        if not line.startswith("#"):
+            break
+        body = line[1:]
+        lines.append(body[1:] if body.startswith(" ") else body)
+    return "\n".join(lines) if lines else None
+
+
+# ---------------------------------------------------------------------------
+# writing
+
+
+def _material_namer(materials: Mapping[str, Material] | None):
+    """``name_of(material)`` with the given names first, then steel, aluminium, material1..."""
+    from .examples import ALUMINIUM
+
+    table: dict[str, Material] = dict(materials or {})
+
+    def name_of(m: Material) -> str:
+        for n, g in table.items():
+            if g is m:
+                return n
+        for n, g in table.items():
+            if g == m:
+                return n
+        default = "steel" if m == STEEL else "aluminium" if m == ALUMINIUM else None
+        if default is None or default in table:
+            k = 1
+            while f"material{k}" in table:
+                k += 1
+            default = f"material{k}"
+        table[default] = m
+        return default
+
+    return name_of, table
+
+
+def _section_length(length: float, k: int) -> float | None:
+    """A section length ``T`` with ``T / k == length`` exactly, the shortest in decimal."""
+    base = length * k
+    cands, up, down = [base], base, base
+    for _ in range(8):
+        up, down = math.nextafter(up, math.inf), math.nextafter(down, -math.inf)
+        cands += [up, down]
+    ok = [t for t in cands if t / k == length]
+    return min(ok, key=lambda t: (len(repr(t)), abs(t - base))) if ok else None
+
+
+def _profile_out(v):
+    return list(v) if isinstance(v, tuple) else v
+
+
+def _material_dict(m: Material) -> dict:
+    d = {"E": m.E, "rho": m.rho, "nu": m.nu}
+    if m.G is not None:
+        d["G"] = m.G
+    return d
+
+
+def rotor_to_dict(rotor: Rotor | RotorFile, *, speeds=None, reduction=None, controller=None,
+                  check=None, name=None, description=None, materials=None) -> dict:
+    """The rotor-file document of a rotor (and of analysis settings), as plain data.
+
+    Parameters
+    ----------
+    rotor : Rotor or RotorFile
+        With a RotorFile, its settings, name, description and material
+        names are the defaults of the arguments below.
+    speeds : array_like, optional
+        Spin speeds [rad/s]; written as ``min, max, n`` when they are exactly
+        ``numpy.linspace(min, max, n)``, else as ``values``.
+    reduction, controller, check : dict, optional
+        ``[reduction]``, ``[controller]`` and ``[check]`` settings.
+    name, description : str, optional
+    materials : dict of str to Material, optional
+        Names for the rotor's materials (others get ``steel``,
+        ``aluminium`` or ``material1``, ...).
+
+    Returns
+    -------
+    dict
+        Loadable by :func:`rotor_from_dict`; every float exact.
+    """
+    if isinstance(rotor, RotorFile):
+        rf = rotor
+        rotor = rf.rotor
+        speeds = rf.speeds if speeds is None else speeds
+        reduction = rf.reduction if reduction is None else reduction
+        controller = rf.controller if controller is None else controller
+        check = rf.check if check is None else check
+        name = rf.name if name is None else name
+        description = rf.description if description is None else description
+        materials = rf.materials if materials is None else materials
+    if not isinstance(rotor, Rotor):
+        raise TypeError(f"rotor = {rotor!r}: expected a rotormodel.Rotor or a RotorFile")
+    name_of, table = _material_namer(materials)
+    doc: dict[str, Any] = {"schema_version": SCHEMA_VERSION}
+    if name is not None:
+        doc["name"] = name
+    if description is not None:
+        doc["description"] = description
+
+    shaft = []
+    els = list(rotor.shaft)
+    i = 0
+    while i < len(els):
+        e = els[i]
+        j = i + 1
+        while j < len(els) and els[j] == e and name_of(els[j].material) == name_of(e.material):
+            j += 1
+        k = j - i
+        total = _section_length(e.length, k)
+        if total is None:       # no exact section length: write the elements one by one
+            k, total = 1, e.length
+        shaft.append({"length": total, "outer_diameter": e.outer_diameter,
+                      "inner_diameter": e.inner_diameter, "material": name_of(e.material),
+                      "n_elements": k})
+        i += k
+
+    discs = []
+    for d in rotor.discs:
+        if isinstance(d, RigidDisc):
+            discs.append({"type": "rigid", "node": d.node, "mass": d.mass,
+                          "polar_inertia": d.polar_inertia, "transverse_inertia": d.transverse_inertia})
+        else:
+            dd = {"type": "flexible", "node": d.node, "inner_radius": d.inner_radius,
+                  "outer_radius": d.outer_radius, "thickness": _profile_out(d.thickness),
+                  "material": name_of(d.material), "n_elements": d.n_elements}
+            if d.name is not None:
+                dd["name"] = d.name
+            discs.append(dd)
+
+    rows = []
+    for row in rotor.blade_rows:
+        rd: dict[str, Any] = {"n_blades": row.n_blades, "root_radius": row.root_radius}
+        if row.segments is None:
+            rd.update(tip_radius=row.tip_radius, area=_profile_out(row.area), i2=_profile_out(row.i2),
+                      i3=_profile_out(row.i3), stagger=_profile_out(row.stagger),
+                      material=name_of(row.material), n_elements=row.n_elements)
+        if row.disc is None:
+            rd["node"] = row.node
+        else:
+            rd["disc"] = next(k for k, d in enumerate(rotor.discs) if d is row.disc)
+        if row.name is not None:
+            rd["name"] = row.name
+        if row.segments is not None:
+            rd["segments"] = [{"length": s.length, "area": _profile_out(s.area),
+                               "i2": _profile_out(s.i2), "i3": _profile_out(s.i3),
+                               "stagger": _profile_out(s.stagger), "material": name_of(s.material),
+                               "n_elements": s.n_elements} for s in row.segments]
+        rows.append(rd)
+
+    def plain(obj) -> dict:
+        return {f.name: list(v) if isinstance(v, tuple) else v
+                for f in dataclasses.fields(obj) if (v := getattr(obj, f.name)) is not None}
+
+    used = {name_of(m) for m in _rotor_materials(rotor)}
+    doc["materials"] = {n: _material_dict(m) for n, m in table.items()
+                        if n in used or n in (materials or {})}
+    doc["shaft"] = shaft
+    for key, items in (("discs", discs), ("blade_rows", rows)):
+        if items:
+            doc[key] = items
+    for group in _SIMPLE_GROUPS:
+        items = getattr(rotor, group)
+        if items:
+            doc[group] = [plain(x) for x in items]
+    if rotor.rotating_damping is not None:
+        doc["rotating_damping"] = plain(rotor.rotating_damping)
+    if speeds is not None:
+        s = np.asarray(speeds, float).ravel()
+        if s.size and np.array_equal(np.linspace(s[0], s[-1], s.size), s):
+            doc["speeds"] = {"min": float(s[0]), "max": float(s[-1]), "n": int(s.size)}
+        else:
+            doc["speeds"] = {"values": [float(x) for x in s]}
+    for key, value in (("reduction", reduction), ("controller", controller), ("check", check)):
+        if value:
+            doc[key] = _plain_settings(value)
+    return doc
+
+
+def _rotor_materials(rotor: Rotor):
+    for e in rotor.shaft:
+        yield e.material
+    for d in rotor.discs:
+        if isinstance(d, Disc):
+            yield d.material
+    for row in rotor.blade_rows:
+        for s in row.blade_segments:
+            yield s.material
+
+
+def _plain_settings(d: Mapping) -> dict:
+    """Settings as TOML values: tuples to lists, numpy scalars to Python ones."""
+    def conv(v):
+        if isinstance(v, Mapping):
+            return {str(k): conv(x) for k, x in v.items()}
+        if isinstance(v, (tuple, list, np.ndarray)):
+            return [conv(x) for x in v]
+        if isinstance(v, np.generic):
+            return v.item()
+        return v
+    return {k: conv(v) for k, v in d.items() if v is not None}
+
+
+def _toml_value(v) -> str:
+    import tomli_w
+
+    if isinstance(v, (list, tuple)):
+        return "[" + ", ".join(_toml_value(x) for x in v) + "]"
+    if isinstance(v, Mapping):
+        return "{ " + ", ".join(f"{_toml_key(k)} = {_toml_value(x)}" for k, x in v.items()) + " }"
+    if isinstance(v, float) and not math.isfinite(v):
+        raise ValueError(f"{v!r}: rotor files hold finite numbers only")
+    return tomli_w.dumps({"v": v})[len("v = "):].rstrip("\n")
+
+
+def _toml_key(k: str) -> str:
+    import tomli_w
+
+    return tomli_w.dumps({k: 0}).rsplit(" = ", 1)[0]
+
+
+def _is_aot(v) -> bool:
+    return isinstance(v, list) and bool(v) and all(isinstance(x, Mapping) for x in v)
+
+
+def _dumps(doc: Mapping, header: str | None = None) -> str:
+    """TOML text of a document: values formatted by tomli_w, laid out as tables.
+
+    tomli_w alone would inline short arrays of tables (``shaft = [{...}]``)
+    and spread ``[root, tip]`` pairs over four lines; a rotor file reads
+    better as one ``[[shaft]]`` table per section and one line per key.
+    """
+    chunks: list[str] = []
+
+    def table(path: str, t: Mapping, aot: bool) -> None:
+        lits = [(k, v) for k, v in t.items() if not isinstance(v, Mapping) and not _is_aot(v)]
+        subs = [(k, v) for k, v in t.items() if isinstance(v, Mapping) or _is_aot(v)]
+        lines = []
+        if path and (aot or lits or not subs):
+            lines.append(f"[[{path}]]" if aot else f"[{path}]")
+        lines += [f"{_toml_key(k)} = {_toml_value(v)}" for k, v in lits]
+        if lines:
+            chunks.append("\n".join(lines) + "\n")
+        for k, v in subs:
+            p = f"{path}.{_toml_key(k)}" if path else _toml_key(k)
+            if isinstance(v, Mapping):
+                table(p, v, False)
+            else:
+                for item in v:
+                    table(p, item, True)
+
+    table("", doc, False)
+    text = "\n".join(chunks)
+    if header:
+        text = "".join(f"# {ln}".rstrip() + "\n" for ln in header.splitlines()) + "\n" + text
+    return text
+
+
+def save_rotor_file(rotor_file_or_rotor: Rotor | RotorFile, path: str | Path, *,
+                    overwrite: bool = False, speeds=None, reduction=None, controller=None,
+                    check=None, name=None, description=None, header: str | None = None,
+                    materials=None) -> Path:
+    """Write a rotor file.
+
+    Parameters
+    ----------
+    rotor_file_or_rotor : Rotor or RotorFile
+        With a RotorFile, its settings, name, description, header and
+        material names are kept unless given here.
+    path : str or Path
+        File to write (TOML).
+    overwrite : bool
+        Replace an existing file; without it an existing ``path`` is an error.
+    speeds : array_like, optional
+        Spin speeds of the analyses [rad/s].
+    reduction : dict, optional
+        Keyword arguments of :func:`rotormodel.reduce` (``method``,
+        ``cutoff_hz`` [Hz], ``max_speed`` [rad/s], ``modal_damping`` [-], ...).
+    controller : dict, optional
+        ``{"type": "pid", ...}`` or ``{"type": "lq", ...}`` (see
+        :func:`make_controller`).
+    check : dict, optional
+        ``{"zone": "B"}``: the ISO 14839-3 zone the closed loop must meet.
+    name, description : str, optional
+    header : str, optional
+        Written as ``#`` comment lines at the top (what the rotor is, where
+        its numbers come from).
+    materials : dict of str to Material, optional
+        Names for the rotor's materials.
+
+    Returns
+    -------
+    Path
+        ``path``.
+
+    Raises
+    ------
+    ValueError
+        If ``path`` exists and ``overwrite`` is False, or if the settings are
+        invalid (the document is read back before it is written).
+    """
+    path = Path(path)
+    if path.exists() and not overwrite:
+        raise ValueError(f"{path}: the file exists; pass overwrite=True to replace it")
+    if header is None and isinstance(rotor_file_or_rotor, RotorFile):
+        header = rotor_file_or_rotor.header
+    doc = rotor_to_dict(rotor_file_or_rotor, speeds=speeds, reduction=reduction,
+                        controller=controller, check=check, name=name, description=description,
+                        materials=materials)
+    text = _dumps(doc, header)
+    # read back what is about to be written: the layout is right and the
+    # settings are valid, or nothing is written
+    back = tomllib.loads(text)
+    if back != _plain_settings(doc):
+        raise AssertionError("rotor file layout does not read back as written")  # pragma: no cover
+    rotor_from_dict(back, source=path)
+    path.write_text(text, encoding="utf-8")
+    return path
+
+
+# ---------------------------------------------------------------------------
+# controllers from the settings
+
+
+def make_controller(rotor_file: RotorFile, plant, *, ambs=None):
+    """The controller of ``[controller]`` for ``plant`` (imports ``controllers``).
+
+    Parameters
+    ----------
+    rotor_file : RotorFile
+    plant : control.StateSpace
+        Design plant, e.g. ``reduced.state_space(speed)``.
+    ambs : optional
+        Where ``k_i``, ``k_s`` come from for ``tune_pid`` and the ``pid``
+        check; default the file's rotor.
+
+    Returns
+    -------
+    control.StateSpace
+    """
+    import controllers
+
+    settings = dict(rotor_file.controller)
+    if not settings:
+        raise ValueError(f"{rotor_file.source or '<dict>'}: no [controller] table")
+    typ = settings.pop("type")
+    ambs = rotor_file.rotor if ambs is None else ambs
+    if typ == "lq":
+        return controllers.lq(plant, **settings)
+    if any(k in settings for k in TUNE_TARGETS):
+        g = controllers.tune_pid(ambs, settings.pop("mass"), settings.pop("stiffness"),
+                                 settings.pop("damping_ratio"), ki=settings.pop("ki", 0.0),
+                                 axes=settings.get("axes"))
+        settings.update(kp=g.kp, kd=g.kd, ki=g.ki)
+    return controllers.pid(plant, ambs=ambs, **settings)
+
+
+# ---------------------------------------------------------------------------
+# shipped example files
+
+
+def list_example_files() -> list[str]:
+    """Names of the shipped rotor files (``example_file(name)``), sorted."""
+    data = importlib.resources.files("rotormodel") / "data"
+    return sorted(p.name[:-5] for p in data.iterdir() if p.name.endswith(".toml"))
+
+
+def example_file(name: str) -> Path:
+    """Path of a shipped rotor file, e.g. ``example_file("two_disc_rotor")``.
+
+    ``name`` may carry the ``.toml`` suffix and use ``-`` for ``_``.
+    """
+    stem = name[:-5] if name.endswith(".toml") else name
+    stem = stem.replace("-", "_")
+    names = list_example_files()
+    if stem not in names:
+        raise ValueError(f"example_file: {name!r}: expected one of {names}{_suggest(stem, names)}")
+    return Path(str(importlib.resources.files("rotormodel") / "data" / f"{stem}.toml"))
+
+
+def _docstring_header(func, source: str) -> str:
+    """The summary and description of ``func``'s docstring (up to Parameters)."""
+    doc = inspect.getdoc(func) or ""
+    text = doc.split("\nParameters\n")[0].strip().replace("``", "")
+    return f"{text}\n\nWritten by rotormodel.rotorfile from {source}.\n" \
+           "Regenerate with: python -m rotormodel.rotorfile"
+
+
+def _shipped() -> dict:
+    """name -> (RotorFile) of the shipped example files."""
+    from . import examples
+
+    out = {}
+    out["two_disc_rotor"] = RotorFile(
+        examples.two_disc_rotor(), speeds=np.linspace(0.0, 1000.0, 51),
+        name="two-disc", description="1 m stepped steel shaft, two rigid discs, two bearings",
+        header=_docstring_header(examples.two_disc_rotor, "rotormodel.examples.two_disc_rotor()"))
+    out["bladed_shaft_rotor"] = RotorFile(
+        examples.bladed_shaft_rotor(), speeds=np.linspace(0.0, 3000.0, 31),
+        name="bladed-shaft", description="0.6 m steel shaft with a row of 20 staggered blades",
+        header=_docstring_header(examples.bladed_shaft_rotor,
+                                 "rotormodel.examples.bladed_shaft_rotor()"))
+    try:
+        from controllers import examples as cex
+    except ImportError:  # pragma: no cover
+        return out
+    rotor = cex.staggered_rotor(0.5)
+    m = rotor.mass
+    doc = inspect.getdoc(cex) or ""
+    header = (doc.split("\n\n")[0] + "\n\n" + doc.split("\n\n", 1)[1].split("Why it goes")[0].strip()
+              ).replace("``", "")
+    header += ("\n\nHere with stagger psi = 0.5 rad; the controller is the radial loop of\n"
+               "controllers.examples.warning_case (PD tuned for the rigid rotor: 1 MN/m,\n"
+               "damping ratio 0.4, half the rotor mass per radial bearing, all of it axially)\n"
+               "on every axis, the reduction that of warning_case with structural damping 1e-3.\n\n"
+               "Written by rotormodel.rotorfile from controllers.examples.staggered_rotor(0.5).\n"
+               "Regenerate with: python -m rotormodel.rotorfile")
+    out["staggered_rotor"] = RotorFile(
+        rotor, speeds=np.linspace(0.0, 3000.0, 7),
+        reduction={"method": "modal", "cutoff_hz": 2500.0, "max_speed": 3000.0,
+                   "modal_damping": 1e-3},
+        controller={"type": "pid", "stiffness": 1e6, "damping_ratio": 0.4,
+                    "mass": {"amb_a": m / 2, "amb_b": m / 2, "amb_z": m},
+                    "derivative_cutoff_hz": 3000.0},
+        check={"zone": "B"},
+        name="staggered", description="shaft on two radial AMBs and a thrust AMB, 20 blades at "
+                                      "stagger 0.5 rad (Genta and Tonoli's warning)",
+        header=header)
+    return out
+
+
+def _write_shipped(directory: Path | None = None) -> list[Path]:
+    """(Re)write the shipped example files; returns their paths."""
+    directory = Path(__file__).parent / "data" if directory is None else Path(directory)
+    directory.mkdir(parents=True, exist_ok=True)
+    return [save_rotor_file(rf, directory / f"{n}.toml", overwrite=True) for n, rf in _shipped().items()]
+
+
+if __name__ == "__main__":  # pragma: no cover
+    for p in _write_shipped():
+        print(p)
