@@ -275,6 +275,8 @@ class _Reader:
 
     def value(self, where: str, key: str, v: Any, spec: _Key) -> Any:
         kind, unit = spec.kind, spec.unit
+        if kind == "any":   # a parameter of the signature the fixed table does not type
+            return v
         if kind == "float":
             if not _is_number(v):
                 raise self.key_error(where, key, v, f"expected a number{_unit_words(unit)}")
@@ -315,7 +317,7 @@ class _Reader:
             if v == "auto":
                 return v
             if not isinstance(v, list) or not all(isinstance(x, str) for x in v):
-                raise self.key_error(where, key, v, '"auto" or an array of DOF labels ("x_3")')
+                raise self.key_error(where, key, v, 'expected "auto" or an array of DOF labels ("x_3")')
             return list(v)
         if kind == "material":
             if not isinstance(v, str):
@@ -513,8 +515,8 @@ def rotor_from_dict(doc: Mapping, source: str | Path = "<dict>") -> RotorFile:
     reduction = _read_reduction(r, doc["reduction"]) if "reduction" in doc else {}
     controller = _read_controller(r, doc["controller"]) if "controller" in doc else {}
     check = _read_check(r, doc["check"]) if "check" in doc else {}
-    materials = {k: v for k, v in {**BUILTIN_MATERIALS, **r.materials}.items()
-                 if k in r.materials or k in r.used_materials}
+    # the file's materials in its order, then the built-in ones it uses
+    materials = {**r.materials, **{k: v for k, v in r.used_materials.items() if k not in r.materials}}
     return RotorFile(rotor=rotor, speeds=speeds, reduction=reduction, controller=controller,
                      check=check, source=None if src == "<dict>" else Path(src),
                      name=top.get("name"), description=top.get("description"), materials=materials)
@@ -526,6 +528,8 @@ def _read_speeds(r: _Reader, t) -> np.ndarray:
     if "values" in kw:
         if set(kw) != {"values"}:
             raise r.error(where, "give either values = [...] or min, max and n, not both")
+        if not kw["values"]:
+            raise r.key_error(where, "values", [], "expected at least one speed [rad/s]")
         s = np.array(kw["values"], float)
     else:
         for key in ("min", "max", "n"):
@@ -837,8 +841,17 @@ def rotor_to_dict(rotor: Rotor | RotorFile, *, speeds=None, reduction=None, cont
             doc["speeds"] = {"values": [float(x) for x in s]}
     for key, value in (("reduction", reduction), ("controller", controller), ("check", check)):
         if value:
-            doc[key] = _plain_settings(value)
+            doc[key] = _plain_settings(_in_schema_order(key, value))
     return doc
+
+
+def _in_schema_order(table: str, settings: Mapping) -> dict:
+    """Settings in the key order of the schema (the order the reader returns), so
+    that a save of settings given in any order equals a save of them read back."""
+    keys = {"reduction": REDUCTION_KEYS, "check": CHECK_KEYS,
+            "controller": LQ_KEYS if settings.get("type") == "lq" else PID_KEYS}[table]
+    order = {k: i for i, k in enumerate(keys)}
+    return dict(sorted(settings.items(), key=lambda kv: order.get(kv[0], len(order))))
 
 
 def _rotor_materials(rotor: Rotor):

@@ -1,0 +1,466 @@
+"""Rotor files (rotormodel.rotorfile): exact round trips, located errors, shipped files."""
+
+from __future__ import annotations
+
+import dataclasses
+import inspect
+import re
+import warnings
+
+import numpy as np
+import pytest
+
+import rotormodel as rm
+from rotormodel import examples, rotorfile
+from rotormodel.rotorfile import (RotorFile, RotorFileError, example_file, list_example_files,
+                                  load_rotor_file, make_controller, rotor_from_dict, rotor_to_dict,
+                                  save_rotor_file)
+
+MATRICES = ("M", "C", "G", "K", "K_w", "M_ni", "K_c", "K_amb", "B", "C_out", "K_support")
+
+
+def assert_same_model(a: rm.Rotor, b: rm.Rotor) -> None:
+    """Assembled matrices identical bit for bit (not just close)."""
+    ma, mb = a.assemble(), b.assemble()
+    assert ma.dofs.labels == mb.dofs.labels
+    assert ma.input_names == mb.input_names and ma.output_names == mb.output_names
+    for name in MATRICES:
+        x, y = getattr(ma, name), getattr(mb, name)
+        if x is None or y is None:
+            assert x is None and y is None, name
+            continue
+        assert x.shape == y.shape, name
+        d = (x - y).tocoo()
+        assert not np.any(d.data), f"{name} differs"
+
+
+def kitchen_sink() -> rm.Rotor:
+    """A rotor that uses every element type and field kind of the format."""
+    steel = rm.STEEL
+    ti = rm.Material(E=114e9, rho=4430.0, nu=0.34, G=44e9)
+    shaft = [rm.ShaftElement(0.4 / 7, 0.05, steel, inner_diameter=0.01) for _ in range(7)] + \
+        [rm.ShaftElement(0.03, 0.05, ti)]
+    disc = rm.Disc(3, 0.025, 0.09, (0.012, 0.006), ti, 3, name="wheel")
+    rows = [
+        rm.BladeRow(12, 0.09, 0.14, area=(2e-5, 1e-5), i2=(3e-12, 1e-12), i3=(6e-11, 2e-11),
+                    stagger=(0.2, 0.6), material=ti, n_elements=4, disc=disc, name="rotor1"),
+        rm.BladeRow(8, 0.03, segments=[
+            rm.BladeSegment(0.01, 4e-5, 2e-11, 9e-11, 0.1, steel, 1),
+            rm.BladeSegment(0.05, (3e-5, 1e-5), 1e-11, (8e-11, 3e-11), (0.1, 0.5), ti, 3)],
+            node=6, name="stage2"),
+    ]
+    return rm.Rotor(
+        shaft=shaft,
+        discs=[rm.RigidDisc(1, 2.0, 0.01, 0.006), disc],
+        blade_rows=rows,
+        bearings=[rm.Bearing(0, 1e7, 1.2e7, kzz=3e6, kxy=1e5, kyx=-1e5, cxx=100, cyy=120, czz=10)],
+        constraints=[rm.Constraint(0, ("rz",))],
+        magnetic_bearings=[rm.MagneticBearing("amb_a", 7, sensor_node=8, k_i=80.0, k_s=2e5)],
+        force_inputs=[rm.ForceInput("unbalance", 3), rm.ForceInput("kick", 5, dofs=("z", "rz"))],
+        outputs=[rm.DisplacementOutput("probe", 4, dofs=("x", "y", "ry"))],
+        rotating_damping=rm.RotatingDamping(2e-5),
+    )
+
+
+def example_rotors():
+    from controllers.examples import staggered_rotor
+
+    return {"two_disc": examples.two_disc_rotor(), "bladed_shaft": examples.bladed_shaft_rotor(),
+            "staggered": staggered_rotor(0.5), "kitchen_sink": kitchen_sink()}
+
+
+# -- round trips --------------------------------------------------------------
+
+
+@pytest.mark.parametrize("name", ["two_disc_rotor", "bladed_shaft_rotor", "staggered_rotor"])
+def test_shipped_file_round_trip(name, tmp_path):
+    path = example_file(name)
+    rf = load_rotor_file(path)
+    out = save_rotor_file(rf, tmp_path / "again.toml")
+    assert out.read_text() == path.read_text()
+    assert rf.header and rf.header.splitlines()[0]
+
+
+def test_shipped_files_are_the_examples():
+    from controllers.examples import staggered_rotor
+
+    for name, rotor in (("two_disc_rotor", examples.two_disc_rotor()),
+                        ("bladed_shaft_rotor", examples.bladed_shaft_rotor()),
+                        ("staggered_rotor", staggered_rotor(0.5))):
+        assert_same_model(load_rotor_file(example_file(name)).rotor, rotor)
+
+
+def test_shipped_amb_file_settings():
+    rf = load_rotor_file(example_file("staggered_rotor"))
+    assert rf.check == {"zone": "B"}
+    assert rf.reduction["cutoff_hz"] == 2500.0 and rf.reduction["max_speed"] == rf.speeds[-1]
+    assert rf.controller["type"] == "pid" and set(rf.controller["mass"]) == {"amb_a", "amb_b", "amb_z"}
+    assert "rotormodel.rotorfile" in rf.header
+
+
+@pytest.mark.parametrize("name", ["two_disc", "bladed_shaft", "staggered", "kitchen_sink"])
+def test_example_rotor_round_trip(name, tmp_path):
+    rotor = example_rotors()[name]
+    first = save_rotor_file(rotor, tmp_path / "a.toml", speeds=np.linspace(0, 500.0, 6),
+                            header="a test\n\nwith a blank line")
+    rf = load_rotor_file(first)
+    assert_same_model(rf.rotor, rotor)
+    second = save_rotor_file(rf, tmp_path / "b.toml")
+    assert second.read_text() == first.read_text()
+    assert np.array_equal(rf.speeds, np.linspace(0, 500.0, 6))
+    assert rf.header == "a test\n\nwith a blank line"
+
+
+def test_exact_floats_and_sections(tmp_path):
+    # 1/30 m elements: the section length is chosen so that length / n is the element exactly
+    rotor = rm.Rotor(shaft=[rm.ShaftElement(1 / 30, 0.05, rm.STEEL)] * 30 +
+                     [rm.ShaftElement(0.1 / 3, 0.04, rm.STEEL)] * 3)
+    doc = rotor_to_dict(rotor)
+    assert [s["n_elements"] for s in doc["shaft"]] == [30, 3]
+    back = rotor_from_dict(doc).rotor
+    assert back.shaft == rotor.shaft
+    assert np.array_equal(back.node_positions, rotor.node_positions)
+
+
+def test_irregular_speeds_and_settings_round_trip(tmp_path):
+    speeds = np.array([0.0, 100.0, 1000.0 / 3, 2000.0])
+    p = save_rotor_file(examples.two_disc_rotor(), tmp_path / "r.toml", speeds=speeds,
+                        name="n", description="d", check={"zone": "C", "min_damping_ratio": 0.05})
+    rf = load_rotor_file(p)
+    assert np.array_equal(rf.speeds, speeds)
+    assert (rf.name, rf.description, rf.check) == ("n", "d", {"zone": "C", "min_damping_ratio": 0.05})
+    assert rf.source == p and "values = [" in p.read_text()
+
+
+def test_builtin_steel_needs_no_definition(tmp_path):
+    p = tmp_path / "r.toml"
+    p.write_text('schema_version = 1\n[[shaft]]\nlength = 1\nouter_diameter = 0.05\n'
+                 'material = "steel"\nn_elements = 4\n')
+    rf = load_rotor_file(p)
+    assert rf.rotor.n_nodes == 5 and rf.rotor.shaft[0].material == rm.STEEL
+    assert rf.rotor.shaft[0].length == 0.25 and rf.speeds is None and rf.controller == {}
+
+
+def test_overwrite_protection(tmp_path):
+    p = save_rotor_file(examples.two_disc_rotor(), tmp_path / "r.toml")
+    with pytest.raises(ValueError, match=re.escape(str(p)) + ".*overwrite=True"):
+        save_rotor_file(examples.two_disc_rotor(), p)
+    save_rotor_file(examples.two_disc_rotor(6), p, overwrite=True)
+    assert load_rotor_file(p).rotor.n_nodes == 7
+
+
+def test_save_validates_settings(tmp_path):
+    with pytest.raises(ValueError, match=r'\[controller\]: unknown key "kpp"; did you mean "kp"'):
+        save_rotor_file(examples.two_disc_rotor(), tmp_path / "r.toml",
+                        controller={"type": "pid", "kpp": 1.0})
+    assert not (tmp_path / "r.toml").exists()
+
+
+# -- the schema mirrors the API ---------------------------------------------
+
+
+@pytest.mark.parametrize("cls, keys, extra", [
+    (rm.Material, rotorfile.MATERIAL_KEYS, set()),
+    (rm.ShaftElement, rotorfile.SHAFT_KEYS, {"n_elements"}),
+    (rm.RigidDisc, rotorfile.RIGID_DISC_KEYS, {"type"}),
+    (rm.Disc, rotorfile.DISC_KEYS, {"type"}),
+    (rm.BladeRow, rotorfile.BLADE_ROW_KEYS, set()),
+    (rm.BladeSegment, rotorfile.SEGMENT_KEYS, set()),
+    (rm.Bearing, rotorfile.BEARING_KEYS, set()),
+    (rm.Constraint, rotorfile.CONSTRAINT_KEYS, set()),
+    (rm.MagneticBearing, rotorfile.MAGNETIC_BEARING_KEYS, set()),
+    (rm.ForceInput, rotorfile.FORCE_INPUT_KEYS, set()),
+    (rm.DisplacementOutput, rotorfile.OUTPUT_KEYS, set()),
+    (rm.RotatingDamping, rotorfile.ROTATING_DAMPING_KEYS, set()),
+], ids=lambda x: getattr(x, "__name__", None))
+def test_keys_are_the_dataclass_fields(cls, keys, extra):
+    assert set(keys) == {f.name for f in dataclasses.fields(cls)} | extra
+
+
+def test_rotor_fields_are_tables():
+    assert set(rotorfile.TOP_KEYS) >= {f.name for f in dataclasses.fields(rm.Rotor)}
+
+
+def test_settings_keys_are_the_signatures():
+    import controllers
+
+    def params(f, drop):
+        return set(inspect.signature(f).parameters) - set(drop)
+
+    assert set(rotorfile.REDUCTION_KEYS) == params(rm.reduce, {"model"})
+    assert set(rotorfile.PID_KEYS) - {"type", *rotorfile.TUNE_TARGETS} == \
+        params(controllers.pid, {"plant", "ambs"})
+    assert set(rotorfile.LQ_KEYS) - {"type"} == params(controllers.lq, {"plant"})
+    assert set(rotorfile.TUNE_TARGETS) <= params(controllers.tune_pid, ())
+
+
+# -- errors -----------------------------------------------------------------
+
+BASE = """\
+schema_version = 1
+
+[materials.alu]
+E = 72e9
+rho = 2800.0
+
+[[shaft]]
+length = 0.6
+outer_diameter = 0.04
+material = "steel"
+n_elements = 12
+
+[[discs]]
+type = "rigid"
+node = 6
+mass = 1.0
+polar_inertia = 0.01
+transverse_inertia = 0.005
+
+[[discs]]
+type = "flexible"
+node = 3
+inner_radius = 0.02
+outer_radius = 0.08
+thickness = 0.01
+material = "steel"
+n_elements = 2
+
+[[blade_rows]]
+n_blades = 20
+root_radius = 0.066
+tip_radius = 0.13
+area = 16e-6
+i2 = 5.3e-12
+i3 = 8.5e-11
+stagger = 0.3
+material = "alu"
+n_elements = 3
+node = 6
+
+[[blade_rows]]
+n_blades = 12
+root_radius = 0.08
+disc = 1
+
+[[blade_rows.segments]]
+length = 0.02
+area = 1e-5
+i2 = 1e-12
+i3 = 5e-11
+stagger = 0.1
+material = "alu"
+n_elements = 1
+
+[[blade_rows.segments]]
+length = 0.03
+area = [1e-5, 5e-6]
+i2 = 1e-12
+i3 = 5e-11
+stagger = [0.1, 0.4]
+material = "alu"
+n_elements = 2
+
+[[bearings]]
+node = 0
+kxx = 1e7
+kyy = 1e7
+
+[[constraints]]
+node = 0
+dofs = ["rz"]
+
+[[magnetic_bearings]]
+name = "amb_a"
+node = 12
+sensor_node = 11
+k_i = 100.0
+k_s = 1e5
+
+[speeds]
+min = 0.0
+max = 1000.0
+n = 3
+
+[reduction]
+method = "modal"
+cutoff_hz = 2000.0
+
+[controller]
+type = "pid"
+stiffness = 1e6
+damping_ratio = 0.3
+mass = 5.0
+derivative_cutoff_hz = 2000.0
+
+[check]
+zone = "B"
+"""
+
+
+def write(tmp_path, text, name="rotor.toml"):
+    p = tmp_path / name
+    p.write_text(text)
+    return p
+
+
+def test_base_file_loads(tmp_path):
+    rf = load_rotor_file(write(tmp_path, BASE))
+    assert isinstance(rf, RotorFile) and rf.rotor.n_nodes == 13
+    assert rf.rotor.blade_rows[1].disc is rf.rotor.discs[1]
+    assert rf.rotor.blade_rows[1].segments[1].stagger == (0.1, 0.4)
+    assert list(rf.materials) == ["alu", "steel"]  # file order, then built-ins used
+
+
+def sub(old, new, count=1):
+    assert old in BASE, old
+    return BASE.replace(old, new, count)
+
+
+def nth(old, new, n):
+    """Replace the n-th (1-based) occurrence of ``old``."""
+    parts = BASE.split(old)
+    assert len(parts) > n, old
+    return old.join(parts[:n]) + new + old.join(parts[n:])
+
+
+ERRORS = {
+    "wrong type": (nth("stagger = 0.3", 'stagger = "30deg"', 1),
+                   'rotor.toml: [[blade_rows]] #1: stagger = "30deg": expected a number in radians'),
+    "wrong type in a segment": (nth("stagger = [0.1, 0.4]", "stagger = [0.1, 0.4, 0.5]", 1),
+                                "rotor.toml: [[blade_rows]] #2: [[blade_rows.segments]] #2: stagger = "
+                                "[0.1, 0.4, 0.5]: expected a number in radians, or a [root, tip] array"),
+    "integer expected": (sub("n_elements = 12", "n_elements = 12.0"),
+                         "rotor.toml: [[shaft]] #1: n_elements = 12.0: expected an integer"),
+    "unknown key": (sub("kyy = 1e7", "kyy = 1e7\nkxxx = 3.0"),
+                    'rotor.toml: [[bearings]] #1: unknown key "kxxx"; did you mean "kxx"? (allowed: '
+                    "node, kxx, kyy, kzz, kxy, kyx, cxx, cyy, czz)"),
+    "unknown top-level table": (sub("[[bearings]]", "[[bearing]]"),
+                                'rotor.toml: unknown top-level key or table "bearing"; did you mean '
+                                '"bearings"?'),
+    "missing key": (sub("kyy = 1e7\n", ""),
+                    'rotor.toml: [[bearings]] #1: missing required key "kyy" [N/m]'),
+    "missing blade key": (nth("area = 16e-6\n", "", 1),
+                          'rotor.toml: [[blade_rows]] #1: missing required key "area"'),
+    "unknown material": (sub('material = "alu"\nn_elements = 3', 'material = "alum"\nn_elements = 3'),
+                         'rotor.toml: [[blade_rows]] #1: material = "alum": no material "alum" in '
+                         '[materials] (defined: steel, alu); did you mean "alu"?'),
+    "unknown disc type": (sub('type = "rigid"', 'type = "rigit"'),
+                          'rotor.toml: [[discs]] #1: type = "rigit": expected "rigid" (RigidDisc) or '
+                          '"flexible" (Disc); did you mean "rigid"?'),
+    "node out of range": (sub("[[bearings]]\nnode = 0", "[[bearings]]\nnode = 40"),
+                          "rotor.toml: [[bearings]] #1: node = 40: the shaft has nodes 0..12"),
+    "sensor node out of range": (sub("sensor_node = 11", "sensor_node = 13"),
+                                 "rotor.toml: [[magnetic_bearings]] #1: sensor_node = 13: the shaft "
+                                 "has nodes 0..12"),
+    "disc index out of range": (sub("disc = 1", "disc = 2"),
+                                "rotor.toml: [[blade_rows]] #2: disc = 2: the file has indices 0..1"),
+    "disc is rigid": (sub("disc = 1", "disc = 0"),
+                      'rotor.toml: [[blade_rows]] #2: disc = 0: [[discs]] #1 is type = "rigid"'),
+    "dataclass validation": (sub("kxx = 1e7", "kxx = -1e7"),
+                             "rotor.toml: [[bearings]] #1: Bearing.kxx = -10000000.0: must be >= 0 [N/m]"),
+    "material validation": (sub("rho = 2800.0", "rho = -2800.0"),
+                            "rotor.toml: [materials.alu]: Material.rho = -2800.0: must be > 0"),
+    "rotor validation": (sub('name = "amb_a"\nnode = 12', 'name = "amb_a"\nnode = 12') +
+                         '[[magnetic_bearings]]\nname = "amb_a"\nnode = 2\nk_i = 1.0\n',
+                         "rotor.toml: Rotor: signal component names ['amb_a'] are used more than once"),
+    "wrong schema_version": (sub("schema_version = 1", "schema_version = 2"),
+                             "rotor.toml: schema_version = 2: this version of rotormodel reads "
+                             "schema_version = 1"),
+    "missing schema_version": (sub("schema_version = 1\n", ""),
+                               "rotor.toml: schema_version is missing"),
+    "TOML syntax error": (sub("kxx = 1e7", "kxx 1e7"),
+                          "rotor.toml, line "),
+    "controller type": (sub('type = "pid"', 'type = "pd"'),
+                        'rotor.toml: [controller]: type = "pd": expected "pid" (controllers.pid) or '
+                        '"lq" (controllers.lq); did you mean "pid"?'),
+    "controller key": (sub("damping_ratio = 0.3", "damping = 0.3"),
+                       'rotor.toml: [controller]: unknown key "damping"; did you mean "damping_ratio"?'),
+    "controller value type": (sub("mass = 5.0", 'mass = "heavy"'),
+                              'rotor.toml: [controller]: mass = "heavy": expected a number in kg, or '
+                              "a table of numbers per bearing or axis"),
+    "controller bearing name": (sub("mass = 5.0", "mass = { amb_b = 5.0 }"),
+                                'rotor.toml: [controller]: mass.amb_b: "amb_b" is no magnetic bearing '
+                                'or axis (have: amb_a, amb_a.x, amb_a.y); did you mean "amb_a"?'),
+    "controller gains and targets": (sub("mass = 5.0", "mass = 5.0\nkp = 1e4"),
+                                     "rotor.toml: [controller]: kp and stiffness, damping_ratio, mass: "
+                                     "give the gains kp and kd"),
+    "controller missing": (sub("derivative_cutoff_hz = 2000.0\n", ""),
+                           'rotor.toml: [controller]: missing required key "derivative_cutoff_hz"'),
+    "lq key": (sub('type = "pid"\nstiffness = 1e6\ndamping_ratio = 0.3\nmass = 5.0\n'
+                   'derivative_cutoff_hz = 2000.0', 'type = "lq"\nstate_weigth = 1e10'),
+               'rotor.toml: [controller]: unknown key "state_weigth"; did you mean "state_weight"?'),
+    "check zone": (sub('zone = "B"', 'zone = "E"'),
+                   'rotor.toml: [check]: zone = "E": expected an ISO 14839-3 zone'),
+    "reduction method": (sub('method = "modal"', 'method = "modall"'),
+                         'rotor.toml: [reduction]: method = "modall": expected one of "modal", '
+                         '"craig-bampton", "guyan"; did you mean "modal"?'),
+    "reduction type": (sub("cutoff_hz = 2000.0", 'cutoff_hz = "2 kHz"'),
+                       'rotor.toml: [reduction]: cutoff_hz = "2 kHz": expected a number in Hz'),
+    "speeds": (sub("n = 3", "n = 0"), "rotor.toml: [speeds]: n = 0: expected an integer >= 1"),
+    "shaft as a table": (sub("[[shaft]]", "[shaft]"),
+                         'rotor.toml: shaft = { length = 0.6, outer_diameter = 0.04, material = "steel", '
+                         "n_elements = 12 }: expected an array of tables [[shaft]]"),
+}
+
+
+@pytest.mark.parametrize("case", list(ERRORS))
+def test_error_messages(case, tmp_path):
+    text, message = ERRORS[case]
+    path = write(tmp_path, text)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        with pytest.raises(RotorFileError) as info:
+            load_rotor_file(path)
+    got = str(info.value)
+    # the file is named as given to load_rotor_file; compare from its name on
+    assert got.startswith(str(tmp_path))
+    assert message in got[len(str(tmp_path)) + 1:], got
+    assert isinstance(info.value, ValueError)
+
+
+def test_syntax_error_line_is_right(tmp_path):
+    text, _ = ERRORS["TOML syntax error"]
+    line = text.splitlines().index("kxx 1e7") + 1
+    with pytest.raises(RotorFileError, match=rf"rotor.toml, line {line}: TOML syntax error"):
+        load_rotor_file(write(tmp_path, text))
+
+
+def test_missing_file(tmp_path):
+    with pytest.raises(ValueError, match="nothere.toml: no such rotor file"):
+        load_rotor_file(tmp_path / "nothere.toml")
+
+
+def test_dict_source_in_messages():
+    with pytest.raises(RotorFileError, match=r"^<dict>: schema_version is missing"):
+        rotor_from_dict({})
+
+
+# -- shipped files and controllers -------------------------------------------
+
+
+def test_example_files_listed():
+    names = list_example_files()
+    assert {"two_disc_rotor", "bladed_shaft_rotor", "staggered_rotor"} <= set(names)
+    assert example_file("two-disc-rotor.toml") == example_file("two_disc_rotor")
+    assert example_file("two_disc_rotor").is_file()
+    with pytest.raises(ValueError, match='did you mean "two_disc_rotor"'):
+        example_file("two_disk_rotor")
+
+
+def test_make_controller_pid_from_targets(tmp_path):
+    import controllers
+
+    rotor = rm.Rotor(shaft=[rm.ShaftElement(0.1, 0.03, rm.STEEL)] * 4,
+                     magnetic_bearings=[rm.MagneticBearing("amb_a", 0, k_i=50.0, k_s=1e5),
+                                        rm.MagneticBearing("amb_b", 4, k_i=50.0, k_s=1e5)],
+                     constraints=[rm.Constraint(0, ("z", "rz"))])
+    m = rotor.mass / 2
+    p = save_rotor_file(rotor, tmp_path / "r.toml", controller={
+        "type": "pid", "stiffness": 1e6, "damping_ratio": 0.3, "mass": m,
+        "derivative_cutoff_hz": 2000.0, "axes": ["amb_a", "amb_b"]})
+    rf = load_rotor_file(p)
+    plant = rf.rotor.assemble().state_space(speed=0.0)
+    ctrl = make_controller(rf, plant)
+    g = controllers.tune_pid(rotor, m, 1e6, 0.3)
+    ref = controllers.pid(plant, kp=g.kp, kd=g.kd, derivative_cutoff_hz=2000.0)
+    assert np.allclose(ctrl.A, ref.A) and np.allclose(ctrl.C, ref.C) and np.allclose(ctrl.D, ref.D)
