@@ -10,7 +10,6 @@ Markdown report that says what the rigid-disc model misses.
 
 from __future__ import annotations
 
-import dataclasses
 import json
 import time
 from pathlib import Path
@@ -23,11 +22,7 @@ SPEED_MAX = 3000.0
 
 def rigid_disc_equivalent(rotor):
     """The rotor with each blade row replaced by a rigid disc of equal mass and inertia."""
-    from .elements.rigid_disc import RigidDisc
-
-    discs = list(rotor.discs) + [RigidDisc(r.node, r.mass, r.polar_inertia, r.transverse_inertia)
-                                 for r in rotor.blade_rows]
-    return dataclasses.replace(rotor, discs=discs, blade_rows=())
+    return rotor.rigid_disc_equivalent()
 
 
 def run_demo(out: Path, *, force: bool = False, progress: bool = True) -> dict:

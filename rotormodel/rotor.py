@@ -177,6 +177,24 @@ class Rotor:
         return (sum(e.mass for e in self.shaft) + sum(d.mass for d in self.discs)
                 + sum(r.mass for r in self.blade_rows))
 
+    def rigid_disc_equivalent(self) -> "Rotor":
+        """The usual rigid-disc model of this rotor.
+
+        Every flexible disc and every blade row becomes a :class:`RigidDisc` of
+        the same mass, polar and transverse inertia at its shaft node (a row on a
+        disc goes to the disc's node); everything else is kept. This is the
+        model a rigid-rotor controller design sees.
+        """
+        import dataclasses
+
+        discs = [d if isinstance(d, RigidDisc) else RigidDisc(d.node, d.mass, d.polar_inertia,
+                                                              d.transverse_inertia)
+                 for d in self.discs]
+        for r in self.blade_rows:
+            node = r.node if r.disc is None else r.disc.node
+            discs.append(RigidDisc(node, r.mass, r.polar_inertia, r.transverse_inertia))
+        return dataclasses.replace(self, discs=discs, blade_rows=())
+
     def assemble(self) -> "Model":
         """Assemble the sparse matrices of the rotor.
 
