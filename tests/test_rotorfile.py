@@ -464,3 +464,15 @@ def test_make_controller_pid_from_targets(tmp_path):
     g = controllers.tune_pid(rotor, m, 1e6, 0.3)
     ref = controllers.pid(plant, kp=g.kp, kd=g.kd, derivative_cutoff_hz=2000.0)
     assert np.allclose(ctrl.A, ref.A) and np.allclose(ctrl.C, ref.C) and np.allclose(ctrl.D, ref.D)
+
+
+@pytest.mark.parametrize("name", sorted(examples.EXAMPLES))
+def test_every_builtin_example_round_trips(name, tmp_path):
+    # whatever rotormodel.examples.EXAMPLES holds (it grows) must be writable exactly
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        rotor = examples.EXAMPLES[name]()
+        p = save_rotor_file(rotor, tmp_path / "r.toml")
+        rf = load_rotor_file(p)
+    assert_same_model(rf.rotor, rotor)
+    assert save_rotor_file(rf, tmp_path / "s.toml").read_text() == p.read_text()
