@@ -269,8 +269,59 @@ _THETA13 = 5.371920351148152
 
 
 def expm(X: np.ndarray) -> np.ndarray:
-    """Matrix exponential, numpy only (Pade 13 with scaling and squaring)."""
+    """Matrix exponential, numpy only (Pade 13 with scaling and squaring, after balancing).
+
+    State matrices of rotor plants are badly scaled (displacement and
+    velocity states, ``K/M`` of order 1e8 1/s^2), so their 1-norm is many
+    orders above their spectral radius; scaling by that norm alone would
+    square 15-20 times and lose digits (relative error ~1e-6 on the largest
+    entries). A diagonal similarity by powers of two (exact in floating
+    point) balances the matrix first, ``expm(X) = D expm(D^-1 X D) D^-1``.
+    """
     X = np.asarray(X, dtype=float)
+    X, d = _balance(X)
+    F = _expm_pade13(X)
+    return F * d[:, None] / d[None, :]
+
+
+def _balance(X: np.ndarray):
+    """``(D^-1 X D, d)`` with ``D = diag(d)``, ``d`` powers of two equalizing row and column norms.
+
+    The iteration of Parlett and Reinsch (Numer. Math. 13, 1969), as in
+    LAPACK's ``dgebal`` without the permutation step: rows or columns that
+    are zero off the diagonal are left alone.
+    """
+    Y = np.array(X, dtype=float)
+    n = Y.shape[0]
+    d = np.ones(n)
+    absY = np.abs(Y)
+    for _ in range(100):                      # converges in a few sweeps; the bound is a guard
+        done = True
+        for i in range(n):
+            c = absY[:, i].sum() - absY[i, i]
+            r = absY[i, :].sum() - absY[i, i]
+            if c == 0.0 or r == 0.0:
+                continue
+            total = c + r
+            f = 1.0
+            while c < r / 2.0:
+                c, r, f = c * 2.0, r / 2.0, f * 2.0
+            while c >= r * 2.0:
+                c, r, f = c / 2.0, r * 2.0, f / 2.0
+            if c + r < 0.95 * total:
+                done = False
+                d[i] *= f
+                Y[:, i] *= f
+                Y[i, :] /= f
+                absY[:, i] *= f
+                absY[i, :] /= f
+        if done:
+            break
+    return Y, d
+
+
+def _expm_pade13(X: np.ndarray) -> np.ndarray:
+    """Pade 13 with scaling and squaring by the 1-norm (Higham 2005, Algorithm 2.3)."""
     norm1 = np.abs(X).sum(axis=0).max() if X.size else 0.0
     s = max(0, int(np.ceil(np.log2(norm1 / _THETA13)))) if norm1 > _THETA13 else 0
     X = X / 2.0**s
