@@ -1,0 +1,238 @@
+"""FMI 2.0 co-simulation FMUs of rotormodel systems, built with pythonfmu.
+
+:func:`export_pythonfmu` writes an FMU made of one fixed slave template
+(``fmu/templates/lti_slave.py``, the same file in every FMU), the project's
+numpy-only ``fmu/_system.py`` (shipped as ``resources/lti_system.py``: the
+zero-order hold and the data reader) and the system itself as data
+(``resources/lti_data.npz``, ``resources/lti_meta.json``). No Python source is
+generated or rewritten; the modelDescription.xml pythonfmu writes is completed
+afterwards (units, model structure, capability flags).
+
+Host requirements
+-----------------
+pythonfmu's FMU binary (``binaries/<platform>/<model>.so``) runs the slave in
+the Python interpreter of the host process. It therefore needs:
+
+* a host process with a Python interpreter whose ``sys.path`` has numpy
+  (and nothing else of the project: no scipy, no rotormodel). Python hosts
+  such as fmpy (``fmpy.simulate_fmu``, ``FMU2Slave``) or libcosimpy in a
+  Python process with numpy work as they are;
+* for a native host (a C/C++ master such as ``cosim`` of the Open Simulation
+  Platform, or fmpy's compiled tools), the libpython the FMU binary was built
+  against must be loaded globally before the FMU, otherwise loading fails
+  with ``undefined symbol: _Py_NoneStruct``; e.g. on Linux::
+
+      LD_PRELOAD=/usr/lib/x86_64-linux-gnu/libpython3.11.so.1.0 \\
+      PYTHONPATH=/path/to/venv/lib/python3.11/site-packages  cosim run ...
+
+  (``PYTHONHOME``/``PYTHONPATH`` must point the embedded interpreter at a
+  numpy). Such hosts have been seen to abort at process exit when a slave
+  imported scipy; this slave never imports scipy, but prefer a Python host or
+  :func:`fmu.export_native` (a self-contained C FMU) for native tools.
+
+The FMU is stateful in the usual FMI way: ``fmi2GetFMUstate`` /
+``fmi2SetFMUstate`` / ``fmi2SerializeFMUstate`` cover the full state (state
+vector, time, inputs, rotor angle, parameters), so that stepping after a
+restore reproduces the trajectory exactly.
+
+Two FMUs of this kind in one process share the Python modules ``lti_slave``
+and ``lti_system`` (pythonfmu imports the slave module by name); they are the
+same files in every FMU of a given project version, and each instance reads
+its own data from its own resources folder.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import re
+import shutil
+import sys
+import tempfile
+import zipfile
+from pathlib import Path
+from xml.etree import ElementTree as ET
+
+#: The fixed slave template and the numpy-only system module it imports.
+TEMPLATE = Path(__file__).parent / "templates" / "lti_slave.py"
+SYSTEM_MODULE = Path(__file__).parent / "_system.py"
+_SHIPPED_SYSTEM = "lti_system.py"
+_DATA_FILE = "lti_data.npz"
+_META_FILE = "lti_meta.json"
+
+#: SI base-unit exponents of the units the FMUs use (FMI 2.0 ``BaseUnit``).
+_BASE_UNITS = {
+    "m": {"m": 1}, "A": {"A": 1}, "N": {"kg": 1, "m": 1, "s": -2},
+    "N.m": {"kg": 1, "m": 2, "s": -2}, "rad": {"rad": 1}, "rad/s": {"rad": 1, "s": -1},
+    "kg.m": {"kg": 1, "m": 1}, "s": {"s": 1},
+}
+_IDENTIFIER = re.compile(r"^[A-Za-z_][A-Za-z0-9_]*$")
+
+
+def export_pythonfmu(system, path, *, speed: float | None = None, max_speed: float | None = None,
+                     model_name: str | None = None, overwrite: bool = False) -> Path:
+    """Write an FMI 2.0 co-simulation FMU of ``system`` built with pythonfmu.
+
+    Parameters
+    ----------
+    system : control.StateSpace or rotormodel.reduction.ReducedModel
+        A continuous plant at one speed, a continuous or discrete (``dt > 0``)
+        controller, or a reduced model; the FMU of a reduced model has the
+        extra input ``speed`` [rad/s] (LPV, ``A0 + speed A1 + speed^2 A2``).
+    path : str or os.PathLike
+        The ``.fmu`` file to write.
+    speed : float, optional
+        For a plant ``StateSpace``: the spin speed it was built at [rad/s]
+        (drives the unbalance forces; default 0). For a reduced model: the
+        start value of the ``speed`` input [rad/s] (default 0).
+    max_speed : float, optional
+        Largest ``|speed|`` the FMU accepts [rad/s]; default the reduced
+        model's ``max_speed``, else no limit.
+    model_name : str, optional
+        The FMU's ``modelName`` and ``modelIdentifier`` (a C identifier);
+        default the file name without ``.fmu``, made into an identifier.
+    overwrite : bool
+        Replace an existing file at ``path``.
+
+    Returns
+    -------
+    pathlib.Path
+        The FMU written.
+
+    Notes
+    -----
+    Variables (same names, units and order as :func:`fmu.export_native`):
+    inputs ``data.input_names`` (``"amb_a.i_x"`` [A], ``"<site>.f_x"`` [N],
+    ...), ``speed`` [rad/s] for a reduced model; outputs ``data.output_names``
+    (``"amb_a.x"`` [m], ...); parameters ``x0[1]`` ... ``x0[n]`` (initial
+    state, fixed, start 0) and, per unbalance site of a continuous plant,
+    ``<site>.unbalance`` [kg.m] and ``<site>.unbalance_phase`` [rad]
+    (tunable, start 0). See the module docstring for host requirements.
+    """
+    from pythonfmu import FmuBuilder
+
+    from ._system import export_data
+
+    owner = "export_pythonfmu"
+    path = Path(os.fspath(path))
+    if path.suffix.lower() != ".fmu":
+        raise ValueError(f"{owner}: path = {str(path)!r}: expected a file name ending in '.fmu'")
+    if path.exists() and not overwrite:
+        raise FileExistsError(f"{owner}: path = {str(path)!r} exists; pass overwrite=True to replace it")
+    if model_name is None:
+        model_name = re.sub(r"\W", "_", path.stem) or "model"
+        if model_name[0].isdigit():
+            model_name = "_" + model_name
+    if not isinstance(model_name, str) or not _IDENTIFIER.match(model_name):
+        raise ValueError(f"{owner}: model_name = {model_name!r}: expected a C identifier "
+                         "(letters, digits, '_', not starting with a digit)")
+    data = export_data(system, speed=speed, max_speed=max_speed, owner=owner)
+    if data.lpv and abs(data.speed) > data.max_speed:
+        raise ValueError(f"{owner}: speed = {data.speed!r} rad/s: the start speed must not exceed "
+                         f"max_speed = {data.max_speed!r} rad/s")
+    path.parent.mkdir(parents=True, exist_ok=True)
+
+    with tempfile.TemporaryDirectory(prefix="rotormodel_fmu_") as tmp:
+        tmp = Path(tmp)
+        project = tmp / "project"
+        project.mkdir()
+        script = project / TEMPLATE.name
+        shutil.copy2(TEMPLATE, script)
+        # shipped as it is: one ZOH implementation for the export and the slave
+        shutil.copy2(SYSTEM_MODULE, project / _SHIPPED_SYSTEM)
+        data.save(project / _DATA_FILE)
+        (project / _META_FILE).write_text(
+            json.dumps({"model_name": model_name, "description": data.description}), encoding="utf-8")
+        # pythonfmu instantiates the slave with resources=<its build folder>, where the project
+        # files are copied: the template finds its data there at build time as at run time
+        built = _build(FmuBuilder, script, tmp / "out",
+                       [project / _SHIPPED_SYSTEM, project / _DATA_FILE, project / _META_FILE])
+        tmp_fmu = tmp / "fixed.fmu"
+        _rewrite(built, tmp_fmu, data)
+        shutil.move(str(tmp_fmu), str(path))
+    return path
+
+
+def _build(builder, script: Path, dest: Path, project_files) -> Path:
+    """Run pythonfmu's builder, leaving ``sys.path`` and ``sys.modules`` as they were.
+
+    The builder imports the template by module name from its folder and keeps
+    that folder on ``sys.path``; a later build from another temporary folder
+    must not pick up a stale (deleted) copy.
+    """
+    saved_path = list(sys.path)
+    names = (script.stem, Path(_SHIPPED_SYSTEM).stem)
+    saved_modules = {n: sys.modules[n] for n in names if n in sys.modules}
+    for n in names:
+        sys.modules.pop(n, None)
+    try:
+        return Path(builder.build_FMU(script, dest=dest, project_files=project_files))
+    finally:
+        sys.path[:] = saved_path
+        for n in names:
+            sys.modules.pop(n, None)
+        sys.modules.update(saved_modules)
+
+
+def _rewrite(src: Path, dst: Path, data) -> None:
+    """Copy the FMU with a completed modelDescription.xml."""
+    with zipfile.ZipFile(src) as zin, zipfile.ZipFile(dst, "w", zipfile.ZIP_DEFLATED) as zout:
+        for item in zin.infolist():
+            if item.filename == "modelDescription.xml":
+                zout.writestr("modelDescription.xml", _model_description(zin.read(item), data))
+            else:
+                zout.writestr(item, zin.read(item))
+
+
+def _model_description(xml: bytes, data) -> bytes:
+    """pythonfmu's modelDescription.xml with units, a complete ModelStructure and true flags."""
+    from ._system import SPEED
+
+    root = ET.fromstring(xml)
+    root.set("description", data.description)
+    cs = root.find("CoSimulation")
+    # the slave runs in the host's Python: no external tool is started
+    cs.set("needsExecutionTool", "false")
+    cs.set("canHandleVariableCommunicationStepSize", "true")
+    cs.set("canGetAndSetFMUstate", "true")
+    cs.set("canSerializeFMUstate", "true")
+
+    variables = root.find("ModelVariables")
+    svs = list(variables)
+    index = {sv.get("name"): k + 1 for k, sv in enumerate(svs)}      # 1-based, as FMI counts
+    units = dict(zip(data.input_names, data.input_units))
+    units.update(zip(data.output_names, data.output_units))
+    if data.lpv:
+        units[SPEED] = "rad/s"
+    for site, _, _ in data.unbalance:
+        units[f"{site}.unbalance"] = "kg.m"
+        units[f"{site}.unbalance_phase"] = "rad"
+    used = []
+    for sv in svs:
+        unit = units.get(sv.get("name"), "")
+        if unit:
+            sv.find("Real").set("unit", unit)
+            if unit not in used:
+                used.append(unit)
+
+    if used:
+        defs = ET.Element("UnitDefinitions")
+        for unit in used:
+            u = ET.SubElement(defs, "Unit", name=unit)
+            ET.SubElement(u, "BaseUnit", {k: str(v) for k, v in _BASE_UNITS.get(unit, {}).items()})
+        # schema order: CoSimulation, UnitDefinitions, TypeDefinitions, LogCategories, ...
+        root.insert(list(root).index(cs) + 1, defs)
+
+    old = root.find("ModelStructure")
+    if old is not None:
+        root.remove(old)
+    structure = ET.SubElement(root, "ModelStructure")
+    outputs = ET.SubElement(structure, "Outputs")
+    initial = ET.SubElement(structure, "InitialUnknowns")
+    for name, inputs in zip(data.output_names, data.feedthrough()):
+        deps = " ".join(str(index[data.input_names[j]]) for j in inputs)
+        ET.SubElement(outputs, "Unknown", index=str(index[name]), dependencies=deps)
+        # at initialization the outputs also depend on the initial state x0 (all knowns)
+        ET.SubElement(initial, "Unknown", index=str(index[name]))
+    ET.indent(root)
+    return ET.tostring(root, encoding="UTF-8", xml_declaration=True)
