@@ -1,0 +1,585 @@
+/*
+ * lti_core.c - exact zero-order-hold stepping of a linear system, its
+ * variables, checks and FMU state; no FMI types here (see lti_core.h).
+ *
+ * Part of rotormodel (fmu/native.py); MIT license.
+ */
+#include "lti_core.h"
+
+#include <math.h>
+#include <stdarg.h>
+#include <stdio.h>
+#include <string.h>
+
+/* ------------------------------------------------------------------ */
+/* messages                                                           */
+/* ------------------------------------------------------------------ */
+
+void lti_core_error(LtiCore *c, int status, const char *fmt, ...)
+{
+    char msg[1024];
+    va_list ap;
+    size_t i;
+    va_start(ap, fmt);
+    vsnprintf(msg, sizeof msg, fmt, ap);
+    va_end(ap);
+    /* The FMI 2 logger is variadic: importers pass the message to printf-like
+     * code, so a '%' in it would read garbage. Names and numbers never need one. */
+    for (i = 0; msg[i]; i++)
+        if (msg[i] == '%') msg[i] = '#';
+    if (c && c->log) c->log(c->owner, status, msg);
+}
+
+/* ------------------------------------------------------------------ */
+/* dense linear algebra (row-major, N x N)                            */
+/* ------------------------------------------------------------------ */
+
+/* Z = X Y. The i-k-j order streams rows; zero entries of X are skipped,
+ * which costs nothing in accuracy (a zero product adds nothing) and pays
+ * off on the augmented matrix [[A h, B h], [0, 0]] whose last rows vanish. */
+static void matmul(int N, const double *X, const double *Y, double *Z)
+{
+    int i, j, k;
+    for (i = 0; i < N; i++) {
+        double *z = Z + (size_t)i * N;
+        const double *x = X + (size_t)i * N;
+        for (j = 0; j < N; j++) z[j] = 0.0;
+        for (k = 0; k < N; k++) {
+            const double a = x[k];
+            const double *y = Y + (size_t)k * N;
+            if (a == 0.0) continue;
+            for (j = 0; j < N; j++) z[j] += a * y[j];
+        }
+    }
+}
+
+/* Solve P F = Q for F (Q overwritten by F), Gaussian elimination with partial
+ * pivoting applied to P and all right-hand sides at once; P is destroyed.
+ * Returns 0, or -1 if P is singular. */
+static int solve_inplace(int N, double *P, double *Q)
+{
+    int i, j, k;
+    for (k = 0; k < N; k++) {
+        int p = k;
+        double best = fabs(P[(size_t)k * N + k]);
+        for (i = k + 1; i < N; i++) {
+            double v = fabs(P[(size_t)i * N + k]);
+            if (v > best) { best = v; p = i; }
+        }
+        if (!(best > 0.0)) return -1;
+        if (p != k) {
+            for (j = 0; j < N; j++) {
+                double t = P[(size_t)k * N + j];
+                P[(size_t)k * N + j] = P[(size_t)p * N + j];
+                P[(size_t)p * N + j] = t;
+                t = Q[(size_t)k * N + j];
+                Q[(size_t)k * N + j] = Q[(size_t)p * N + j];
+                Q[(size_t)p * N + j] = t;
+            }
+        }
+        for (i = k + 1; i < N; i++) {
+            const double l = P[(size_t)i * N + k] / P[(size_t)k * N + k];
+            if (l == 0.0) continue;
+            for (j = k + 1; j < N; j++) P[(size_t)i * N + j] -= l * P[(size_t)k * N + j];
+            for (j = 0; j < N; j++) Q[(size_t)i * N + j] -= l * Q[(size_t)k * N + j];
+        }
+    }
+    for (i = N - 1; i >= 0; i--) {
+        double *q = Q + (size_t)i * N;
+        for (k = i + 1; k < N; k++) {
+            const double u = P[(size_t)i * N + k];
+            const double *r = Q + (size_t)k * N;
+            if (u == 0.0) continue;
+            for (j = 0; j < N; j++) q[j] -= u * r[j];
+        }
+        {
+            const double d = P[(size_t)i * N + i];
+            for (j = 0; j < N; j++) q[j] /= d;
+        }
+    }
+    return 0;
+}
+
+/* Degree-13 Pade coefficients and the scaling threshold theta_13 of Higham,
+ * "The scaling and squaring method for the matrix exponential revisited",
+ * SIAM J. Matrix Anal. Appl. 26 (2005), Table 2.3 and Algorithm 2.3; the same
+ * numbers as fmu/_system.py, which this function mirrors step by step. */
+static const double PADE13[14] = {
+    64764752532480000., 32382376266240000., 7771770303897600., 1187353796428800.,
+    129060195264000., 10559470521600., 670442572800., 33522128640., 1323241920.,
+    40840800., 960960., 16380., 182., 1.};
+static const double THETA13 = 5.371920351148152;
+
+/* exp(X) for the N x N matrix in work[0 .. N*N); the result is returned as a
+ * pointer into work (8 N*N doubles). Returns NULL if the Pade denominator is
+ * singular (cannot happen for finite X after scaling). */
+static double *expm(int N, double *work)
+{
+    const size_t NN = (size_t)N * N;
+    double *X = work, *X2 = work + NN, *X4 = work + 2 * NN, *X6 = work + 3 * NN;
+    double *T = work + 4 * NN, *W = work + 5 * NN, *U = work + 6 * NN, *V = work + 7 * NN;
+    const double *b = PADE13;
+    double norm1 = 0.0, scale;
+    size_t e;
+    int i, j, s = 0;
+
+    for (j = 0; j < N; j++) {
+        double col = 0.0;
+        for (i = 0; i < N; i++) col += fabs(X[(size_t)i * N + j]);
+        if (col > norm1) norm1 = col;
+    }
+    if (norm1 > THETA13) s = (int)ceil(log2(norm1 / THETA13));
+    scale = ldexp(1.0, -s); /* a power of two: the scaling is exact */
+    for (e = 0; e < NN; e++) X[e] *= scale;
+
+    matmul(N, X, X, X2);
+    matmul(N, X2, X2, X4);
+    matmul(N, X4, X2, X6);
+
+    /* U = X (X6 (b13 X6 + b11 X4 + b9 X2) + b7 X6 + b5 X4 + b3 X2 + b1 I) */
+    for (e = 0; e < NN; e++) T[e] = b[13] * X6[e] + b[11] * X4[e] + b[9] * X2[e];
+    matmul(N, X6, T, W);
+    for (e = 0; e < NN; e++) W[e] = W[e] + b[7] * X6[e] + b[5] * X4[e] + b[3] * X2[e];
+    for (i = 0; i < N; i++) W[(size_t)i * N + i] += b[1];
+    matmul(N, X, W, U);
+
+    /* V = X6 (b12 X6 + b10 X4 + b8 X2) + b6 X6 + b4 X4 + b2 X2 + b0 I */
+    for (e = 0; e < NN; e++) T[e] = b[12] * X6[e] + b[10] * X4[e] + b[8] * X2[e];
+    matmul(N, X6, T, V);
+    for (e = 0; e < NN; e++) V[e] = V[e] + b[6] * X6[e] + b[4] * X4[e] + b[2] * X2[e];
+    for (i = 0; i < N; i++) V[(size_t)i * N + i] += b[0];
+
+    /* F = (V - U)^-1 (V + U) */
+    for (e = 0; e < NN; e++) {
+        T[e] = V[e] - U[e];
+        W[e] = V[e] + U[e];
+    }
+    if (solve_inplace(N, T, W) != 0) return NULL;
+
+    /* undo the scaling: F = F^(2^s), ping-ponging between W and X2 */
+    {
+        double *F = W, *G = X2;
+        for (i = 0; i < s; i++) {
+            double *t;
+            matmul(N, F, F, G);
+            t = F; F = G; G = t;
+        }
+        return F;
+    }
+}
+
+int lti_zoh(int n, int m, const double *A, const double *B, double h,
+            double *Phi, double *Gamma, double *work, int *piv)
+{
+    /* exp([[A h, B h], [0, 0]]) = [[Phi, Gamma], [0, I]] (Van Loan 1978) */
+    const int N = n + m;
+    double *Z = work, *F;
+    int i, j;
+    (void)piv;
+    memset(Z, 0, sizeof(double) * (size_t)N * N);
+    for (i = 0; i < n; i++) {
+        for (j = 0; j < n; j++) Z[(size_t)i * N + j] = A[(size_t)i * n + j] * h;
+        for (j = 0; j < m; j++) Z[(size_t)i * N + n + j] = B[(size_t)i * m + j] * h;
+    }
+    F = expm(N, work);
+    if (!F) return -1;
+    for (i = 0; i < n; i++) {
+        for (j = 0; j < n; j++) Phi[(size_t)i * n + j] = F[(size_t)i * N + j];
+        for (j = 0; j < m; j++) Gamma[(size_t)i * m + j] = F[(size_t)i * N + n + j];
+    }
+    return 0;
+}
+
+/* ------------------------------------------------------------------ */
+/* instance                                                           */
+/* ------------------------------------------------------------------ */
+
+static size_t work_length(const LtiModel *m)
+{
+    const size_t N = (size_t)(m->n + m->m);
+    /* expm scratch, plus A(speed) of an LPV model */
+    return 8 * N * N + (size_t)m->n * m->n;
+}
+
+int lti_core_init(LtiCore *c, const LtiModel *m, LtiAlloc alloc, LtiFree dealloc,
+                  LtiLogger log, void *owner)
+{
+    const size_t n = (size_t)m->n, nu = (size_t)m->m, p = (size_t)m->p;
+    memset(c, 0, sizeof *c);
+    c->model = m;
+    c->alloc = alloc;
+    c->dealloc = dealloc;
+    c->log = log;
+    c->owner = owner;
+    /* +1: calloc(0) may return NULL, and an input-free model is allowed */
+    c->x = (double *)alloc(owner, n + 1, sizeof(double));
+    c->xnew = (double *)alloc(owner, n + 1, sizeof(double));
+    c->x0 = (double *)alloc(owner, n + 1, sizeof(double));
+    c->u = (double *)alloc(owner, nu + 1, sizeof(double));
+    c->ueff = (double *)alloc(owner, nu + 1, sizeof(double));
+    c->y = (double *)alloc(owner, p + 1, sizeof(double));
+    c->unb = (double *)alloc(owner, 2 * (size_t)m->n_unbalance + 1, sizeof(double));
+    if (m->dt == 0.0) {
+        c->Phi = (double *)alloc(owner, n * n + 1, sizeof(double));
+        c->Gamma = (double *)alloc(owner, n * nu + 1, sizeof(double));
+        c->work = (double *)alloc(owner, work_length(m) + 1, sizeof(double));
+        c->piv = (int *)alloc(owner, n + nu + 1, sizeof(int));
+        if (!c->Phi || !c->Gamma || !c->work || !c->piv) goto fail;
+    }
+    if (!c->x || !c->xnew || !c->x0 || !c->u || !c->ueff || !c->y || !c->unb) goto fail;
+    lti_core_reset(c);
+    return 0;
+fail:
+    lti_core_error(c, LTI_ERROR, "out of memory allocating the state of a %d-state model", m->n);
+    lti_core_free(c);
+    return -1;
+}
+
+void lti_core_free(LtiCore *c)
+{
+    void *ptrs[11];
+    int i;
+    if (!c || !c->dealloc) return;
+    ptrs[0] = c->x; ptrs[1] = c->xnew; ptrs[2] = c->x0; ptrs[3] = c->u; ptrs[4] = c->ueff;
+    ptrs[5] = c->y; ptrs[6] = c->unb; ptrs[7] = c->Phi; ptrs[8] = c->Gamma; ptrs[9] = c->work;
+    ptrs[10] = c->piv;
+    for (i = 0; i < 11; i++)
+        if (ptrs[i]) c->dealloc(c->owner, ptrs[i]);
+    c->x = c->xnew = c->x0 = c->u = c->ueff = c->y = c->unb = c->Phi = c->Gamma = c->work = NULL;
+    c->piv = NULL;
+}
+
+void lti_core_reset(LtiCore *c)
+{
+    const LtiModel *m = c->model;
+    memset(c->x, 0, sizeof(double) * (size_t)m->n);
+    memset(c->x0, 0, sizeof(double) * (size_t)m->n);
+    memset(c->u, 0, sizeof(double) * (size_t)m->m);
+    memset(c->unb, 0, sizeof(double) * 2 * (size_t)m->n_unbalance);
+    c->mode = LTI_MODE_INSTANTIATED;
+    c->time = 0.0;
+    c->speed = m->speed;
+    c->angle = 0.0;
+    c->y_valid = 0;
+    c->cache_valid = 0;
+    c->cache_h = 0.0;
+    c->cache_speed = 0.0;
+}
+
+/* ------------------------------------------------------------------ */
+/* variables                                                          */
+/* ------------------------------------------------------------------ */
+
+int lti_core_classify(const LtiModel *m, unsigned int vr, int *index)
+{
+    *index = 0;
+    if (m->vr_time != (unsigned int)-1 && vr == m->vr_time) return LTI_VR_TIME;
+    if (vr >= m->vr_input && vr < m->vr_input + (unsigned int)m->m) {
+        *index = (int)(vr - m->vr_input);
+        return LTI_VR_INPUT;
+    }
+    if (m->lpv && vr == m->vr_speed) return LTI_VR_SPEED;
+    if (vr >= m->vr_output && vr < m->vr_output + (unsigned int)m->p) {
+        *index = (int)(vr - m->vr_output);
+        return LTI_VR_OUTPUT;
+    }
+    if (vr >= m->vr_x0 && vr < m->vr_x0 + (unsigned int)m->n) {
+        *index = (int)(vr - m->vr_x0);
+        return LTI_VR_X0;
+    }
+    if (vr >= m->vr_unbalance && vr < m->vr_unbalance + 2u * (unsigned int)m->n_unbalance) {
+        *index = (int)((vr - m->vr_unbalance) / 2);
+        return (vr - m->vr_unbalance) % 2 ? LTI_VR_PHASE : LTI_VR_UNBALANCE;
+    }
+    return LTI_VR_UNKNOWN;
+}
+
+void lti_core_var_name(const LtiModel *m, unsigned int vr, char *buf, size_t size)
+{
+    int i, kind = lti_core_classify(m, vr, &i);
+    switch (kind) {
+    case LTI_VR_TIME: snprintf(buf, size, "time"); break;
+    case LTI_VR_INPUT: snprintf(buf, size, "input %s", m->input_names[i]); break;
+    case LTI_VR_SPEED: snprintf(buf, size, "input speed"); break;
+    case LTI_VR_OUTPUT: snprintf(buf, size, "output %s", m->output_names[i]); break;
+    case LTI_VR_X0: snprintf(buf, size, "parameter x0[%d]", i + 1); break;
+    case LTI_VR_UNBALANCE: snprintf(buf, size, "parameter %s.unbalance", m->unbalance_names[i]); break;
+    case LTI_VR_PHASE: snprintf(buf, size, "parameter %s.unbalance_phase", m->unbalance_names[i]); break;
+    default: snprintf(buf, size, "value reference %u", vr); break;
+    }
+}
+
+/* u + the unbalance forces U w^2 (cos, sin)(angle + phase) at the present angle */
+static void effective_input(LtiCore *c)
+{
+    const LtiModel *m = c->model;
+    int k;
+    memcpy(c->ueff, c->u, sizeof(double) * (size_t)m->m);
+    for (k = 0; k < m->n_unbalance; k++) {
+        const double f = c->unb[2 * k] * c->speed * c->speed;
+        const double a = c->angle + c->unb[2 * k + 1];
+        c->ueff[m->unbalance_ix[k]] += f * cos(a);
+        c->ueff[m->unbalance_iy[k]] += f * sin(a);
+    }
+}
+
+static void update_outputs(LtiCore *c)
+{
+    const LtiModel *m = c->model;
+    int i, j;
+    if (c->y_valid) return;
+    effective_input(c);
+    for (i = 0; i < m->p; i++) {
+        double s = 0.0;
+        const double *row = m->C + (size_t)i * m->n;
+        for (j = 0; j < m->n; j++) s += row[j] * c->x[j];
+        if (m->D) {
+            const double *d = m->D + (size_t)i * m->m;
+            for (j = 0; j < m->m; j++) s += d[j] * c->ueff[j];
+        }
+        c->y[i] = s;
+    }
+    c->y_valid = 1;
+}
+
+int lti_core_get(LtiCore *c, unsigned int vr, double *value)
+{
+    int i, kind = lti_core_classify(c->model, vr, &i);
+    switch (kind) {
+    case LTI_VR_TIME: *value = c->time; return LTI_OK;
+    case LTI_VR_INPUT: *value = c->u[i]; return LTI_OK;
+    case LTI_VR_SPEED: *value = c->speed; return LTI_OK;
+    case LTI_VR_OUTPUT: update_outputs(c); *value = c->y[i]; return LTI_OK;
+    case LTI_VR_X0: *value = c->x0[i]; return LTI_OK;
+    case LTI_VR_UNBALANCE: *value = c->unb[2 * i]; return LTI_OK;
+    case LTI_VR_PHASE: *value = c->unb[2 * i + 1]; return LTI_OK;
+    default:
+        lti_core_error(c, LTI_ERROR, "get: unknown value reference %u of model %s", vr,
+                       c->model->model_identifier);
+        return LTI_ERROR;
+    }
+}
+
+int lti_core_set(LtiCore *c, unsigned int vr, double v)
+{
+    const LtiModel *m = c->model;
+    char name[256];
+    int i, kind = lti_core_classify(m, vr, &i);
+    lti_core_var_name(m, vr, name, sizeof name);
+    switch (kind) {
+    case LTI_VR_INPUT:
+        if (!isfinite(v)) {
+            lti_core_error(c, LTI_ERROR, "set: %s = %.17g is not allowed: inputs must be finite numbers",
+                           name, v);
+            return LTI_ERROR;
+        }
+        c->u[i] = v;
+        c->y_valid = 0;
+        return LTI_OK;
+    case LTI_VR_SPEED:
+        if (!isfinite(v) || fabs(v) > m->max_speed) {
+            lti_core_error(c, LTI_ERROR,
+                           "set: input speed = %.17g rad/s is out of range: |speed| must be a finite "
+                           "number not above max_speed = %.17g rad/s",
+                           v, m->max_speed);
+            return LTI_ERROR;
+        }
+        c->speed = v;
+        c->y_valid = 0;
+        return LTI_OK;
+    case LTI_VR_X0:
+    case LTI_VR_UNBALANCE:
+    case LTI_VR_PHASE:
+        if (c->mode > LTI_MODE_INITIALIZATION) {
+            lti_core_error(c, LTI_ERROR,
+                           "set: %s cannot be changed after initialization (variability fixed); "
+                           "reset the instance to change it",
+                           name);
+            return LTI_ERROR;
+        }
+        if (!isfinite(v)) {
+            lti_core_error(c, LTI_ERROR, "set: %s = %.17g is not allowed: expected a finite number %s",
+                           name, v,
+                           kind == LTI_VR_X0 ? "(initial state)"
+                           : kind == LTI_VR_UNBALANCE ? "[kg.m]" : "[rad]");
+            return LTI_ERROR;
+        }
+        if (kind == LTI_VR_X0) {
+            c->x0[i] = v;
+            c->x[i] = v; /* before the first step the state is the initial state */
+        } else {
+            c->unb[2 * i + (kind == LTI_VR_PHASE)] = v;
+        }
+        c->y_valid = 0;
+        return LTI_OK;
+    case LTI_VR_OUTPUT:
+    case LTI_VR_TIME:
+        lti_core_error(c, LTI_ERROR, "set: %s cannot be set (only inputs and parameters can)", name);
+        return LTI_ERROR;
+    default:
+        lti_core_error(c, LTI_ERROR, "set: unknown value reference %u of model %s", vr,
+                       m->model_identifier);
+        return LTI_ERROR;
+    }
+}
+
+/* ------------------------------------------------------------------ */
+/* stepping                                                           */
+/* ------------------------------------------------------------------ */
+
+static int discretize(LtiCore *c, double h, double speed)
+{
+    const LtiModel *m = c->model;
+    const double *A = m->A0;
+    if (m->lpv) {
+        /* A(speed) = A0 + speed A1 + speed^2 A2, summed as fmu/_system.py does */
+        double *Aw = c->work + 8 * (size_t)(m->n + m->m) * (m->n + m->m);
+        const double w2 = speed * speed;
+        size_t e, nn = (size_t)m->n * m->n;
+        for (e = 0; e < nn; e++) Aw[e] = m->A0[e] + speed * m->A1[e] + w2 * m->A2[e];
+        A = Aw;
+    }
+    if (lti_zoh(m->n, m->m, A, m->B, h, c->Phi, c->Gamma, c->work, c->piv) != 0) {
+        c->cache_valid = 0;
+        lti_core_error(c, LTI_ERROR, "doStep: the zero-order-hold discretization failed for step size "
+                       "%.17g s at speed %.17g rad/s (singular Pade denominator)", h, speed);
+        return LTI_ERROR;
+    }
+    c->cache_valid = 1;
+    c->cache_h = h;
+    c->cache_speed = speed;
+    return LTI_OK;
+}
+
+int lti_core_step(LtiCore *c, double t, double h)
+{
+    const LtiModel *m = c->model;
+    const int n = m->n, nu = m->m;
+    int i, j;
+    double *tmp;
+    if (!isfinite(h) || !(h > 0.0)) {
+        lti_core_error(c, LTI_ERROR,
+                       "doStep: communication step size = %.17g s is not allowed: it must be a "
+                       "positive finite number", h);
+        return LTI_ERROR;
+    }
+    if (m->dt > 0.0) {
+        /* x[k+1] = A x[k] + B u[k], k samples per communication step */
+        const double k = floor(h / m->dt + 0.5);
+        long s, ks;
+        if (!(k >= 1.0) || fabs(k * m->dt - h) > 1e-9 * h || k > 1e9) {
+            lti_core_error(c, LTI_ERROR,
+                           "doStep: communication step size = %.17g s is not allowed: it must be a "
+                           "whole number of samples of dt = %.17g s (relative tolerance 1e-9)",
+                           h, m->dt);
+            return LTI_ERROR;
+        }
+        ks = (long)k;
+        for (s = 0; s < ks; s++) {
+            for (i = 0; i < n; i++) {
+                double acc = 0.0;
+                const double *a = m->A0 + (size_t)i * n, *b = m->B + (size_t)i * nu;
+                for (j = 0; j < n; j++) acc += a[j] * c->x[j];
+                for (j = 0; j < nu; j++) acc += b[j] * c->u[j];
+                c->xnew[i] = acc;
+            }
+            tmp = c->x; c->x = c->xnew; c->xnew = tmp;
+        }
+    } else {
+        /* the cached (Phi, Gamma) is reused only for the same speed and a step
+         * within step_rtol of the cached one (fmu._system.STEP_RTOL) */
+        if (!c->cache_valid || c->speed != c->cache_speed ||
+            fabs(h - c->cache_h) > m->step_rtol * c->cache_h) {
+            int st = discretize(c, h, c->speed);
+            if (st != LTI_OK) return st;
+        }
+        effective_input(c); /* the force is held at its start-of-step value */
+        for (i = 0; i < n; i++) {
+            double acc = 0.0;
+            const double *a = c->Phi + (size_t)i * n, *g = c->Gamma + (size_t)i * nu;
+            for (j = 0; j < n; j++) acc += a[j] * c->x[j];
+            for (j = 0; j < nu; j++) acc += g[j] * c->ueff[j];
+            c->xnew[i] = acc;
+        }
+        tmp = c->x; c->x = c->xnew; c->xnew = tmp;
+        c->angle += c->speed * h;
+    }
+    c->time = t + h;
+    c->y_valid = 0;
+    return LTI_OK;
+}
+
+/* ------------------------------------------------------------------ */
+/* FMU state                                                          */
+/* ------------------------------------------------------------------ */
+
+enum { HEADER = 13 };
+static const double STATE_MAGIC = 1279591729.0; /* "LTI1", tells a foreign blob apart */
+
+/* 32-bit FNV-1a of the token: a state of another model is refused. */
+static double token_hash(const char *s)
+{
+    unsigned long h = 2166136261UL;
+    for (; *s; s++) h = ((h ^ (unsigned char)*s) * 16777619UL) & 0xffffffffUL;
+    return (double)h;
+}
+
+size_t lti_core_state_length(const LtiModel *m)
+{
+    return HEADER + 2 * (size_t)m->n + (size_t)m->m + 2 * (size_t)m->n_unbalance;
+}
+
+void lti_core_save(const LtiCore *c, double *buf)
+{
+    const LtiModel *m = c->model;
+    double *p = buf + HEADER;
+    buf[0] = STATE_MAGIC;
+    buf[1] = 1.0; /* format version */
+    buf[2] = token_hash(m->token);
+    buf[3] = m->n;
+    buf[4] = m->m;
+    buf[5] = m->n_unbalance;
+    buf[6] = c->mode;
+    buf[7] = c->time;
+    buf[8] = c->speed;
+    buf[9] = c->angle;
+    buf[10] = c->cache_valid;
+    buf[11] = c->cache_h;
+    buf[12] = c->cache_speed;
+    memcpy(p, c->x, sizeof(double) * (size_t)m->n); p += m->n;
+    memcpy(p, c->u, sizeof(double) * (size_t)m->m); p += m->m;
+    memcpy(p, c->x0, sizeof(double) * (size_t)m->n); p += m->n;
+    memcpy(p, c->unb, sizeof(double) * 2 * (size_t)m->n_unbalance);
+}
+
+int lti_core_load(LtiCore *c, const double *buf, size_t length)
+{
+    const LtiModel *m = c->model;
+    const double *p = buf + HEADER;
+    if (length != lti_core_state_length(m) || buf[0] != STATE_MAGIC || buf[1] != 1.0 ||
+        buf[2] != token_hash(m->token) || buf[3] != m->n || buf[4] != m->m ||
+        buf[5] != m->n_unbalance || buf[6] < LTI_MODE_INSTANTIATED || buf[6] > LTI_MODE_TERMINATED) {
+        lti_core_error(c, LTI_ERROR, "the FMU state does not belong to model %s (wrong size, "
+                       "version or instantiation token)", m->model_identifier);
+        return LTI_ERROR;
+    }
+    c->mode = (int)buf[6];
+    c->time = buf[7];
+    c->speed = buf[8];
+    c->angle = buf[9];
+    memcpy(c->x, p, sizeof(double) * (size_t)m->n); p += m->n;
+    memcpy(c->u, p, sizeof(double) * (size_t)m->m); p += m->m;
+    memcpy(c->x0, p, sizeof(double) * (size_t)m->n); p += m->n;
+    memcpy(c->unb, p, sizeof(double) * 2 * (size_t)m->n_unbalance);
+    c->y_valid = 0;
+    /* Restore the discretization key exactly: a later step then reuses (or
+     * not) the same (Phi, Gamma) as the original run, bit for bit. Phi is a
+     * deterministic function of the key, so recomputing it is exact. */
+    if (buf[10] != 0.0 && m->dt == 0.0) {
+        if (!(c->cache_valid && c->cache_h == buf[11] && c->cache_speed == buf[12]))
+            return discretize(c, buf[11], buf[12]);
+    } else {
+        c->cache_valid = 0;
+    }
+    return LTI_OK;
+}
