@@ -148,6 +148,24 @@ def radial_case(structural_damping: float = 1e-3, *, rigid_disc: bool = False, r
     return WarningCase(rotor, reduced, both, radial)
 
 
+#: Reduction of the turbomolecular-pump example (rotormodel.examples.turbomolecular_pump):
+#: modes to 3 kHz, speed range to 4000 rad/s, structural damping 1e-3.
+PUMP_REDUCTION = {"method": "modal", "cutoff_hz": 3000.0, "max_speed": 4000.0, "modal_damping": 1e-3}
+
+#: The pump's PID, as a rigid-rotor design would choose it: 3e5 N/m and damping ratio
+#: 0.4 on the rigid rotor (masses by the lever rule), a 2 kHz derivative filter, 3 kHz
+#: amplifier, 10 kHz sensor low-pass, a 75 us delay (1.5 samples at 20 kHz) and a 600 Hz
+#: second-order roll-off (damping 0.5) that keeps the shaft's bending modes (above
+#: 5 kHz) gain-stabilized. On the rigid-disc model: stable to 4000 rad/s, zone A.
+PUMP_PID = {"type": "pid", "stiffness": 3e5, "damping_ratio": 0.4, "mass": "auto",
+            "derivative_cutoff_hz": 2000.0, "amplifier_bandwidth_hz": 3000.0,
+            "sensor_cutoff_hz": 10000.0, "delay": 7.5e-5, "rolloff_hz": 600.0,
+            "rolloff_damping": 0.5}
+
+PUMP_NOTE = ("The [controller] is controllers.examples.PUMP_PID: a PID a rigid-rotor design\n"
+             "accepts (3e5 N/m, damping ratio 0.4, 600 Hz roll-off, 75 us delay).")
+
+
 def least_damped_blade_mode(report, nodal_diameter: int = 0, max_frequency_hz: float = 2500.0):
     """Per speed of a StabilityReport: (frequency [Hz], damping ratio) of the least
     damped mode of blade row ``row1`` with the given nodal diameter below

@@ -19,8 +19,10 @@ Errors name the file, the table, the entry (counted from 1) and the key::
     rotor.toml: [[blade_rows]] #2: stagger = "30deg": expected a number in radians, ...
 
 ``rotormodel`` does not depend on ``controllers``: controller settings are
-checked against the signatures of ``controllers.pid`` / ``controllers.lq``
-when that package can be imported, else against a fixed list of names.
+checked against fixed tables of names (kept equal to the signatures of
+``controllers.pid`` / ``controllers.lq`` by a test); ``controllers.settings``
+builds the controller. The shipped files in ``rotormodel/data`` are written by
+``tools/make_rotor_files.py``.
 """
 
 from __future__ import annotations
@@ -53,7 +55,7 @@ else:  # pragma: no cover - pyproject installs tomli there
     import tomli as tomllib
 
 __all__ = ["SCHEMA_VERSION", "RotorFile", "RotorFileError", "example_file", "list_example_files",
-           "load_rotor_file", "make_controller", "rotor_from_dict", "rotor_to_dict",
+           "load_rotor_file", "rotor_from_dict", "rotor_to_dict",
            "save_rotor_file"]
 
 SCHEMA_VERSION = 1
@@ -84,7 +86,7 @@ class RotorFile:
     controller : dict
         ``{"type": "pid" | "lq", ...}``: keyword arguments of
         ``controllers.pid`` (or tuning targets of ``controllers.tune_pid``)
-        or of ``controllers.lq`` (``[controller]``); see :func:`make_controller`.
+        or of ``controllers.lq`` (``[controller]``); built by ``controllers.settings.design``.
     check : dict
         Acceptance criteria, e.g. ``{"zone": "B"}`` (ISO 14839-3).
     source : Path or None
@@ -176,13 +178,16 @@ PID_KEYS = {"type": _req("str"), "kp": _opt("gain", "A/m"), "ki": _opt("gain", "
             "delay_samples": _opt("int"), "discretization": _opt("str"), "axes": _opt("strings"),
             "name": _opt("str"),
             # tuning targets of controllers.tune_pid, instead of kp and kd
-            "stiffness": _opt("gain", "N/m"), "damping_ratio": _opt("gain"), "mass": _opt("gain", "kg")}
+            "stiffness": _opt("gain", "N/m"), "damping_ratio": _opt("gain"), "mass": _opt("mass", "kg"),
+            # speed of the plant the controller is designed on (controllers.settings.design)
+            "design_speed": _opt("float", "rad/s")}
 TUNE_TARGETS = ("stiffness", "damping_ratio", "mass")
 LQ_KEYS = {"type": _req("str"), "Q": _opt("matrix"), "R": _opt("matrix", "1/A^2"),
            "state_weight": _opt("float", "1/m^2"), "control_weight": _opt("float", "1/A^2"),
            "integral_action": _opt("bool"), "integral_weight": _opt("float", "1/(m^2 s^2)"),
            "process_noise": _opt("float", "A^2 s"), "measurement_noise": _opt("float", "m^2 s"),
-           "dt": _opt("float", "s"), "discretization": _opt("str"), "name": _opt("str")}
+           "dt": _opt("float", "s"), "discretization": _opt("str"), "name": _opt("str"),
+           "design_speed": _opt("float", "rad/s")}
 
 ROTOR_GROUPS = ("shaft", "discs", "blade_rows", "bearings", "constraints", "magnetic_bearings",
                 "force_inputs", "outputs")
@@ -334,7 +339,9 @@ class _Reader:
             if not isinstance(v, list) or not all(isinstance(x, dict) for x in v) or not v:
                 raise self.key_error(where, key, v, f"expected an array of tables [[...{key}]]")
             return v
-        if kind == "gain":
+        if kind == "mass" and v == "auto":
+            return v
+        if kind in ("gain", "mass"):
             if _is_number(v):
                 return float(v)
             if isinstance(v, dict) and all(_is_number(x) for x in v.values()):
@@ -546,8 +553,7 @@ def _read_speeds(r: _Reader, t) -> np.ndarray:
 
 def _read_reduction(r: _Reader, t) -> dict:
     where = "[reduction]"
-    kw = r.table(where, t, _signature_keys(REDUCTION_KEYS, "rotormodel.reduction", "reduce",
-                                           drop=("model",)))
+    kw = r.table(where, t, REDUCTION_KEYS)
     allowed = {"method": ("modal", "craig-bampton", "guyan"), "rigid_torsion": ("remove", "keep")}
     for key, options in allowed.items():
         if key in kw and kw[key] not in options:
@@ -565,31 +571,10 @@ def _read_check(r: _Reader, t) -> dict:
     return kw
 
 
-def _signature_keys(fixed: dict, module: str, func: str, drop=(), extra=()) -> dict:
-    """``fixed`` restricted to (and extended by) the parameters of ``module.func``.
-
-    The names come from the function when it can be imported, so that the
-    file follows its signature; the fixed table gives their types. A
-    parameter the table does not know is accepted with any TOML value.
-    """
-    try:
-        mod = importlib.import_module(module)
-        params = inspect.signature(getattr(mod, func)).parameters
-    except (ImportError, AttributeError):
-        return fixed
-    names = [n for n, p in params.items() if n not in drop
-             and p.kind not in (p.VAR_POSITIONAL, p.VAR_KEYWORD)]
-    keep = set(names) | set(extra)
-    out = {k: v for k, v in fixed.items() if k in keep}
-    out.update({n: _opt("any") for n in names if n not in out})
-    return out
-
-
 def _controller_keys(typ: str) -> dict:
-    if typ == "pid":
-        return _signature_keys(PID_KEYS, "controllers.pid", "pid", drop=("plant", "ambs"),
-                               extra=("type",) + TUNE_TARGETS)
-    return _signature_keys(LQ_KEYS, "controllers.lq", "lq", drop=("plant",), extra=("type",))
+    # A fixed table, not the signature of controllers.pid / lq: rotormodel never
+    # imports controllers. tests/test_rotorfile.py keeps the two in step.
+    return PID_KEYS if typ == "pid" else LQ_KEYS
 
 
 def _read_controller(r: _Reader, t) -> dict:
@@ -615,12 +600,13 @@ def _read_controller(r: _Reader, t) -> dict:
             raise r.error(where, f"{', '.join(gains)} and {', '.join(targets)}: give the gains kp "
                           "and kd (controllers.pid) or the tuning targets stiffness, damping_ratio "
                           "and mass (controllers.tune_pid), not both")
-        need = ("stiffness", "damping_ratio", "mass") if targets else ("kp", "kd")
+        need = ("stiffness", "damping_ratio") if targets else ("kp", "kd")
         need += ("derivative_cutoff_hz",)
         for key in need:
             if key not in kw:
                 raise r.error(where, f'missing required key "{key}" (give kp, kd or the tuning '
-                              "targets stiffness, damping_ratio, mass; and derivative_cutoff_hz)")
+                              "targets stiffness, damping_ratio (and mass, default \"auto\"); "
+                              "and derivative_cutoff_hz)")
     return kw
 
 
@@ -955,7 +941,7 @@ def save_rotor_file(rotor_file_or_rotor: Rotor | RotorFile, path: str | Path, *,
         ``cutoff_hz`` [Hz], ``max_speed`` [rad/s], ``modal_damping`` [-], ...).
     controller : dict, optional
         ``{"type": "pid", ...}`` or ``{"type": "lq", ...}`` (see
-        :func:`make_controller`).
+        ``controllers.settings.design``).
     check : dict, optional
         ``{"zone": "B"}``: the ISO 14839-3 zone the closed loop must meet.
     name, description : str, optional
@@ -996,43 +982,6 @@ def save_rotor_file(rotor_file_or_rotor: Rotor | RotorFile, path: str | Path, *,
 
 
 # ---------------------------------------------------------------------------
-# controllers from the settings
-
-
-def make_controller(rotor_file: RotorFile, plant, *, ambs=None):
-    """The controller of ``[controller]`` for ``plant`` (imports ``controllers``).
-
-    Parameters
-    ----------
-    rotor_file : RotorFile
-    plant : control.StateSpace
-        Design plant, e.g. ``reduced.state_space(speed)``.
-    ambs : optional
-        Where ``k_i``, ``k_s`` come from for ``tune_pid`` and the ``pid``
-        check; default the file's rotor.
-
-    Returns
-    -------
-    control.StateSpace
-    """
-    import controllers
-
-    settings = dict(rotor_file.controller)
-    if not settings:
-        raise ValueError(f"{rotor_file.source or '<dict>'}: no [controller] table")
-    typ = settings.pop("type")
-    ambs = rotor_file.rotor if ambs is None else ambs
-    if typ == "lq":
-        return controllers.lq(plant, **settings)
-    if any(k in settings for k in TUNE_TARGETS):
-        g = controllers.tune_pid(ambs, settings.pop("mass"), settings.pop("stiffness"),
-                                 settings.pop("damping_ratio"), ki=settings.pop("ki", 0.0),
-                                 axes=settings.get("axes"))
-        settings.update(kp=g.kp, kd=g.kd, ki=g.ki)
-    return controllers.pid(plant, ambs=ambs, **settings)
-
-
-# ---------------------------------------------------------------------------
 # shipped example files
 
 
@@ -1053,66 +1002,3 @@ def example_file(name: str) -> Path:
     if stem not in names:
         raise ValueError(f"example_file: {name!r}: expected one of {names}{_suggest(stem, names)}")
     return Path(str(importlib.resources.files("rotormodel") / "data" / f"{stem}.toml"))
-
-
-def _docstring_header(func, source: str) -> str:
-    """The summary and description of ``func``'s docstring (up to Parameters)."""
-    doc = inspect.getdoc(func) or ""
-    text = doc.split("\nParameters\n")[0].strip().replace("``", "")
-    return f"{text}\n\nWritten by rotormodel.rotorfile from {source}.\n" \
-           "Regenerate with: python -m rotormodel.rotorfile"
-
-
-def _shipped() -> dict:
-    """name -> (RotorFile) of the shipped example files."""
-    from . import examples
-
-    out = {}
-    out["two_disc_rotor"] = RotorFile(
-        examples.two_disc_rotor(), speeds=np.linspace(0.0, 1000.0, 51),
-        name="two-disc", description="1 m stepped steel shaft, two rigid discs, two bearings",
-        header=_docstring_header(examples.two_disc_rotor, "rotormodel.examples.two_disc_rotor()"))
-    out["bladed_shaft_rotor"] = RotorFile(
-        examples.bladed_shaft_rotor(), speeds=np.linspace(0.0, 3000.0, 31),
-        name="bladed-shaft", description="0.6 m steel shaft with a row of 20 staggered blades",
-        header=_docstring_header(examples.bladed_shaft_rotor,
-                                 "rotormodel.examples.bladed_shaft_rotor()"))
-    try:
-        from controllers import examples as cex
-    except ImportError:  # pragma: no cover
-        return out
-    rotor = cex.staggered_rotor(0.5)
-    m = rotor.mass
-    doc = inspect.getdoc(cex) or ""
-    header = (doc.split("\n\n")[0] + "\n\n" + doc.split("\n\n", 1)[1].split("Why it goes")[0].strip()
-              ).replace("``", "")
-    header += ("\n\nHere with stagger psi = 0.5 rad; the controller is the radial loop of\n"
-               "controllers.examples.warning_case (PD tuned for the rigid rotor: 1 MN/m,\n"
-               "damping ratio 0.4, half the rotor mass per radial bearing, all of it axially)\n"
-               "on every axis, the reduction that of warning_case with structural damping 1e-3.\n\n"
-               "Written by rotormodel.rotorfile from controllers.examples.staggered_rotor(0.5).\n"
-               "Regenerate with: python -m rotormodel.rotorfile")
-    out["staggered_rotor"] = RotorFile(
-        rotor, speeds=np.linspace(0.0, 3000.0, 7),
-        reduction={"method": "modal", "cutoff_hz": 2500.0, "max_speed": 3000.0,
-                   "modal_damping": 1e-3},
-        controller={"type": "pid", "stiffness": 1e6, "damping_ratio": 0.4,
-                    "mass": {"amb_a": m / 2, "amb_b": m / 2, "amb_z": m},
-                    "derivative_cutoff_hz": 3000.0},
-        check={"zone": "B"},
-        name="staggered", description="shaft on two radial AMBs and a thrust AMB, 20 blades at "
-                                      "stagger 0.5 rad (Genta and Tonoli's warning)",
-        header=header)
-    return out
-
-
-def _write_shipped(directory: Path | None = None) -> list[Path]:
-    """(Re)write the shipped example files; returns their paths."""
-    directory = Path(__file__).parent / "data" if directory is None else Path(directory)
-    directory.mkdir(parents=True, exist_ok=True)
-    return [save_rotor_file(rf, directory / f"{n}.toml", overwrite=True) for n, rf in _shipped().items()]
-
-
-if __name__ == "__main__":  # pragma: no cover
-    for p in _write_shipped():
-        print(p)

@@ -13,7 +13,7 @@ import pytest
 import rotormodel as rm
 from rotormodel import examples, rotorfile
 from rotormodel.rotorfile import (RotorFile, RotorFileError, example_file, list_example_files,
-                                  load_rotor_file, make_controller, rotor_from_dict, rotor_to_dict,
+                                  load_rotor_file, rotor_from_dict, rotor_to_dict,
                                   save_rotor_file)
 
 MATRICES = ("M", "C", "G", "K", "K_w", "M_ni", "K_c", "K_amb", "B", "C_out", "K_support")
@@ -72,7 +72,9 @@ def example_rotors():
 # -- round trips --------------------------------------------------------------
 
 
-@pytest.mark.parametrize("name", ["two_disc_rotor", "bladed_shaft_rotor", "staggered_rotor"])
+@pytest.mark.parametrize("name", ["two_disc_rotor", "bladed_shaft_rotor", "staggered_rotor",
+                                  "paper_pendulum", "paper_blade_row", "bladed_disc_rotor",
+                                  "turbomolecular_pump"])
 def test_shipped_file_round_trip(name, tmp_path):
     path = example_file(name)
     rf = load_rotor_file(path)
@@ -86,7 +88,11 @@ def test_shipped_files_are_the_examples():
 
     for name, rotor in (("two_disc_rotor", examples.two_disc_rotor()),
                         ("bladed_shaft_rotor", examples.bladed_shaft_rotor()),
-                        ("staggered_rotor", staggered_rotor(0.5))):
+                        ("staggered_rotor", staggered_rotor(0.5)),
+                        ("paper_pendulum", examples.paper_pendulum()),
+                        ("paper_blade_row", examples.paper_blade_row()),
+                        ("bladed_disc_rotor", examples.bladed_disc_rotor()),
+                        ("turbomolecular_pump", examples.turbomolecular_pump())):
         assert_same_model(load_rotor_file(example_file(name)).rotor, rotor)
 
 
@@ -95,7 +101,7 @@ def test_shipped_amb_file_settings():
     assert rf.check == {"zone": "B"}
     assert rf.reduction["cutoff_hz"] == 2500.0 and rf.reduction["max_speed"] == rf.speeds[-1]
     assert rf.controller["type"] == "pid" and set(rf.controller["mass"]) == {"amb_a", "amb_b", "amb_z"}
-    assert "rotormodel.rotorfile" in rf.header
+    assert "tools/make_rotor_files.py" in rf.header
 
 
 @pytest.mark.parametrize("name", ["two_disc", "bladed_shaft", "staggered", "kitchen_sink"])
@@ -188,9 +194,9 @@ def test_settings_keys_are_the_signatures():
         return set(inspect.signature(f).parameters) - set(drop)
 
     assert set(rotorfile.REDUCTION_KEYS) == params(rm.reduce, {"model"})
-    assert set(rotorfile.PID_KEYS) - {"type", *rotorfile.TUNE_TARGETS} == \
+    assert set(rotorfile.PID_KEYS) - {"type", "design_speed", *rotorfile.TUNE_TARGETS} == \
         params(controllers.pid, {"plant", "ambs"})
-    assert set(rotorfile.LQ_KEYS) - {"type"} == params(controllers.lq, {"plant"})
+    assert set(rotorfile.LQ_KEYS) - {"type", "design_speed"} == params(controllers.lq, {"plant"})
     assert set(rotorfile.TUNE_TARGETS) <= params(controllers.tune_pid, ())
 
 
@@ -447,8 +453,9 @@ def test_example_files_listed():
         example_file("two_disk_rotor")
 
 
-def test_make_controller_pid_from_targets(tmp_path):
+def test_controller_from_file_pid_from_targets(tmp_path):
     import controllers
+    from controllers.settings import design
 
     rotor = rm.Rotor(shaft=[rm.ShaftElement(0.1, 0.03, rm.STEEL)] * 4,
                      magnetic_bearings=[rm.MagneticBearing("amb_a", 0, k_i=50.0, k_s=1e5),
@@ -459,8 +466,10 @@ def test_make_controller_pid_from_targets(tmp_path):
         "type": "pid", "stiffness": 1e6, "damping_ratio": 0.3, "mass": m,
         "derivative_cutoff_hz": 2000.0, "axes": ["amb_a", "amb_b"]})
     rf = load_rotor_file(p)
-    plant = rf.rotor.assemble().state_space(speed=0.0)
-    ctrl = make_controller(rf, plant)
+    reduced = rm.reduce(rf.rotor.assemble(), method="guyan",
+                        masters=[f"{d}_{n}" for n in (0, 4) for d in ("x", "y")])
+    plant = reduced.state_space(0.0)
+    ctrl = design(reduced, rf.controller, rotor=rf.rotor)
     g = controllers.tune_pid(rotor, m, 1e6, 0.3)
     ref = controllers.pid(plant, kp=g.kp, kd=g.kd, derivative_cutoff_hz=2000.0)
     assert np.allclose(ctrl.A, ref.A) and np.allclose(ctrl.C, ref.C) and np.allclose(ctrl.D, ref.D)

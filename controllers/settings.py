@@ -1,0 +1,146 @@
+"""Controllers from plain settings (the ``[controller]`` table of a rotor file).
+
+A settings dict names the controller ``type`` (``"pid"`` or ``"lq"``) and the
+keyword arguments of :func:`controllers.pid` or :func:`controllers.lq`. A PID
+may give its gains (``kp``, ``kd``, ``ki``: a number, or a table per bearing
+or axis) or, instead, the targets of :func:`controllers.tune_pid`
+(``stiffness`` [N/m], ``damping_ratio`` [-], and ``mass`` [kg]: a number, a
+table per bearing, or ``"auto"``, the default). ``design_speed`` [rad/s] is
+the speed of the plant the controller is designed on (default 0).
+
+``mass = "auto"`` splits the rotor's mass between two radial bearings by the
+lever rule about the centre of mass (each bearing carries the share of the
+weight it would carry statically), and gives a thrust bearing the whole mass.
+"""
+
+from __future__ import annotations
+
+import inspect
+
+import numpy as np
+
+from .lq import lq
+from .pid import pid, tune_pid
+
+_TUNING = ("stiffness", "damping_ratio", "mass")
+_COMMON = ("type", "design_speed")
+
+
+def allowed_keys(kind: str) -> tuple[str, ...]:
+    """Keys a ``[controller]`` table of ``type = kind`` may hold."""
+    if kind == "pid":
+        params = [p for p in inspect.signature(pid).parameters if p not in ("plant", "name")]
+        return tuple(_COMMON) + tuple(params) + _TUNING
+    if kind == "lq":
+        params = [p for p in inspect.signature(lq).parameters if p not in ("plant", "name", "Q", "R")]
+        return tuple(_COMMON) + tuple(params)
+    raise ValueError(f"controller type = {kind!r}: expected 'pid' or 'lq'")
+
+
+def check_settings(settings: dict, owner: str = "controller") -> dict:
+    """Validate key names (with a suggestion) and return a copy."""
+    import difflib
+
+    if not isinstance(settings, dict):
+        raise ValueError(f"{owner} = {settings!r}: expected a table of settings")
+    kind = settings.get("type")
+    if kind is None:
+        raise ValueError(f"{owner}: missing key 'type' ('pid' or 'lq')")
+    allowed = allowed_keys(kind)
+    for key in settings:
+        if key not in allowed:
+            near = difflib.get_close_matches(key, allowed, n=1)
+            hint = f" (did you mean {near[0]!r}?)" if near else ""
+            raise ValueError(f"{owner}: unknown key {key!r} for type {kind!r}{hint}; allowed: "
+                             f"{', '.join(allowed)}")
+    if kind == "pid":
+        has_gains = "kp" in settings or "kd" in settings
+        has_targets = "stiffness" in settings or "damping_ratio" in settings
+        if has_gains and has_targets:
+            raise ValueError(f"{owner}: give either gains (kp, kd) or tuning targets "
+                             "(stiffness, damping_ratio), not both")
+        if has_gains and not ("kp" in settings and "kd" in settings):
+            raise ValueError(f"{owner}: a PID with gains needs both 'kp' and 'kd'")
+        if not has_gains and not ("stiffness" in settings and "damping_ratio" in settings):
+            raise ValueError(f"{owner}: a PID needs gains (kp, kd) or tuning targets "
+                             "(stiffness [N/m], damping_ratio)")
+        if "derivative_cutoff_hz" not in settings:
+            raise ValueError(f"{owner}: a PID needs 'derivative_cutoff_hz' [Hz]")
+    return dict(settings)
+
+
+def auto_masses(rotor, bearing_names=None) -> dict:
+    """Mass per AMB [kg] for :func:`tune_pid`: lever rule for two radial bearings.
+
+    Parameters
+    ----------
+    rotor : rotormodel.Rotor
+    """
+    z = rotor.node_positions
+    parts = [(e.mass, 0.5 * (z[i] + z[i + 1])) for i, e in enumerate(rotor.shaft)]
+    parts += [(d.mass, z[d.node]) for d in rotor.discs]
+    parts += [(r.mass, z[r.node if r.disc is None else r.disc.node]) for r in rotor.blade_rows]
+    m = sum(p[0] for p in parts)
+    z_cg = sum(p[0] * p[1] for p in parts) / m
+    ambs = [b for b in rotor.magnetic_bearings if bearing_names is None or b.name in bearing_names]
+    radial = [b for b in ambs if set(b.axes) & {"x", "y"}]
+    out = {b.name: m for b in ambs if not set(b.axes) & {"x", "y"}}
+    if len(radial) == 1:
+        out[radial[0].name] = m
+    elif len(radial) == 2:
+        a, b = radial
+        za, zb = z[a.node], z[b.node]
+        if za == zb:
+            raise ValueError(f"mass = 'auto': bearings {a.name!r} and {b.name!r} sit at the same "
+                             "node; give the mass per bearing")
+        out[a.name] = m * (zb - z_cg) / (zb - za)
+        out[b.name] = m * (z_cg - za) / (zb - za)
+        for name in (a.name, b.name):
+            if out[name] <= 0:
+                raise ValueError(f"mass = 'auto': the centre of mass ({z_cg:.4g} m) lies outside "
+                                 f"the bearing span; give the mass per bearing")
+    elif radial:
+        raise ValueError(f"mass = 'auto' handles one or two radial bearings, not {len(radial)}; "
+                         "give the mass per bearing")
+    return out
+
+
+def design(reduced, settings: dict, *, rotor=None, name: str = "amb_controller"):
+    """The controller the settings describe, designed on ``reduced`` at ``design_speed``.
+
+    Parameters
+    ----------
+    reduced : rotormodel.ReducedModel
+        The plant (its ``state_space(design_speed)`` is the design plant).
+    settings : dict
+        See the module docstring.
+    rotor : rotormodel.Rotor, optional
+        Needed for ``mass = "auto"`` (default: ``reduced.model``'s rotor if known).
+
+    Returns
+    -------
+    control.StateSpace
+    """
+    s = check_settings(settings)
+    kind = s.pop("type")
+    speed = float(s.pop("design_speed", 0.0))
+    if not np.isfinite(speed):
+        raise ValueError(f"controller: design_speed = {speed!r}: expected a finite speed [rad/s]")
+    plant = reduced.state_space(speed)
+    if kind == "lq":
+        return lq(plant, name=name, **s)
+    if "stiffness" in s:
+        mass = s.pop("mass", "auto")
+        stiffness = s.pop("stiffness")
+        zeta = s.pop("damping_ratio")
+        if isinstance(mass, str):
+            if mass != "auto":
+                raise ValueError(f"controller: mass = {mass!r}: expected a number [kg], a table "
+                                 "per bearing, or 'auto'")
+            if rotor is None:
+                raise ValueError("controller: mass = 'auto' needs the rotor (pass rotor=)")
+            mass = auto_masses(rotor)
+        gains = tune_pid(reduced, mass=mass, stiffness=stiffness, damping_ratio=zeta,
+                         ki=s.pop("ki", 0.0), axes=s.get("axes"))
+        s.update(kp=gains.kp, kd=gains.kd, ki=gains.ki)
+    return pid(plant, name=name, **s)
