@@ -14,6 +14,9 @@ outputs (``amb_a_x`` [m]) and whose outputs are its current inputs
   moves, and per axis the sensitivity peak, its ISO 14839-3 zone and the gain
   and phase margins (:func:`sensitivity`); :func:`stability_map` sweeps a
   design parameter against speed.
+- :func:`design`: a controller from plain settings (a rotor file's
+  ``[controller]`` table); :func:`simulate`: closed-loop time responses
+  (unbalance, run-up, step disturbance).
 
 This package depends on ``rotormodel`` and never the other way round.
 """
@@ -21,9 +24,11 @@ This package depends on ``rotormodel`` and never the other way round.
 from .loop import close_loop, closed_loop_poles
 from .lq import lq
 from .pid import PIDGains, pid, tune_pid
+from .settings import design
+from .simulation import TimeResponse, simulate
 from .stability import (ISO_14839_3_ZONES, AxisSensitivity, StabilityMap, StabilityReport, iso_zone,
                         loop_gains, sensitivity, stability, stability_map)
 
 __all__ = ["ISO_14839_3_ZONES", "AxisSensitivity", "PIDGains", "StabilityMap", "StabilityReport",
-           "close_loop", "closed_loop_poles", "iso_zone", "loop_gains", "lq", "pid", "sensitivity",
+           "TimeResponse", "close_loop", "design", "simulate", "closed_loop_poles", "iso_zone", "loop_gains", "lq", "pid", "sensitivity",
            "stability", "stability_map", "tune_pid"]

@@ -19,11 +19,13 @@ from .modal import ModalResult
 from .model import Model
 from .reduction import ReducedModel, ReductionCheck, reduce
 from .rotor import Rotor
+from .rotorfile import RotorFile, RotorFileError, example_file, load_rotor_file, save_rotor_file
 from .state_space import LPVStateSpace, control_name
 
 __version__ = "0.1.0"
 
 __all__ = [
+    "RotorFile", "RotorFileError", "example_file", "load_rotor_file", "save_rotor_file",
     "AXIAL_TORSIONAL", "LATERAL", "MU_0", "STEEL", "Bearing", "BladeRow", "BladeSegment",
     "CampbellResult",
     "ComplexLateralModel", "Constraint", "CriticalSpeed", "Disc", "DisplacementOutput", "DofMap",

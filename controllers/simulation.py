@@ -1,0 +1,256 @@
+"""Closed-loop time responses of a reduced plant and an AMB controller.
+
+Three scenarios (:func:`simulate`):
+
+- ``"unbalance"``: steady spin at ``speed`` with an unbalance ``U`` [kg m]
+  at a force input site: ``f = U speed^2 (cos, sin)(speed t)``;
+- ``"run-up"``: the speed ramps linearly from ``speeds[0]`` to ``speeds[1]``
+  over ``t_end`` with the same unbalance (force ``U W(t)^2`` at the angle
+  ``theta(t) = integral W dt``);
+- ``"step"``: a step force ``step_force`` [N] at ``t = 0`` on one input.
+
+Time stepping is exact zero-order hold of the closed loop on a fixed step
+``dt`` (the controller's sample time for a discrete controller, whose plant
+is then discretized by zero-order hold, the sampled-data loop of a digital
+controller). During a run-up the plant is re-discretized whenever the speed
+has moved by more than ``speed_resolution`` [rad/s] since the last
+discretization (default: 1/200 of the range); the inputs are held over each
+step at their value at its start.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+import scipy.linalg as la
+
+from rotormodel.state_space import control_name
+
+
+@dataclass(frozen=True)
+class TimeResponse:
+    """Closed-loop time response.
+
+    Attributes
+    ----------
+    time : ndarray
+        [s].
+    speed : ndarray
+        Spin speed at each time [rad/s].
+    outputs : dict of str to ndarray
+        Sensor readings ``"amb_a.x"`` [m].
+    currents : dict of str to ndarray
+        Control currents ``"amb_a.i_x"`` [A] (controller output, from bias).
+    forces : dict of str to ndarray
+        Disturbance forces applied ``"unbalance.f_x"`` [N].
+    scenario : str
+    """
+
+    time: np.ndarray
+    speed: np.ndarray
+    outputs: dict
+    currents: dict
+    forces: dict
+    scenario: str
+    info: dict = field(default_factory=dict)
+
+    def peak(self, kind: str = "outputs") -> dict:
+        """Largest absolute value per signal of ``outputs``, ``currents`` or ``forces``."""
+        return {k: float(np.max(np.abs(v))) for k, v in getattr(self, kind).items()}
+
+    def to_dict(self) -> dict:
+        return {"scenario": self.scenario, "time": self.time.tolist(), "speed": self.speed.tolist(),
+                "outputs": {k: v.tolist() for k, v in self.outputs.items()},
+                "currents": {k: v.tolist() for k, v in self.currents.items()},
+                "forces": {k: v.tolist() for k, v in self.forces.items()}, "info": self.info}
+
+    def plot(self, axes=None):
+        """Sensor readings [um] and currents [A] against time (two panels)."""
+        import matplotlib.pyplot as plt
+
+        if axes is None:
+            fig, axes = plt.subplots(2, 1, sharex=True, figsize=(8, 6))
+        ax_y, ax_i = axes
+        for k, v in self.outputs.items():
+            ax_y.plot(self.time, v * 1e6, label=k, lw=0.8)
+        for k, v in self.currents.items():
+            ax_i.plot(self.time, v, label=k, lw=0.8)
+        ax_y.set_ylabel("sensor reading [um]")
+        ax_i.set_ylabel("control current [A]")
+        ax_i.set_xlabel("time [s]")
+        title = {"unbalance": "unbalance response", "run-up": "run-up", "step": "step disturbance"}
+        ax_y.set_title(f"closed loop: {title.get(self.scenario, self.scenario)}")
+        for ax in axes:
+            ax.grid(True, alpha=0.3)
+            ax.legend(fontsize=7, ncol=3, loc="upper right")
+        return axes
+
+
+def _bad(name, value, allowed):
+    return ValueError(f"simulate: {name} = {value!r}: {allowed}")
+
+
+def _zoh(A, B, h):
+    n, m = B.shape
+    E = la.expm(np.block([[A, B], [np.zeros((m, n + m))]]) * h)
+    return E[:n, :n], E[:n, n:]
+
+
+def simulate(reduced, controller, scenario: str = "unbalance", *, speed: float | None = None,
+             speeds=None, t_end: float = 0.1, dt: float | None = None, unbalance: float = 1e-5,
+             site: str | None = None, step_force: float = 10.0, step_input: str | None = None,
+             speed_resolution: float | None = None, progress: bool = False) -> TimeResponse:
+    """Closed-loop time response of ``reduced`` under ``controller``.
+
+    Parameters
+    ----------
+    reduced : rotormodel.ReducedModel
+    controller : control.StateSpace
+        Inputs: sensor outputs; outputs: AMB currents (from :func:`controllers.pid`
+        or :func:`controllers.lq`); continuous or discrete.
+    scenario : {"unbalance", "run-up", "step"}
+    speed : float
+        Spin speed [rad/s] for ``"unbalance"`` and ``"step"``.
+    speeds : (float, float)
+        Start and end speed of a ``"run-up"`` [rad/s].
+    t_end : float
+        Duration [s].
+    dt : float, optional
+        Step [s]; default the controller's sample time, else 2e-5 s.
+    unbalance : float
+        ``U`` [kg m] (mass times eccentricity) at ``site``.
+    site : str, optional
+        Force input site with ``f_x`` and ``f_y`` (default: the first one, e.g.
+        ``"unbalance"``).
+    step_force : float
+        [N], for ``"step"``, on ``step_input`` (default: the first force input).
+    """
+    from tqdm import tqdm
+
+    if scenario not in ("unbalance", "run-up", "step"):
+        raise _bad("scenario", scenario, "expected 'unbalance', 'run-up' or 'step'")
+    for nm, v in (("t_end", t_end),):
+        if not (np.isfinite(v) and v > 0):
+            raise _bad(nm, v, "expected a positive duration [s]")
+    lpv = reduced.lpv()
+    inputs = list(lpv.input_names)
+    outputs = list(lpv.output_names)
+    c_in = [str(s) for s in controller.input_labels]
+    c_out = [str(s) for s in controller.output_labels]
+    by_ctrl = {control_name(n): i for i, n in enumerate(inputs)}
+    by_ctrl_y = {control_name(n): i for i, n in enumerate(outputs)}
+    for s in c_out:
+        if s not in by_ctrl:
+            raise _bad("controller output", s, f"not a plant input; plant inputs are {inputs}")
+    for s in c_in:
+        if s not in by_ctrl_y:
+            raise _bad("controller input", s, f"not a plant output; plant outputs are {outputs}")
+    ic = [by_ctrl[s] for s in c_out]
+    iy = [by_ctrl_y[s] for s in c_in]
+    free = [i for i in range(len(inputs)) if i not in ic]
+
+    dt_c = controller.dt
+    discrete = bool(dt_c) and dt_c is not True
+    if dt is None:
+        dt = float(dt_c) if discrete else 2e-5
+    if not (np.isfinite(dt) and dt > 0):
+        raise _bad("dt", dt, "expected a positive step [s]")
+    if discrete and abs(dt - dt_c) > 1e-12 * dt_c:
+        raise _bad("dt", dt, f"a discrete controller runs at its sample time {dt_c} s")
+    n_steps = int(round(t_end / dt))
+    if n_steps < 2:
+        raise _bad("t_end", t_end, f"shorter than two steps of {dt} s")
+    if n_steps > 5_000_000:
+        raise _bad("t_end", t_end, f"{n_steps} steps of {dt} s; use a larger dt or shorter t_end")
+
+    # disturbance inputs
+    sites = [n[:-4] for n in inputs if n.endswith(".f_x") and n[:-4] + ".f_y" in inputs]
+    if scenario in ("unbalance", "run-up"):
+        if site is None:
+            if not sites:
+                raise _bad("site", None, "the plant has no force input pair <name>.f_x/f_y for an "
+                           "unbalance (add a rotormodel.ForceInput)")
+            site = sites[0]
+        if site not in sites:
+            raise _bad("site", site, f"expected one of {sites}")
+        if not (np.isfinite(unbalance) and unbalance >= 0):
+            raise _bad("unbalance", unbalance, "expected a non-negative mass x eccentricity [kg m]")
+        jx, jy = inputs.index(site + ".f_x"), inputs.index(site + ".f_y")
+    else:
+        forces = [n for i, n in enumerate(inputs) if i in free]
+        if step_input is None:
+            if not forces:
+                raise _bad("step_input", None, "the plant has no force input")
+            step_input = forces[0]
+        if step_input not in forces:
+            raise _bad("step_input", step_input, f"expected one of {forces}")
+        js = inputs.index(step_input)
+
+    if scenario == "run-up":
+        if speeds is None or len(speeds) != 2 or not np.all(np.isfinite(speeds)):
+            raise _bad("speeds", speeds, "expected (start, end) speeds [rad/s]")
+        w0, w1 = map(float, speeds)
+    else:
+        if speed is None or not np.isfinite(speed):
+            raise _bad("speed", speed, "expected a finite speed [rad/s]")
+        w0 = w1 = float(speed)
+    if speed_resolution is None:
+        speed_resolution = max(abs(w1 - w0) / 200.0, 1e-9)
+
+    time = np.arange(n_steps + 1) * dt
+    W = w0 + (w1 - w0) * time / time[-1]
+    theta = w0 * time + 0.5 * (w1 - w0) * time**2 / time[-1]
+
+    n_u = len(inputs)
+    F = np.zeros((n_steps + 1, n_u))
+    if scenario == "step":
+        F[:, js] = step_force
+    else:
+        F[:, jx] = unbalance * W**2 * np.cos(theta)
+        F[:, jy] = unbalance * W**2 * np.sin(theta)
+
+    Bp, Cp = lpv.B, lpv.C
+    Ac, Bc, Cc, Dc = (np.asarray(x, float) for x in (controller.A, controller.B, controller.C,
+                                                    controller.D))
+    n_p, n_c = Bp.shape[0], Ac.shape[0]
+    Cy = Cp[iy, :]
+    Bu, Bf = Bp[:, ic], Bp[:, free]
+
+    def stepper(w):
+        Ap = lpv.A(w)
+        if discrete:
+            Phi, Gam = _zoh(Ap, Bp, dt)
+            Gu, Gf = Gam[:, ic], Gam[:, free]
+            A = np.block([[Phi + Gu @ Dc @ Cy, Gu @ Cc], [Bc @ Cy, Ac]])
+            B = np.vstack([Gf, np.zeros((n_c, len(free)))])
+            return A, B
+        A = np.block([[Ap + Bu @ Dc @ Cy, Bu @ Cc], [Bc @ Cy, Ac]])
+        B = np.vstack([Bf, np.zeros((n_c, len(free)))])
+        return _zoh(A, B, dt)
+
+    x = np.zeros(n_p + n_c)
+    X = np.empty((n_steps + 1, n_p + n_c))
+    X[0] = x
+    w_disc = W[0]
+    Ad, Bd = stepper(w_disc)
+    bar = tqdm(total=n_steps, desc=f"simulate {scenario}", disable=not progress, leave=False)
+    for k in range(n_steps):
+        if abs(W[k] - w_disc) > speed_resolution:
+            w_disc = W[k]
+            Ad, Bd = stepper(w_disc)
+        x = Ad @ x + Bd @ F[k, free]
+        X[k + 1] = x
+        bar.update(1)
+    bar.close()
+    Y = X[:, :n_p] @ Cp.T
+    I = X[:, :n_p] @ (Dc @ Cy).T + X[:, n_p:] @ Cc.T
+    return TimeResponse(
+        time=time, speed=W,
+        outputs={outputs[i]: Y[:, i] for i in range(len(outputs))},
+        currents={inputs[ic[j]]: I[:, j] for j in range(len(ic))},
+        forces={inputs[i]: F[:, i] for i in free if np.any(F[:, i])},
+        scenario=scenario,
+        info={"dt": dt, "discrete_controller": discrete, "unbalance": unbalance if scenario != "step"
+              else None, "site": site, "step_force": step_force if scenario == "step" else None,
+              "step_input": step_input if scenario == "step" else None})

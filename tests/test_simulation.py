@@ -1,0 +1,150 @@
+"""Closed-loop time responses (controllers.simulate) against python-control's own
+closed loop (control.interconnect through controllers.close_loop) and its frequency
+response: an independent assembly of the same loop."""
+
+import numpy as np
+import pytest
+
+import controllers as ct
+import rotormodel as rm
+from controllers.settings import auto_masses, design
+from rotormodel.state_space import control_name
+
+
+@pytest.fixture(scope="module")
+def loop():
+    # a small AMB rotor with an unbalance site: shaft on two radial AMBs and a thrust AMB
+    steel = rm.STEEL
+    n = 8
+    rotor = rm.Rotor(shaft=[rm.ShaftElement(0.05, 0.04, steel) for _ in range(n)],
+                     discs=[rm.RigidDisc.from_geometry(5, 0.04, 0.15, 0.02, steel)],
+                     magnetic_bearings=[rm.MagneticBearing("amb_a", 1, k_i=100.0, k_s=2e5),
+                                        rm.MagneticBearing("amb_b", 7, k_i=100.0, k_s=2e5),
+                                        rm.MagneticBearing("amb_z", 0, axes=("z",), k_i=100.0,
+                                                           k_s=1e5)],
+                     force_inputs=[rm.ForceInput("unbalance", 5, ("x", "y"))])
+    reduced = rm.reduce(rotor.assemble(), cutoff_hz=3000.0, max_speed=2000.0, modal_damping=1e-3)
+    ctrl = design(reduced, {"type": "pid", "stiffness": 5e5, "damping_ratio": 0.5,
+                            "derivative_cutoff_hz": 2000.0}, rotor=rotor)
+    return rotor, reduced, ctrl
+
+
+def test_auto_masses_lever_rule(loop):
+    # statics of a rigid beam on two supports: each carries m (distance of the CG to the
+    # other support) / span; independent: centre of mass from the model's mass matrix
+    rotor, _, _ = loop
+    masses = auto_masses(rotor)
+    z = rotor.node_positions
+    model = rotor.assemble()
+    # mass-weighted axial positions: unit x translation of every node gives the total mass,
+    # x translation weighted by z gives the first moment (rigid-body vectors of the model)
+    lbl = list(model.dofs.labels)
+    t = np.array([1.0 if l.startswith("x_") else 0.0 for l in lbl])
+    zt = np.array([z[int(l.split("_")[1])] if l.startswith("x_") else 0.0 for l in lbl])
+    ry = np.array([1.0 if l.startswith("ry_") else 0.0 for l in lbl])
+    # rigid tilt about y at z = 0 moves node k by x = z_k * theta (x = +z ry with this sign
+    # convention, or -z: take the one that is a rigid-body motion of K)
+    K = model.K.toarray()
+    v = zt + ry if np.linalg.norm(K @ (zt + ry)) < np.linalg.norm(K @ (zt - ry)) else zt - ry
+    M = model.M.toarray()
+    m_total, first = t @ M @ t, t @ M @ v
+    z_cg = first / m_total
+    za, zb = z[1], z[7]
+    assert m_total == pytest.approx(rotor.mass, rel=1e-9)
+    assert masses["amb_a"] == pytest.approx(m_total * (zb - z_cg) / (zb - za), rel=1e-9)
+    assert masses["amb_b"] == pytest.approx(m_total * (z_cg - za) / (zb - za), rel=1e-9)
+    assert masses["amb_z"] == pytest.approx(m_total, rel=1e-9)
+
+
+def _closed(reduced, ctrl, speed, inputs):
+    plant = reduced.state_space(speed)
+    return ct.close_loop(plant, ctrl)  # free plant inputs (forces) stay inputs
+
+
+def test_step_response_matches_python_control(loop):
+    rotor, reduced, ctrl = loop
+    dt, t_end = 2e-5, 0.05
+    res = ct.simulate(reduced, ctrl, "step", speed=500.0, t_end=t_end, dt=dt, step_force=20.0,
+                      step_input="unbalance.f_x")
+    cl = _closed(reduced, ctrl, 500.0, None)
+    import control
+
+    cld = control.c2d(cl, dt, method="zoh")
+    u = np.zeros((cl.ninputs, res.time.size))
+    u[list(cl.input_labels).index("unbalance_f_x")] = 20.0
+    ref = control.forced_response(cld, T=res.time, U=u)
+    scale = np.max(np.abs(ref.outputs))    # relative to the largest response
+    for k, name in enumerate(cl.output_labels):
+        y = {control_name(n): v for n, v in res.outputs.items()}[name]
+        np.testing.assert_allclose(y, ref.outputs[k], atol=1e-9 * scale)
+    # and the final value is the closed loop's static gain (python-control dcgain)
+    g = cl.dcgain()[list(cl.output_labels).index("amb_a_x"), list(cl.input_labels).index("unbalance_f_x")]
+    assert res.outputs["amb_a.x"][-1] == pytest.approx(20.0 * g, rel=1e-3)
+
+
+def test_unbalance_amplitude_is_the_closed_loop_frequency_response(loop):
+    # steady state of the rotating force U W^2 e^{i W t}: |y| = U W^2 |G(jW)| for an
+    # isotropic rotor (G from python-control's frequency response of the closed loop)
+    rotor, reduced, ctrl = loop
+    W, U = 800.0, 1e-5
+    res = ct.simulate(reduced, ctrl, "unbalance", speed=W, t_end=0.25, dt=1e-5, unbalance=U)
+    cl = _closed(reduced, ctrl, W, None)
+    H = cl(1j * W)
+    io, ix, iy = (list(cl.output_labels).index("amb_b_x"), list(cl.input_labels).index("unbalance_f_x"),
+                  list(cl.input_labels).index("unbalance_f_y"))
+    # x response to (cos, sin) forcing: Re[(H_xx - i H_xy) e^{iWt}] U W^2
+    amp = abs(H[io, ix] - 1j * H[io, iy]) * U * W**2
+    tail = res.time > 0.15
+    # holding the force over each step delays it by dt / 2: amplitude error ~ (W dt)^2, 0.5 %
+    assert np.max(np.abs(res.outputs["amb_b.x"][tail])) == pytest.approx(amp, rel=5e-3)
+
+
+def test_discrete_controller_is_the_sampled_data_loop(loop):
+    import control
+
+    rotor, reduced, _ = loop
+    dt = 5e-5
+    ctrl = design(reduced, {"type": "pid", "stiffness": 5e5, "damping_ratio": 0.5,
+                            "derivative_cutoff_hz": 2000.0, "dt": dt}, rotor=rotor)
+    res = ct.simulate(reduced, ctrl, "step", speed=0.0, t_end=0.02, step_force=5.0,
+                      step_input="unbalance.f_y")
+    assert res.info["dt"] == dt
+    cl = ct.close_loop(reduced.state_space(0.0), ctrl)    # discrete: plant by ZOH at dt
+    u = np.zeros((cl.ninputs, res.time.size))
+    u[list(cl.input_labels).index("unbalance_f_y")] = 5.0
+    ref = control.forced_response(cl, T=res.time, U=u)
+    k = list(cl.output_labels).index("amb_a_y")
+    np.testing.assert_allclose(res.outputs["amb_a.y"], ref.outputs[k],
+                               atol=1e-9 * np.max(np.abs(ref.outputs[k])))
+
+
+def test_run_up_passes_through_and_plots(loop):
+    rotor, reduced, ctrl = loop
+    res = ct.simulate(reduced, ctrl, "run-up", speeds=(0.0, 1500.0), t_end=0.2, dt=2e-5)
+    assert res.speed[0] == 0.0 and res.speed[-1] == pytest.approx(1500.0)
+    # the unbalance force grows like W^2: its last value is U W_end^2 in magnitude
+    f = np.hypot(res.forces["unbalance.f_x"], res.forces["unbalance.f_y"])
+    assert f[-1] == pytest.approx(1e-5 * 1500.0**2, rel=1e-9)
+    # responses at the end are close to the steady unbalance response at that speed (the
+    # sweep is slow against the closed loop's rigid-body modes): within 20 %
+    steady = ct.simulate(reduced, ctrl, "unbalance", speed=1500.0, t_end=0.1, dt=2e-5)
+    a_run = np.max(np.abs(res.outputs["amb_a.x"][-200:]))
+    a_ss = np.max(np.abs(steady.outputs["amb_a.x"][-2000:]))
+    assert a_run == pytest.approx(a_ss, rel=0.2)
+    axes = res.plot()
+    assert len(axes) == 2
+
+
+@pytest.mark.parametrize("kwargs, match", [
+    (dict(scenario="spin"), "scenario = 'spin'"),
+    (dict(scenario="unbalance", speed=float("nan")), "speed = nan"),
+    (dict(scenario="unbalance", speed=100.0, t_end=-1.0), "t_end = -1.0"),
+    (dict(scenario="unbalance", speed=100.0, site="nowhere"), "site = 'nowhere'"),
+    (dict(scenario="run-up", speeds=(0.0,)), "speeds = "),
+    (dict(scenario="step", speed=0.0, step_input="amb_a.i_x"), "step_input = 'amb_a.i_x'"),
+    (dict(scenario="unbalance", speed=100.0, dt=0.0), "dt = 0.0"),
+])
+def test_bad_input(loop, kwargs, match):
+    _, reduced, ctrl = loop
+    with pytest.raises(ValueError, match=match):
+        ct.simulate(reduced, ctrl, **kwargs)
