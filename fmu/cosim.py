@@ -1,0 +1,504 @@
+"""Fixed-step co-simulation of a plant FMU and a controller FMU.
+
+:func:`cosimulate` runs two co-simulation FMUs (FMI 2.0 or 3.0) side by side
+with a Jacobi master: every communication step both FMUs step from the same
+time, then the outputs are read and copied to the connected inputs. The same
+algorithm runs either in this process through fmpy (``engine="fmpy"``) or in
+the Open Simulation Platform's libcosim through libcosimpy
+(``engine="libcosimpy"``, its fixed-step algorithm), and the two give the same
+trajectory.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Callable
+
+import numpy as np
+
+_ROLES = ("plant", "controller")
+#: Steps from which a progress bar is shown when ``progress=None``.
+_PROGRESS_STEPS = 20_000
+
+
+@dataclass
+class CosimResult:
+    """Sampled signals of a co-simulation.
+
+    Attributes
+    ----------
+    time : ndarray, shape (n + 1,)
+        Communication points ``k * step`` [s], from 0.
+    signals : dict of str to ndarray
+        Per recorded variable (``"plant.amb_a.x"``, ``"controller.amb_a.i_x"``)
+        its value at each communication point, in the variable's unit. An
+        output is the value read after the step that ends there; an input the
+        value it holds during the step that starts there.
+    engine : str
+        ``"fmpy"`` or ``"libcosimpy"``.
+    """
+
+    time: np.ndarray
+    signals: dict = field(default_factory=dict)
+    engine: str = "fmpy"
+
+    def __getitem__(self, name: str) -> np.ndarray:
+        return self.signals[name]
+
+    def to_dict(self) -> dict:
+        """``{"time": [...], "<name>": [...], ...}`` of plain lists (for JSON)."""
+        out = {"time": self.time.tolist()}
+        out.update({k: np.asarray(v).tolist() for k, v in self.signals.items()})
+        return out
+
+    def plot(self, names=None, ax=None):
+        """Plot signals against time.
+
+        Parameters
+        ----------
+        names : sequence of str, optional
+            Signals to plot; default all.
+        ax : matplotlib Axes, optional
+
+        Returns
+        -------
+        matplotlib Axes
+        """
+        import matplotlib.pyplot as plt
+
+        names = list(self.signals) if names is None else list(names)
+        for n in names:
+            if n not in self.signals:
+                raise ValueError(f"CosimResult.plot: no signal {n!r}; signals are {list(self.signals)}")
+        if ax is None:
+            _, ax = plt.subplots()
+        for n in names:
+            ax.plot(self.time, self.signals[n], label=n)
+        ax.set_xlabel("time [s]")
+        ax.legend(loc="best", fontsize="small")
+        return ax
+
+
+@dataclass
+class _Unit:
+    """One FMU in the co-simulation: its role, path, model description and variables."""
+
+    role: str
+    path: str
+    md: object
+    variables: dict          # name -> fmpy ModelVariable
+
+    @property
+    def fmi3(self) -> bool:
+        return self.md.fmiVersion.startswith("3")
+
+
+def cosimulate(plant_fmu, controller_fmu, connections=None, *, t_end: float, step: float,
+               inputs: dict | None = None, parameters: dict | None = None,
+               start_values: dict | None = None, outputs=None, engine: str = "fmpy",
+               progress: bool | None = None) -> CosimResult:
+    """Co-simulate a plant FMU and a controller FMU with a fixed-step Jacobi master.
+
+    Parameters
+    ----------
+    plant_fmu, controller_fmu : str or os.PathLike
+        Co-simulation FMUs (FMI 2.0 or 3.0). Variable names below carry the
+        prefix ``"plant."`` or ``"controller."``; a name without the prefix is
+        accepted where it is unambiguous.
+    connections : sequence of (str, str), optional
+        ``(source output, target input)`` pairs, e.g.
+        ``("plant.amb_a.x", "controller.amb_a.x")``. Default: every plant
+        output to the controller input of the same name and every controller
+        output to the plant input of the same name.
+    t_end : float
+        End time [s]; the run takes ``n = round(t_end / step)`` steps (``t_end``
+        must be a whole number of steps to 1e-9 relative).
+    step : float
+        Communication step [s], ``0 < step <= t_end``. With
+        ``engine="libcosimpy"`` a whole number of nanoseconds.
+    inputs : dict, optional
+        Unconnected inputs: name -> constant or callable ``f(t)`` [input unit]
+        (``{"plant.speed": 1000.0}``, a disturbance force ``lambda t: ...``);
+        ``f(k step)`` is held over step ``k``.
+    parameters : dict, optional
+        Parameter name -> value, set before initialization
+        (``{"plant.x0[1]": 1e-5, "plant.rotor.unbalance": 1e-4}``).
+    start_values : dict, optional
+        Start values of other inputs or of variables with an exact or
+        approximate start, set before initialization.
+    outputs : sequence of str, optional
+        Variables to record; default every output of both FMUs and the
+        inputs given in ``inputs``.
+    engine : {"fmpy", "libcosimpy"}
+    progress : bool, optional
+        Show a tqdm progress bar; default only for runs of 20000 steps or more.
+
+    Returns
+    -------
+    CosimResult
+
+    Notes
+    -----
+    The master is the Jacobi (parallel) scheme of libcosim's fixed-step
+    algorithm, in this order:
+
+    1. set parameters, start values and the free inputs at ``t = 0``; enter
+       initialization mode; then twice (once per FMU, so that values cross
+       both ways) read all connected outputs and set the connected inputs;
+       exit initialization mode;
+    2. per step ``k``, from ``t_k = k step``: set the free inputs to their value
+       at ``t_k``, ``doStep(t_k, step)`` on both FMUs, then read all outputs
+       and set the connected inputs (the inputs change only between steps).
+
+    So a signal crossing from one FMU to the other is the value at ``t_k``
+    held over the step ``t_k .. t_k+1``, and an FMU with direct feedthrough
+    (``D != 0``, e.g. a Tustin PID) passes on its input of the previous
+    step: for a discrete controller ``x_c[k+1] = A_c x_c[k] + B_c y[k]`` and a
+    plant ``y[k] = C x[k]`` the plant is driven by
+    ``u[k] = C_c x_c[k] + D_c y[k-1]`` (with ``y[-1] = y[0]`` from the
+    initialization passes). Simulating the loop with the controller
+    realization ``z = (x_c, y[k-1])``, ``z[k+1] = (A_c x_c + B_c y[k], y[k])``,
+    ``u[k] = C_c x_c[k] + D_c y[k-1]`` (no feedthrough) reproduces the
+    co-simulation exactly; ``tests/test_cosim.py`` does this with
+    python-control.
+    """
+    owner = "cosimulate"
+    if engine not in ("fmpy", "libcosimpy"):
+        raise ValueError(f"{owner}: engine = {engine!r}: expected 'fmpy' or 'libcosimpy'")
+    t_end = _positive(owner, "t_end", t_end, "s")
+    step = _positive(owner, "step", step, "s")
+    if step > t_end:
+        raise ValueError(f"{owner}: step = {step!r} s: must not exceed t_end = {t_end!r} s")
+    n_steps = int(round(t_end / step))
+    if abs(n_steps * step - t_end) > 1e-9 * t_end:
+        raise ValueError(f"{owner}: t_end = {t_end!r} s: expected a whole number of steps of "
+                         f"{step!r} s (e.g. {n_steps * step!r} s)")
+
+    units = [_load(owner, role, p) for role, p in zip(_ROLES, (plant_fmu, controller_fmu))]
+    plan = _plan(owner, units, connections, inputs or {}, parameters or {}, start_values or {},
+                 outputs)
+    show = n_steps >= _PROGRESS_STEPS if progress is None else bool(progress)
+    if engine == "fmpy":
+        time, values = _run_fmpy(units, plan, n_steps, step, t_end, show)
+    else:
+        time, values = _run_libcosim(owner, units, plan, n_steps, step, show)
+    return CosimResult(time=time, signals=dict(zip(plan["record"], values.T)), engine=engine)
+
+
+# -- validation ----------------------------------------------------------------
+
+def _positive(owner, name, value, unit) -> float:
+    try:
+        v = float(value)
+    except (TypeError, ValueError):
+        raise ValueError(f"{owner}: {name} = {value!r}: expected a positive finite number [{unit}]") from None
+    if not (math.isfinite(v) and v > 0.0):
+        raise ValueError(f"{owner}: {name} = {value!r}: expected a positive finite number [{unit}]")
+    return v
+
+
+def _load(owner, role, path) -> _Unit:
+    import fmpy
+
+    p = Path(os.fspath(path))
+    if not p.exists():
+        raise ValueError(f"{owner}: {role}_fmu = {str(p)!r}: no such file")
+    md = fmpy.read_model_description(str(p))
+    if md.coSimulation is None:
+        raise ValueError(f"{owner}: {role}_fmu = {str(p)!r}: not a co-simulation FMU")
+    return _Unit(role, str(p), md, {v.name: v for v in md.modelVariables})
+
+
+def _is_real(v) -> bool:
+    return v.type in ("Real", "Float64")
+
+
+def _resolve(owner, units, name, what, accept, available):
+    """``(unit, variable)`` for a prefixed or unambiguous unprefixed name among ``accept``."""
+    hits = []
+    for u in units:
+        if name.startswith(u.role + "."):
+            v = u.variables.get(name[len(u.role) + 1:])
+            if v is not None and accept(v):
+                return u, v
+    hits = [(u, u.variables[name]) for u in units if name in u.variables and accept(u.variables[name])]
+    if len(hits) == 1:
+        return hits[0]
+    if len(hits) > 1:
+        raise ValueError(f"{owner}: {what} {name!r} is ambiguous (both FMUs have it); write "
+                         f"'plant.{name}' or 'controller.{name}'")
+    raise ValueError(f"{owner}: {what} {name!r} is not known; available: {available}")
+
+
+def _plan(owner, units, connections, inputs, parameters, start_values, outputs) -> dict:
+    def names(pred):
+        return [f"{u.role}.{v.name}" for u in units for v in u.md.modelVariables if pred(v)]
+
+    is_in = lambda v: v.causality == "input" and _is_real(v)      # noqa: E731
+    is_out = lambda v: v.causality == "output" and _is_real(v)    # noqa: E731
+    plant, ctrl = units
+    if connections is None:
+        pairs = []
+        for src, dst in ((plant, ctrl), (ctrl, plant)):
+            for v in src.md.modelVariables:
+                w = dst.variables.get(v.name)
+                if is_out(v) and w is not None and is_in(w):
+                    pairs.append(((src, v), (dst, w)))
+        if not pairs:
+            raise ValueError(f"{owner}: no plant output has the name of a controller input or the "
+                             f"other way round; pass connections=[(source, target), ...]")
+    else:
+        pairs = []
+        for c in connections:
+            if not (isinstance(c, (tuple, list)) and len(c) == 2):
+                raise ValueError(f"{owner}: connection {c!r}: expected a (source output, target input) pair")
+            src = _resolve(owner, units, str(c[0]), "connection source", is_out, names(is_out))
+            dst = _resolve(owner, units, str(c[1]), "connection target", is_in, names(is_in))
+            pairs.append((src, dst))
+    seen = {}
+    for (su, sv), (du, dv) in pairs:
+        key = f"{du.role}.{dv.name}"
+        if key in seen:
+            raise ValueError(f"{owner}: input {key!r} is connected twice (from {seen[key]!r} and "
+                             f"'{su.role}.{sv.name}')")
+        seen[key] = f"{su.role}.{sv.name}"
+
+    free = []
+    for name, value in inputs.items():
+        u, v = _resolve(owner, units, str(name), "input", is_in, names(is_in))
+        key = f"{u.role}.{v.name}"
+        if key in seen:
+            raise ValueError(f"{owner}: input {key!r} is connected (from {seen[key]!r}); it cannot "
+                             "also be given in inputs")
+        if not callable(value):
+            value = _finite_value(owner, f"inputs[{name!r}]", value)
+        free.append((u, v, value))
+
+    settings = []
+    for what, table, pred in (
+            ("parameter", parameters, lambda v: v.causality == "parameter" and _is_real(v)),
+            ("start value", start_values,
+             lambda v: _is_real(v) and (v.causality in ("input", "parameter")
+                                        or v.initial in ("exact", "approx")))):
+        for name, value in table.items():
+            u, v = _resolve(owner, units, str(name), what, pred, names(pred))
+            settings.append((u, v, _finite_value(owner, f"{what} {name!r}", value)))
+
+    if outputs is None:
+        record = names(is_out) + [f"{u.role}.{v.name}" for u, v, _ in free]
+    else:
+        record = []
+        for name in ([outputs] if isinstance(outputs, str) else list(outputs)):
+            u, v = _resolve(owner, units, str(name), "output", _is_real, names(_is_real))
+            record.append(f"{u.role}.{v.name}")
+    lookup = []
+    for key in record:
+        role, local = key.split(".", 1)
+        u = units[_ROLES.index(role)]
+        lookup.append((u, u.variables[local]))
+    return {"pairs": pairs, "free": free, "settings": settings, "record": record, "lookup": lookup}
+
+
+def _finite_value(owner, what, value) -> float:
+    try:
+        v = float(value)
+    except (TypeError, ValueError):
+        raise ValueError(f"{owner}: {what} = {value!r}: expected a finite number") from None
+    if not math.isfinite(v):
+        raise ValueError(f"{owner}: {what} = {value!r}: expected a finite number")
+    return v
+
+
+def _free_value(value, t):
+    v = float(value(t)) if callable(value) else value
+    if not math.isfinite(v):
+        raise ValueError(f"cosimulate: an input function returned {v!r} at t = {t!r} s")
+    return v
+
+
+def _bar(show, total):
+    if not show:
+        return None
+    from tqdm import tqdm
+
+    return tqdm(total=total, unit="step", desc="cosimulate")
+
+
+# -- fmpy engine ---------------------------------------------------------------
+
+class _Instance:
+    """An FMI 2 or 3 co-simulation instance through fmpy, Real/Float64 only."""
+
+    def __init__(self, unit: _Unit):
+        import fmpy
+
+        self.unit = unit
+        self.dir = fmpy.extract(unit.path)
+        md = unit.md
+        kw = dict(guid=md.guid, unzipDirectory=self.dir,
+                  modelIdentifier=md.coSimulation.modelIdentifier, instanceName=unit.role)
+        if unit.fmi3:
+            from fmpy.fmi3 import FMU3Slave
+            kw["instantiationToken"] = kw.pop("guid")
+            self.fmu = FMU3Slave(**kw)
+            self.get, self.set = self.fmu.getFloat64, self.fmu.setFloat64
+        else:
+            from fmpy.fmi2 import FMU2Slave
+            self.fmu = FMU2Slave(**kw)
+            self.get, self.set = self.fmu.getReal, self.fmu.setReal
+        self.fmu.instantiate()
+
+    def setup(self, t_end):
+        if not self.unit.fmi3:
+            self.fmu.setupExperiment(startTime=0.0, stopTime=t_end)
+
+    def enter(self, t_end):
+        if self.unit.fmi3:
+            self.fmu.enterInitializationMode(startTime=0.0, stopTime=t_end)
+        else:
+            self.fmu.enterInitializationMode()
+
+    def close(self):
+        import shutil
+
+        try:
+            self.fmu.terminate()
+        except Exception:      # noqa: BLE001 - a failed run may end before initialization
+            pass
+        self.fmu.freeInstance()
+        shutil.rmtree(self.dir, ignore_errors=True)
+
+
+def _run_fmpy(units, plan, n_steps, step, t_end, show):
+    inst = {}
+    try:
+        for u in units:
+            inst[u.role] = _Instance(u)
+        for i in inst.values():
+            i.setup(t_end)
+        for u, v, value in plan["settings"]:
+            inst[u.role].set([v.valueReference], [value])
+
+        def free_at(t):
+            for u, v, value in plan["free"]:
+                inst[u.role].set([v.valueReference], [_free_value(value, t)])
+
+        # exchange: read every connected output first, then set (Jacobi)
+        pairs = [(inst[su.role], sv.valueReference, inst[du.role], dv.valueReference)
+                 for (su, sv), (du, dv) in plan["pairs"]]
+
+        def exchange():
+            vals = [s.get([svr])[0] for s, svr, _, _ in pairs]
+            for (_, _, d, dvr), x in zip(pairs, vals):
+                d.set([dvr], [x])
+
+        cols = [(k, inst[u.role], v.valueReference) for k, (u, v) in enumerate(plan["lookup"])]
+        out_cols = [c for c, (_, v) in zip(cols, plan["lookup"]) if v.causality != "input"]
+        in_cols = [c for c, (_, v) in zip(cols, plan["lookup"]) if v.causality == "input"]
+        time = np.arange(n_steps + 1) * step
+        values = np.empty((n_steps + 1, len(cols)))
+
+        def read(row, which):
+            for k, i, vr in which:
+                values[row, k] = i.get([vr])[0]
+
+        free_at(0.0)
+        for i in inst.values():
+            i.enter(t_end)
+        for _ in units:            # one pass per FMU, as libcosim's fixed-step initialization
+            exchange()
+        for i in inst.values():
+            i.fmu.exitInitializationMode()
+        read(0, cols)
+        bar = _bar(show, n_steps)
+        for k in range(n_steps):
+            for i in inst.values():
+                i.fmu.doStep(currentCommunicationPoint=time[k], communicationStepSize=step)
+            read(k + 1, out_cols)  # outputs after the step, before new inputs reach a feedthrough
+            exchange()
+            free_at(time[k + 1])
+            read(k + 1, in_cols)   # inputs as they hold during the next step
+            if bar is not None:
+                bar.update(1)
+        if bar is not None:
+            bar.close()
+        return time, values
+    finally:
+        for i in inst.values():
+            i.close()
+
+
+# -- libcosimpy engine ---------------------------------------------------------
+
+def _run_libcosim(owner, units, plan, n_steps, step, show):
+    from libcosimpy.CosimEnums import CosimVariableType
+    from libcosimpy.CosimExecution import CosimExecution
+    from libcosimpy.CosimLogging import CosimLogLevel, log_output_level
+    from libcosimpy.CosimManipulator import CosimManipulator
+    from libcosimpy.CosimObserver import CosimObserver
+    from libcosimpy.CosimSlave import CosimLocalSlave
+
+    # libcosim counts time in integer nanoseconds
+    step_ns = int(round(step * 1e9))
+    if step_ns < 1 or abs(step_ns * 1e-9 - step) > 1e-9 * step:
+        raise ValueError(f"{owner}: step = {step!r} s: engine='libcosimpy' needs a whole number "
+                         "of nanoseconds")
+    # libcosim logs every FMI call at its default level; keep warnings and errors
+    log_output_level(CosimLogLevel.WARNING)
+    ex = CosimExecution.from_step_size(step_ns)
+    slaves, index = [], {}
+    for u in units:
+        slave = CosimLocalSlave(fmu_path=str(Path(u.path).resolve()), instance_name=u.role)
+        slaves.append(slave)                        # keep the C objects alive for the run
+        index[u.role] = ex.add_local_slave(slave)
+        if index[u.role] < 0:
+            raise RuntimeError(f"{owner}: libcosim could not load {u.path!r}")
+    for (su, sv), (du, dv) in plan["pairs"]:
+        ex.connect_real_variables(index[su.role], sv.valueReference, index[du.role], dv.valueReference)
+    for u, v, value in plan["settings"]:
+        ex.real_initial_value(index[u.role], v.valueReference, value)
+    timed = []
+    for u, v, value in plan["free"]:
+        ex.real_initial_value(index[u.role], v.valueReference, _free_value(value, 0.0))
+        if callable(value):
+            timed.append((index[u.role], v.valueReference, value))
+    manipulator = None
+    if timed:
+        manipulator = CosimManipulator.create_override()
+        ex.add_manipulator(manipulator)
+    # a time-series observer also holds the values at t = 0 (after initialization)
+    observer = CosimObserver.create_time_series(buffer_size=n_steps + 2)
+    ex.add_observer(observer)
+    columns = [(index[u.role], v.valueReference) for u, v in plan["lookup"]]
+    for slave, vr in set(columns):
+        observer.start_time_series(slave, vr, CosimVariableType.REAL)
+
+    bar = _bar(show, n_steps)
+    chunk = 1 if timed else max(1, n_steps // 100 if show else n_steps)
+    done = 0
+    while done < n_steps:
+        count = min(chunk, n_steps - done)
+        for slave, vr, f in timed:
+            manipulator.slave_real_values(slave, [vr], [_free_value(f, done * step)])
+        if not ex.step(count):
+            raise RuntimeError(f"{owner}: libcosim failed in the steps from t = {done * step!r} s")
+        done += count
+        if bar is not None:
+            bar.update(count)
+    if bar is not None:
+        bar.close()
+
+    time = np.arange(n_steps + 1) * step
+    values = np.full((n_steps + 1, len(columns)), np.nan)
+    for col, (slave, vr) in enumerate(columns):
+        # libcosimpy 0.0.6 trims one sample per step number 0 it sees (it takes 0 for "empty"),
+        # so step 0 is read alone from a window of two and the rest from step 1 on
+        for first, count in ((0, 2), (1, n_steps)):
+            _, steps, samples = observer.time_series_real_samples(slave, vr, first, count)
+            steps = np.asarray(steps, dtype=int)
+            keep = steps <= (0 if first == 0 else n_steps)
+            values[steps[keep], col] = np.asarray(samples)[keep]
+    return time, values
