@@ -107,7 +107,8 @@ def export_pythonfmu(system, path, *, speed: float | None = None, max_speed: flo
     (``"amb_a.x"`` [m], ...); parameters ``x0[1]`` ... ``x0[n]`` (initial
     state, fixed, start 0) and, per unbalance site of a continuous plant,
     ``<site>.unbalance`` [kg.m] and ``<site>.unbalance_phase`` [rad]
-    (tunable, start 0). See the module docstring for host requirements.
+    (fixed, start 0). Value references differ from the native FMU (pythonfmu counts
+    from 0); names, order, causality, variability and units are the same.
     """
     from pythonfmu import FmuBuilder
 

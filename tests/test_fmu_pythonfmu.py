@@ -268,8 +268,6 @@ def test_fmu_state_restores_everything(fmus, serialize):
         for k, u in enumerate(later):
             ys.append(s.get(outs))                      # first read: inputs as saved
             s.set(dict(zip(ins, u)))
-            if k == 3:
-                s.set({"rotor.unbalance_phase": 0.7})
             s.step(h if k % 2 else 2 * h)               # a second step size in the cache
         return np.array(ys + [s.get(outs)])
 
@@ -278,7 +276,6 @@ def test_fmu_state_restores_everything(fmus, serialize):
     s.t = t_saved
     again = record()
     np.testing.assert_array_equal(first, again)
-    assert s.get(["rotor.unbalance_phase"])[0] == 0.7    # set again after the restore
     s.fmu.freeFMUstate(state)
     s.close()
 
@@ -292,13 +289,17 @@ def test_refused_values_are_logged_and_reset_recovers(fmus):
 
     reduced, path = fmus["lpv"]
     s = Slave(path, "rotor1")
-    s.start()
     cases = [({"amb_a.i_x": math.nan}, "amb_a.i_x = nan"),
              ({"speed": 4000.0}, "speed = 4000.0"),
              ({"x0[2]": math.inf}, "x0[2] = inf")]
     for values, text in cases:
+        s.fmu.reset()
         s.log.clear()
-        s.set(values)                                   # pythonfmu cannot fail fmi2SetReal
+        if "x0[2]" in values:
+            s.start(values)                             # parameters: before initialization
+        else:
+            s.start()
+            s.set(values)                               # pythonfmu cannot fail fmi2SetReal
         assert any(text in m and "refused" in m for m in _errors(s)), s.log
         with pytest.raises(FMICallException) as e:      # ... so the next step is refused
             s.step(1e-4)
@@ -338,6 +339,17 @@ def test_speed_limit_message(fmus):
     assert s.get(["speed"])[0] == 100.0                 # the refused value was not taken
     s.set({"speed": -2500.0})                           # a valid value clears the refusal
     s.step(1e-4)
+    s.close()
+
+
+def test_fixed_parameters_after_initialization(fmus):
+    _, path = fmus["plant"]
+    s = Slave(path)
+    s.start({"rotor.unbalance": 1e-5})
+    s.set({"rotor.unbalance": 2e-5, "x0[1]": 3.0})
+    assert any("rotor.unbalance = 2e-05" in m and "fixed parameter" in m for m in _errors(s))
+    assert list(s.get(["rotor.unbalance", "x0[1]"])) == [1e-5, 0.0]
+    s.step(1e-3)                                        # ignored, not refused: the run goes on
     s.close()
 
 

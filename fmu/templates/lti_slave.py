@@ -86,13 +86,13 @@ class LtiSlave(Fmi2Slave):
         for s, (site, _, _) in enumerate(self._sites):
             self.register_variable(Real(
                 f"{site}.unbalance", causality=Fmi2Causality.parameter,
-                variability=Fmi2Variability.tunable, initial=Fmi2Initial.exact,
+                variability=Fmi2Variability.fixed, initial=Fmi2Initial.exact,
                 description="unbalance (mass times eccentricity) [kg.m]",
                 getter=self._unbalance_getter(s, 0),
                 setter=self._unbalance_setter(s, 0, f"{site}.unbalance")))
             self.register_variable(Real(
                 f"{site}.unbalance_phase", causality=Fmi2Causality.parameter,
-                variability=Fmi2Variability.tunable, initial=Fmi2Initial.exact,
+                variability=Fmi2Variability.fixed, initial=Fmi2Initial.exact,
                 description="unbalance phase angle at time zero [rad]",
                 getter=self._unbalance_getter(s, 1),
                 setter=self._unbalance_setter(s, 1, f"{site}.unbalance_phase")))
@@ -241,7 +241,11 @@ class LtiSlave(Fmi2Slave):
                 self._refused[f"value reference {vr}"] = f"fmi2SetReal of unknown value reference {vr}"
                 continue
             var = self.vars[vr]
-            if var.setter is None:
+            if self._started and var.variability == Fmi2Variability.fixed:
+                # FMI 2.0: fixed parameters are set before initialization ends; the run goes on
+                self._error(f"{self.instance_name}: {var.name} = {value!r}: a fixed parameter "
+                            "cannot change after initialization (fmi2Reset first); value ignored")
+            elif var.setter is None:
                 message = (f"{self.instance_name}: {var.name} = {value!r}: an output cannot be set; "
                            "set inputs and parameters only; value refused")
                 self._refused[var.name] = message
