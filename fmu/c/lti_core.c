@@ -168,24 +168,92 @@ static double *expm(int N, double *work)
     }
 }
 
+/* Balance Z by an exact power-of-two diagonal similarity Zb = D^-1 Z D that
+ * evens out row and column 1-norms (Parlett and Reinsch, Numer. Math. 13,
+ * 1969; the "scale" step of LAPACK's dgebal). The first-order form of a rotor
+ * plant has rows of order 1 (x' = v) beside rows of order k/m ~ 1e9 1/s^2, so
+ * ||A h||_1 is 1e5 times its spectral radius: without balancing, scaling by
+ * 2^-s for that norm means some 18 squarings, which amplify the rounding of
+ * the Pade solve in the small entries to 1e-6 relative in Phi. Balanced, s
+ * drops to a few squarings and Phi is accurate to ~1e-14.
+ * Returns 1 if Z was changed (D in d), 0 if balancing would not lower ||Z||_1. */
+static int balance(int N, double *Z, double *d)
+{
+    const double radix = 2.0, radix2 = 4.0;
+    int i, j, sweep, changed = 0, noconv = 1;
+    for (i = 0; i < N; i++) d[i] = 1.0;
+    for (sweep = 0; noconv && sweep < 100; sweep++) {
+        noconv = 0;
+        for (i = 0; i < N; i++) {
+            double c = 0.0, r = 0.0, f = 1.0, g, s;
+            for (j = 0; j < N; j++) {
+                if (j == i) continue;
+                c += fabs(Z[(size_t)j * N + i]);
+                r += fabs(Z[(size_t)i * N + j]);
+            }
+            if (c == 0.0 || r == 0.0) continue; /* e.g. the zero rows of the input block */
+            s = c + r;
+            g = r / radix;
+            while (c < g && f < 1e150) { f *= radix; c *= radix2; }
+            g = r * radix;
+            while (c >= g && f > 1e-150) { f /= radix; c /= radix2; }
+            if ((c + r) / f < 0.95 * s) {
+                noconv = 1;
+                changed = 1;
+                d[i] *= f;
+                for (j = 0; j < N; j++) Z[(size_t)i * N + j] /= f; /* row i times 1/f */
+                for (j = 0; j < N; j++) Z[(size_t)j * N + i] *= f; /* column i times f */
+            }
+        }
+    }
+    return changed;
+}
+
+static double norm_1(int N, const double *Z)
+{
+    double best = 0.0;
+    int i, j;
+    for (j = 0; j < N; j++) {
+        double col = 0.0;
+        for (i = 0; i < N; i++) col += fabs(Z[(size_t)i * N + j]);
+        if (col > best) best = col;
+    }
+    return best;
+}
+
 int lti_zoh(int n, int m, const double *A, const double *B, double h,
             double *Phi, double *Gamma, double *work, int *piv)
 {
-    /* exp([[A h, B h], [0, 0]]) = [[Phi, Gamma], [0, I]] (Van Loan 1978) */
+    /* exp([[A h, B h], [0, 0]]) = [[Phi, Gamma], [0, I]] (Van Loan, IEEE Trans.
+     * Automat. Control 23, 1978) */
     const int N = n + m;
-    double *Z = work, *F;
-    int i, j;
+    const size_t NN = (size_t)N * N;
+    double *Z = work, *F, *d = (double *)0;
+    double *Zb = work + NN; /* balanced copy, in the X2 slot expm overwrites later */
+    int i, j, balanced = 0;
     (void)piv;
-    memset(Z, 0, sizeof(double) * (size_t)N * N);
+    memset(Z, 0, sizeof(double) * NN);
     for (i = 0; i < n; i++) {
         for (j = 0; j < n; j++) Z[(size_t)i * N + j] = A[(size_t)i * n + j] * h;
         for (j = 0; j < m; j++) Z[(size_t)i * N + n + j] = B[(size_t)i * m + j] * h;
     }
+    /* the scale factors go to the end of work, past expm's 8 N^2 */
+    d = work + 8 * NN + (size_t)n * n;
+    memcpy(Zb, Z, sizeof(double) * NN);
+    if (balance(N, Zb, d) && norm_1(N, Zb) < norm_1(N, Z)) {
+        memcpy(Z, Zb, sizeof(double) * NN);
+        balanced = 1;
+    }
     F = expm(N, work);
     if (!F) return -1;
+    /* exp(Z) = D exp(D^-1 Z D) D^-1; D is powers of two, so this is exact */
     for (i = 0; i < n; i++) {
-        for (j = 0; j < n; j++) Phi[(size_t)i * n + j] = F[(size_t)i * N + j];
-        for (j = 0; j < m; j++) Gamma[(size_t)i * m + j] = F[(size_t)i * N + n + j];
+        const double di = balanced ? d[i] : 1.0;
+        for (j = 0; j < n; j++)
+            Phi[(size_t)i * n + j] = balanced ? F[(size_t)i * N + j] * di / d[j] : F[(size_t)i * N + j];
+        for (j = 0; j < m; j++)
+            Gamma[(size_t)i * m + j] =
+                balanced ? F[(size_t)i * N + n + j] * di / d[n + j] : F[(size_t)i * N + n + j];
     }
     return 0;
 }
@@ -197,8 +265,8 @@ int lti_zoh(int n, int m, const double *A, const double *B, double h,
 static size_t work_length(const LtiModel *m)
 {
     const size_t N = (size_t)(m->n + m->m);
-    /* expm scratch, plus A(speed) of an LPV model */
-    return 8 * N * N + (size_t)m->n * m->n;
+    /* expm scratch, A(speed) of an LPV model, balancing factors */
+    return 8 * N * N + (size_t)m->n * m->n + N;
 }
 
 int lti_core_init(LtiCore *c, const LtiModel *m, LtiAlloc alloc, LtiFree dealloc,

@@ -15,10 +15,12 @@
 
 /* Internal symbols bind inside the shared object, so two of these FMUs in one
  * process (plant and controller) never call each other's functions. */
+#ifndef LTI_INTERNAL /* a test build may define it empty to reach the numerics */
 #if defined(__GNUC__) && !defined(_WIN32)
 #define LTI_INTERNAL __attribute__((visibility("hidden")))
 #else
 #define LTI_INTERNAL
+#endif
 #endif
 
 /* What a value reference names. */
