@@ -213,6 +213,42 @@ class StabilityReport:
     def stable(self) -> bool:
         return self.unstable_speeds.size == 0
 
+    def verdict(self, zone: str = "B", min_damping_ratio: float = 0.0) -> tuple[bool, list[str]]:
+        """Does the closed loop pass: stable, damped and within the ISO 14839-3 ``zone``?
+
+        Parameters
+        ----------
+        zone : {"A", "B", "C", "D"}
+            Worst acceptable zone of every axis' sensitivity peak (ISO 14839-3:
+            A and B for new machines and unrestricted long-term operation).
+        min_damping_ratio : float
+            Smallest acceptable closed-loop damping ratio in the plant's band [-].
+
+        Returns
+        -------
+        (bool, list of str)
+            The verdict and the reasons it fails (empty when it passes).
+        """
+        order = [z for z, _ in ISO_14839_3_ZONES]
+        if zone not in order:
+            raise ValueError(f"verdict: zone = {zone!r}: expected one of {order}")
+        reasons = []
+        if not self.stable:
+            k = int(np.argmin(self.min_damping_per_speed))
+            bad = self.unstable_speeds
+            reasons.append(f"unstable at {bad.size} of {self.speeds.size} speeds "
+                           f"({bad.min():.0f}-{bad.max():.0f} rad/s); worst: {self.least_damped[k]} "
+                           f"at {self.speeds[k]:.0f} rad/s")
+        elif self.min_damping_ratio < min_damping_ratio:
+            k = int(np.argmin(self.min_damping_per_speed))
+            reasons.append(f"minimum damping ratio {self.min_damping_ratio:.2e} < "
+                           f"{min_damping_ratio:g} ({self.least_damped[k]} at {self.speeds[k]:.0f} rad/s)")
+        for axis, z in self.iso_zones.items():
+            if order.index(z) > order.index(zone):
+                reasons.append(f"{axis}: sensitivity peak {self.sensitivity_peaks[axis]:.2f} in zone "
+                               f"{z} (worse than {zone})")
+        return not reasons, reasons
+
     def summary(self) -> str:
         """A few lines for a report."""
         lines = [f"closed loop {'stable' if self.stable else 'UNSTABLE'} over "

@@ -1,20 +1,54 @@
-"""Command-line interface: thin argparse layer over the library."""
+"""Command line ``rotormodel``: a thin argparse layer over the library.
+
+Subcommands of the model itself live here (``modes``, ``campbell``,
+``plant``). The others come from the packages that depend on ``rotormodel``,
+which register them through the entry-point group ``rotormodel.commands``
+(``controllers``: ``check``, ``simulate``; ``fmu``: ``export-fmu``, ``demo``),
+so that ``rotormodel`` never imports them. Each entry point is a function
+``register(subparsers, add_case_arguments)``.
+
+Exit status: 0 success, 1 a check failed (``check``), 2 bad input.
+"""
 
 from __future__ import annotations
 
 import argparse
 import json
 import sys
-from datetime import datetime
 from pathlib import Path
 
 import numpy as np
 
+from .cases import EXAMPLE_FILES, load_case, reduce_case, speeds_of
 
-def _rotor(args):
-    from .examples import example
+DEFAULT_EXAMPLE = "turbomolecular-pump"
 
-    return example(args.example)
+
+def add_case_arguments(sp, *, default_example: str = DEFAULT_EXAMPLE) -> None:
+    """``--rotor FILE`` / ``--example NAME`` and ``--json`` on a subcommand."""
+    g = sp.add_mutually_exclusive_group()
+    g.add_argument("--rotor", metavar="FILE", help="rotor file (TOML, see docs/file_format.md)")
+    g.add_argument("--example", choices=sorted(EXAMPLE_FILES), default=None,
+                   help=f"built-in example rotor (default: {default_example})")
+    sp.set_defaults(default_example=default_example)
+    sp.add_argument("--json", action="store_true", help="machine-readable output on stdout")
+
+
+def case_from_args(args):
+    """The RotorFile the arguments name."""
+    if args.rotor:
+        return load_case(rotor_file=args.rotor)
+    return load_case(example=args.example or args.default_example)
+
+
+def check_output_path(path: Path, force: bool, what: str = "file") -> Path:
+    """Refuse to overwrite ``path`` unless ``force`` (nothing saved is lost unasked)."""
+    path = Path(path)
+    if path.exists() and not force:
+        if path.is_dir() and not any(path.iterdir()):
+            return path
+        raise FileExistsError(f"{path} exists; use --force to overwrite it")
+    return path
 
 
 def _modes_dict(res) -> dict:
@@ -23,33 +57,38 @@ def _modes_dict(res) -> dict:
         "n_rigid_body": res.n_rigid_body,
         "modes": [
             {"frequency_hz": float(f), "damping_ratio": float(z), "log_decrement": float(d),
-             "family": fam, "whirl": w, "rigid_body": bool(rb)}
-            for f, z, d, fam, w, rb in zip(res.frequencies_hz, res.damping_ratio, res.log_decrement,
-                                           res.family, res.whirl, res.is_rigid_body)
+             "family": fam, "whirl": w, "rigid_body": bool(rb), "dominant": dom}
+            for f, z, d, fam, w, rb, dom in zip(res.frequencies_hz, res.damping_ratio,
+                                                res.log_decrement, res.family, res.whirl,
+                                                res.is_rigid_body, res.dominant)
         ],
     }
 
 
 def cmd_modes(args) -> int:
-    res = _rotor(args).assemble().modes(speed=args.speed, n_modes=args.n_modes)
+    case = case_from_args(args)
+    res = case.rotor.assemble().modes(speed=args.speed, n_modes=args.n_modes)
     if args.json:
         print(json.dumps(_modes_dict(res), indent=2))
     else:
-        print(f"modes at {args.speed} rad/s ({res.n_rigid_body} rigid-body):")
+        print(f"{case.name or 'rotor'}: modes at {args.speed} rad/s ({res.n_rigid_body} rigid-body):")
         print(res.table())
     return 0
 
 
 def cmd_campbell(args) -> int:
-    model = _rotor(args).assemble()
-    speeds = np.linspace(0.0, args.speed_max, args.n_speeds)
+    case = case_from_args(args)
+    if args.out:
+        out = check_output_path(Path(args.out), args.force)
+    model = case.rotor.assemble()
+    top = args.speed_max if args.speed_max is not None else float(np.max(speeds_of(case)))
+    speeds = np.linspace(0.0, top, args.n_speeds)
     camp = model.campbell(speeds, n_modes=args.n_modes, progress=not args.json)
     crit = camp.critical_speeds()
     if args.out:
-        out = Path(args.out)
-        if out.exists() and not args.force:
-            print(f"rotormodel campbell: {out} exists; use --force to overwrite", file=sys.stderr)
-            return 2
+        import matplotlib
+
+        matplotlib.use("Agg")
         ax = camp.plot()
         ax.figure.savefig(out, dpi=120, bbox_inches="tight")
     if args.json:
@@ -64,66 +103,96 @@ def cmd_campbell(args) -> int:
         for c in crit:
             print(f"critical speed {c.speed:9.1f} rad/s ({c.speed_rpm:8.0f} rpm): branch {c.branch}, "
                   f"{c.frequency_hz:.2f} Hz, {c.whirl or c.family}")
+        if not crit:
+            print(f"no synchronous critical speed below {top:g} rad/s")
     return 0
 
 
-def cmd_demo(args) -> int:
-    from .demo import run_demo
-
-    out = Path(args.out) if args.out else Path(f"rotormodel-demo-{datetime.now():%Y%m%d-%H%M%S}")
-    try:
-        summary = run_demo(out, force=args.force, progress=not args.json)
-    except FileExistsError as exc:
-        print(f"rotormodel demo: {exc}", file=sys.stderr)
-        return 2
+def cmd_plant(args) -> int:
+    case = case_from_args(args)
+    out = check_output_path(Path(args.out), args.force) if args.out else None
+    model = case.rotor.assemble()
+    reduced = reduce_case(case, model)
+    lpv = reduced.lpv()
+    info = {
+        "rotor": case.name, "n_dofs": model.n_dofs, "method": reduced.method,
+        "cutoff_hz": reduced.cutoff_hz, "n_states": reduced.n_states,
+        "inputs": list(lpv.input_names), "outputs": list(lpv.output_names),
+        "reference_error": reduced.kept.get("reference_error"),
+        "max_speed": reduced.kept.get("max_speed"),
+    }
+    if out is not None:
+        lpv.save(out)
+        info["file"] = str(out)
     if args.json:
-        print(json.dumps(summary, indent=2))
+        print(json.dumps(info, indent=2, default=float))
     else:
-        print(f"demo written to {out}/ in {summary['elapsed_s']:.1f} s: "
-              + ", ".join(summary["files"]))
+        print(f"{case.name or 'rotor'}: {model.n_dofs} DOFs reduced ({reduced.method}, modes to "
+              f"{reduced.cutoff_hz} Hz) to {reduced.n_states} states, {len(lpv.input_names)} "
+              f"inputs, {len(lpv.output_names)} outputs")
+        print("inputs: " + ", ".join(lpv.input_names))
+        print("outputs: " + ", ".join(lpv.output_names))
+        if out is not None:
+            print(f"written to {out} (A(speed) = A0 + speed A1 + speed^2 A2, B, C; numpy.load)")
     return 0
+
+
+def _plugins():
+    from importlib.metadata import entry_points
+
+    return sorted(entry_points(group="rotormodel.commands"), key=lambda e: e.name)
 
 
 def build_parser() -> argparse.ArgumentParser:
-    from .examples import EXAMPLES
+    p = argparse.ArgumentParser(
+        prog="rotormodel",
+        description="Finite-element models of bladed rotors on magnetic bearings: modes, Campbell "
+                    "diagrams, reduced plants, closed-loop checks, FMUs and the end-to-end demo.")
+    sub = p.add_subparsers(dest="command", required=True, metavar="COMMAND")
 
-    p = argparse.ArgumentParser(prog="rotormodel", description="Finite-element rotor models: modes, "
-                                "Campbell diagrams and the end-to-end demo.")
-    sub = p.add_subparsers(dest="command", required=True)
-
-    def common(sp):
-        sp.add_argument("--example", default="two-disc", choices=sorted(EXAMPLES),
-                        help="built-in example rotor (default: two-disc)")
-        sp.add_argument("--json", action="store_true", help="machine-readable output on stdout")
-
-    sp = sub.add_parser("modes", help="damped modes at one speed")
-    common(sp)
-    sp.add_argument("--speed", type=float, default=0.0, help="spin speed [rad/s]")
-    sp.add_argument("--n-modes", type=int, default=10)
+    sp = sub.add_parser("modes", help="damped modes at one speed",
+                        description="Damped modes of the full FE model at one speed.")
+    add_case_arguments(sp)
+    sp.add_argument("--speed", type=float, default=0.0, help="spin speed [rad/s] (default 0)")
+    sp.add_argument("--n-modes", type=int, default=10, help="number of modes (default 10)")
     sp.set_defaults(func=cmd_modes)
 
-    sp = sub.add_parser("campbell", help="Campbell diagram and critical speeds")
-    common(sp)
-    sp.add_argument("--speed-max", type=float, default=3000.0, help="highest speed [rad/s]")
-    sp.add_argument("--n-speeds", type=int, default=51)
-    sp.add_argument("--n-modes", type=int, default=8)
+    sp = sub.add_parser("campbell", help="Campbell diagram and critical speeds",
+                        description="Campbell diagram (tracked modes) and synchronous critical speeds.")
+    add_case_arguments(sp)
+    sp.add_argument("--speed-max", type=float, default=None,
+                    help="highest speed [rad/s] (default: the rotor file's)")
+    sp.add_argument("--n-speeds", type=int, default=41, help="number of speeds (default 41)")
+    sp.add_argument("--n-modes", type=int, default=8, help="modes tracked (default 8)")
     sp.add_argument("--out", help="PNG file for the diagram")
     sp.add_argument("--force", action="store_true", help="overwrite --out if it exists")
     sp.set_defaults(func=cmd_campbell)
 
-    sp = sub.add_parser("demo", help="the end-to-end demo on a built-in example rotor")
-    sp.add_argument("--out", help="output folder (default: a new rotormodel-demo-<time> folder)")
-    sp.add_argument("--force", action="store_true", help="write into an existing, non-empty folder")
-    sp.add_argument("--json", action="store_true", help="print the summary as JSON")
-    sp.set_defaults(func=cmd_demo)
+    sp = sub.add_parser("plant", help="reduce the model and write the plant",
+                        description="Reduce the model with the rotor file's [reduction] settings, "
+                                    "print the plant's size and signals, and write the LPV family "
+                                    "A(speed) = A0 + speed A1 + speed^2 A2, B, C as .npz.")
+    add_case_arguments(sp)
+    sp.add_argument("--out", help=".npz file for the plant")
+    sp.add_argument("--force", action="store_true", help="overwrite --out if it exists")
+    sp.set_defaults(func=cmd_plant)
+
+    for ep in _plugins():
+        try:
+            register = ep.load()
+        except ImportError as exc:  # a broken optional package must not break the core commands
+            print(f"rotormodel: commands from {ep.value} unavailable: {exc}", file=sys.stderr)
+            continue
+        register(sub, add_case_arguments)
     return p
 
 
 def main(argv: list[str] | None = None) -> int:
-    args = build_parser().parse_args(argv)
+    parser = build_parser()
+    args = parser.parse_args(argv)
     try:
         return args.func(args)
-    except ValueError as exc:
+    except (ValueError, FileExistsError, FileNotFoundError) as exc:
         print(f"rotormodel {args.command}: {exc}", file=sys.stderr)
         return 2
 

@@ -52,6 +52,16 @@ class LPVStateSpace:
         """State matrix at ``speed`` [rad/s]."""
         return self.A0 + speed * self.A1 + speed**2 * self.A2
 
+    def save(self, path) -> None:
+        """Write the family as an ``.npz`` file (``A0, A1, A2, B, C`` and the signal names).
+
+        Read it back with ``numpy.load``; ``A(speed) = A0 + speed A1 + speed^2 A2``.
+        """
+        np.savez(path, A0=self.A0, A1=self.A1, A2=self.A2, B=self.B, C=self.C,
+                 input_names=np.array(self.input_names, dtype=str),
+                 output_names=np.array(self.output_names, dtype=str),
+                 state_names=np.array(self.state_names, dtype=str))
+
     def select(self, names, kind: str) -> list[int]:
         """Indices of signals given by name (dotted or python-control spelling)."""
         pool = self.input_names if kind == "input" else self.output_names

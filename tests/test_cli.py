@@ -11,7 +11,7 @@ def run(*args):
 
 
 def test_modes_json():
-    r = run("modes", "--speed", "1000", "--n-modes", "6", "--json")
+    r = run("modes", "--example", "two-disc", "--speed", "1000", "--n-modes", "6", "--json")
     assert r.returncode == 0, r.stderr
     data = json.loads(r.stdout)
     assert len(data["modes"]) == 6
@@ -21,27 +21,67 @@ def test_modes_json():
 
 def test_campbell_writes_png_and_refuses_to_overwrite(tmp_path):
     out = tmp_path / "c.png"
-    r = run("campbell", "--n-speeds", "11", "--n-modes", "4", "--out", str(out), "--json")
+    r = run("campbell", "--example", "two-disc", "--speed-max", "3000", "--n-speeds", "11",
+            "--n-modes", "4", "--out", str(out), "--json")
     assert r.returncode == 0, r.stderr
     assert out.stat().st_size > 1000
     assert "critical_speeds" in json.loads(r.stdout)
-    r = run("campbell", "--n-speeds", "11", "--out", str(out))
+    r = run("campbell", "--example", "two-disc", "--n-speeds", "11", "--out", str(out))
     assert r.returncode == 2 and "exists" in r.stderr
 
 
-def test_demo_writes_report_and_never_overwrites(tmp_path):
-    out = tmp_path / "demo"
-    r = run("demo", "--out", str(out), "--json")
+def test_every_subcommand_has_help():
+    for cmd in ("modes", "campbell", "plant", "check", "simulate"):
+        r = run(cmd, "--help")
+        assert r.returncode == 0 and "--json" in r.stdout, (cmd, r.stderr)
+
+
+def test_plant_writes_the_lpv_family(tmp_path):
+    import numpy as np
+
+    out = tmp_path / "plant.npz"
+    r = run("plant", "--example", "staggered", "--out", str(out), "--json")
     assert r.returncode == 0, r.stderr
-    summary = json.loads(r.stdout)
-    for name in ("report.md", "campbell.png", "mode_shapes.png", "summary.json"):
-        assert (out / name).exists()
-    assert summary["critical_speeds"]
-    report = (out / "report.md").read_text()
-    before = report
-    r = run("demo", "--out", str(out))
+    info = json.loads(r.stdout)
+    z = np.load(out)
+    assert z["A0"].shape == (info["n_states"], info["n_states"])
+    assert list(z["input_names"]) == info["inputs"] and "amb_z.i_z" in info["inputs"]
+    r = run("plant", "--example", "staggered", "--out", str(out))
     assert r.returncode == 2 and "--force" in r.stderr
-    assert (out / "report.md").read_text() == before
+
+
+def test_check_exit_status_gates_a_pipeline(tmp_path):
+    # The pump's PID passes on the rigid-disc model and fails on the bladed model (its 1 ND
+    # blade modes near 650 Hz go unstable: controllers.examples.PUMP_PID, docs/demo.md).
+    rigid = run("check", "--example", "turbomolecular-pump", "--speeds", "0,4000", "--rigid-disc",
+                "--json")
+    assert rigid.returncode == 0, rigid.stderr
+    assert json.loads(rigid.stdout)["passed"] is True
+    plot = tmp_path / "check.png"
+    full = run("check", "--example", "turbomolecular-pump", "--speeds", "0,4000", "--json",
+               "--plot", str(plot))
+    assert full.returncode == 1, full.stderr
+    d = json.loads(full.stdout)
+    assert d["passed"] is False and not d["stable"] and "ND" in d["reasons"][0]
+    assert set(d["iso_zones"]) == {"amb_a_i_x", "amb_a_i_y", "amb_b_i_x", "amb_b_i_y", "amb_z_i_z"}
+    assert plot.stat().st_size > 1000
+
+
+def test_simulate_writes_a_plot(tmp_path):
+    out = tmp_path / "sim.png"
+    r = run("simulate", "--example", "turbomolecular-pump", "--scenario", "step", "--speed", "0",
+            "--t-end", "0.005", "--out", str(out), "--json")
+    assert r.returncode == 0, r.stderr
+    d = json.loads(r.stdout)
+    assert d["peak_outputs_m"]["amb_a.x"] > 0 and out.stat().st_size > 1000
+
+
+def test_bad_rotor_file_is_a_pointed_error(tmp_path):
+    bad = tmp_path / "bad.toml"
+    bad.write_text('schema_version = 1\n[[shaft]]\nlength = "long"\nouter_diameter = 0.04\n')
+    r = run("modes", "--rotor", str(bad))
+    assert r.returncode == 2
+    assert "bad.toml" in r.stderr and "[[shaft]] #1" in r.stderr and "length" in r.stderr
 
 
 def test_bad_argument_is_a_clear_error():

@@ -1,0 +1,224 @@
+"""``rotormodel check`` and ``rotormodel simulate`` (registered as entry points).
+
+Thin layer: parse, call :func:`controllers.stability` / :func:`controllers.simulate`,
+print and write files.
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+
+#: LQ settings used by ``--controller lq`` when the rotor file's controller is a PID.
+DEFAULT_LQ = {"type": "lq"}
+
+
+def parse_speeds(text: str | None):
+    """``"0:4000:9"`` (start:stop:count) or ``"0,1000,2500"`` [rad/s]."""
+    if text is None:
+        return None
+    try:
+        if ":" in text:
+            a, b, n = text.split(":")
+            n = int(n)
+            if n < 1:
+                raise ValueError
+            return np.linspace(float(a), float(b), n)
+        return np.array([float(x) for x in text.split(",")])
+    except ValueError:
+        raise ValueError(f"--speeds = {text!r}: expected start:stop:count (0:4000:9) or a comma "
+                         "list of speeds in rad/s") from None
+
+
+def controller_settings(case, kind: str | None) -> dict:
+    """The ``[controller]`` settings of the case, or the default of ``kind``."""
+    if kind is None or kind == "file":
+        if not case.controller:
+            raise ValueError(f"{case.source or 'the rotor'} has no [controller] table; use "
+                             "--controller lq or add one")
+        return dict(case.controller)
+    if kind == "lq":
+        return dict(case.controller) if case.controller.get("type") == "lq" else dict(DEFAULT_LQ)
+    if kind == "pid":
+        if case.controller.get("type") != "pid":
+            raise ValueError(f"--controller pid: {case.source or 'the rotor'} has no PID "
+                             "[controller] table")
+        return dict(case.controller)
+    raise ValueError(f"--controller = {kind!r}: expected pid, lq or file")
+
+
+def build(case, kind=None, *, rigid=False):
+    """(case used, reduced plant, controller) for a check or a simulation."""
+    from rotormodel.cases import reduce_case, rigid_disc_case
+
+    from .settings import design
+
+    if rigid:
+        case = rigid_disc_case(case)
+    reduced = reduce_case(case)
+    ctrl = design(reduced, controller_settings(case, kind), rotor=case.rotor)
+    return case, reduced, ctrl
+
+
+def scheduled(reduced, settings: dict, rotor):
+    """``controller(plant, speed)``: the design redone at each speed (gain scheduling)."""
+    from .settings import design
+
+    def at(plant, speed):
+        return design(reduced, dict(settings, design_speed=float(speed)), rotor=rotor)
+
+    return at
+
+
+def report_dict(report, zone, min_damping, passed, reasons) -> dict:
+    return {
+        "passed": passed, "reasons": reasons, "zone_required": zone,
+        "min_damping_ratio_required": min_damping,
+        "stable": report.stable, "min_damping_ratio": report.min_damping_ratio,
+        "unstable_speeds": report.unstable_speeds.tolist(),
+        "speeds": report.speeds.tolist(),
+        "min_damping_per_speed": report.min_damping_per_speed.tolist(),
+        "least_damped": list(report.least_damped),
+        "sensitivity_peaks": report.sensitivity_peaks, "iso_zones": report.iso_zones,
+        "margins": {f"{speed:g}": {s.axis: {"gain_margin": s.gain_margin,
+                                            "phase_margin_deg": s.phase_margin_deg,
+                                            "peak": s.peak, "peak_frequency_hz": s.peak_frequency_hz}
+                                   for s in sens}
+                    for speed, sens in report.sensitivity.items()},
+    }
+
+
+def cmd_check(args) -> int:
+    from rotormodel.cases import speeds_of
+    from rotormodel.cli import case_from_args, check_output_path
+
+    from .stability import stability
+
+    case = case_from_args(args)
+    plot = check_output_path(Path(args.plot), args.force) if args.plot else None
+    speeds = parse_speeds(args.speeds)
+    speeds = speeds_of(case) if speeds is None else speeds
+    zone = args.zone or case.check.get("zone", "B")
+    min_damping = args.min_damping if args.min_damping is not None else \
+        case.check.get("min_damping_ratio", 0.0)
+    used, reduced, ctrl = build(case, args.controller, rigid=args.rigid_disc)
+    if args.schedule:
+        settings = controller_settings(used, args.controller)
+        ctrl_at = scheduled(reduced, settings, used.rotor)
+        report = stability(reduced, ctrl_at, speeds, sensitivity_speeds=[speeds[0], speeds[-1]])
+    else:
+        report = stability(reduced, ctrl, speeds, sensitivity_speeds=[speeds[0], speeds[-1]])
+    passed, reasons = report.verdict(zone, min_damping)
+    if plot is not None:
+        import matplotlib
+
+        matplotlib.use("Agg")
+        axes = report.plot()
+        axes[0].figure.savefig(plot, dpi=110, bbox_inches="tight")
+    if args.json:
+        d = report_dict(report, zone, min_damping, passed, reasons)
+        d.update(rotor=case.name, controller=ctrl.name, rigid_disc_model=bool(args.rigid_disc),
+                 scheduled=bool(args.schedule), n_states=reduced.n_states)
+        print(json.dumps(d, indent=2, default=float))
+    else:
+        model = "rigid-disc model of " if args.rigid_disc else ""
+        print(f"{model}{case.name or 'rotor'}: {reduced.n_states}-state plant, controller "
+              f"{ctrl.name} ({ctrl.nstates} states"
+              + (", redesigned at each speed)" if args.schedule else ")"))
+        print(report.summary())
+        print(("PASS" if passed else "FAIL") + f" (zone {zone} or better, min damping "
+              f"{min_damping:g})" + "".join(f"\n  - {r}" for r in reasons))
+    return 0 if passed else 1
+
+
+def cmd_simulate(args) -> int:
+    from rotormodel.cases import speeds_of
+    from rotormodel.cli import case_from_args, check_output_path
+
+    from .simulation import simulate
+
+    case = case_from_args(args)
+    out = check_output_path(Path(args.out), args.force) if args.out else None
+    grid = speeds_of(case)
+    _, reduced, ctrl = build(case, args.controller)
+    if args.scenario == "run-up":
+        speeds = parse_speeds(args.speeds) if args.speeds else np.array([grid[0], grid[-1]])
+        if speeds.size != 2:
+            raise ValueError(f"--speeds = {args.speeds!r}: a run-up needs start,end")
+        kw = dict(speeds=tuple(speeds))
+    else:
+        kw = dict(speed=args.speed if args.speed is not None else float(grid[-1]))
+    res = simulate(reduced, ctrl, args.scenario, t_end=args.t_end, dt=args.dt,
+                   unbalance=args.unbalance, step_force=args.step_force, step_input=args.step_input,
+                   progress=not args.json, **kw)
+    if out is not None:
+        import matplotlib
+
+        matplotlib.use("Agg")
+        axes = res.plot()
+        axes[0].figure.savefig(out, dpi=110, bbox_inches="tight")
+    peaks_y, peaks_i = res.peak("outputs"), res.peak("currents")
+    if args.json:
+        print(json.dumps({"scenario": res.scenario, "t_end": float(res.time[-1]), "info": res.info,
+                          "peak_outputs_m": peaks_y, "peak_currents_a": peaks_i,
+                          "plot": str(out) if out else None}, indent=2, default=float))
+    else:
+        print(f"{case.name or 'rotor'}: {res.scenario}, {res.time.size - 1} steps of "
+              f"{res.info['dt']:g} s")
+        for k, v in peaks_y.items():
+            print(f"  peak {k}: {v * 1e6:.3f} um")
+        for k, v in peaks_i.items():
+            print(f"  peak {k}: {v:.4f} A")
+        if out is not None:
+            print(f"plot written to {out}")
+    return 0
+
+
+def register(sub, add_case_arguments) -> None:
+    """Add ``check`` and ``simulate`` to the ``rotormodel`` command line."""
+    sp = sub.add_parser(
+        "check", help="closed-loop stability and ISO 14839-3 zones over the speed range",
+        description="Closed-loop check of the rotor file's controller (or a default LQG) on the "
+                    "reduced bladed model over the speed range: stability, minimum damping, "
+                    "sensitivity peaks and ISO 14839-3 zones, margins. Exit status 0 when the "
+                    "loop is stable, damped and every axis within --zone; 1 otherwise.")
+    add_case_arguments(sp)
+    sp.add_argument("--controller", choices=("file", "pid", "lq"), default=None,
+                    help="controller: the rotor file's [controller] (default), or lq for an "
+                         "LQG designed on the reduced plant")
+    sp.add_argument("--speeds", help="speeds [rad/s]: start:stop:count or a comma list "
+                                     "(default: the rotor file's)")
+    sp.add_argument("--zone", choices=("A", "B", "C", "D"), default=None,
+                    help="worst acceptable ISO 14839-3 zone (default: the file's [check], else B)")
+    sp.add_argument("--min-damping", type=float, default=None,
+                    help="smallest acceptable damping ratio (default: the file's, else 0)")
+    sp.add_argument("--schedule", action="store_true",
+                    help="redesign the controller at each speed (gain scheduling; default: "
+                         "designed once at the file's design_speed)")
+    sp.add_argument("--rigid-disc", action="store_true",
+                    help="check the rigid-disc model of the rotor instead (what a rigid design sees)")
+    sp.add_argument("--plot", help="PNG: minimum damping vs speed and |S| per axis")
+    sp.add_argument("--force", action="store_true", help="overwrite --plot if it exists")
+    sp.set_defaults(func=cmd_check)
+
+    sp = sub.add_parser(
+        "simulate", help="closed-loop time response (unbalance, run-up, step)",
+        description="Closed-loop time response of the reduced plant and the controller: "
+                    "unbalance response at a speed, a run-up with unbalance, or a step force.")
+    add_case_arguments(sp)
+    sp.add_argument("--scenario", choices=("unbalance", "run-up", "step"), default="unbalance")
+    sp.add_argument("--controller", choices=("file", "pid", "lq"), default=None)
+    sp.add_argument("--speed", type=float, default=None,
+                    help="speed [rad/s] (default: the top of the file's range)")
+    sp.add_argument("--speeds", help="run-up start,end [rad/s] (default: the file's range)")
+    sp.add_argument("--t-end", type=float, default=0.05, help="duration [s] (default 0.05)")
+    sp.add_argument("--dt", type=float, default=None,
+                    help="step [s] (default: the controller's sample time, else 2e-5)")
+    sp.add_argument("--unbalance", type=float, default=1e-5, help="U [kg m] (default 1e-5)")
+    sp.add_argument("--step-force", type=float, default=10.0, help="step force [N] (default 10)")
+    sp.add_argument("--step-input", default=None, help="force input of the step (default: first)")
+    sp.add_argument("--out", help="PNG of the response")
+    sp.add_argument("--force", action="store_true", help="overwrite --out if it exists")
+    sp.set_defaults(func=cmd_simulate)

@@ -1,0 +1,84 @@
+"""A rotor with its analysis settings: from a rotor file or a built-in example.
+
+The command line and the demo work on a :class:`~rotormodel.rotorfile.RotorFile`
+(rotor, speed range, reduction, controller and check settings). Built-in
+examples are the shipped rotor files of ``rotormodel/data``, by their short
+names (``turbomolecular-pump``, ``two-disc``, ...).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from pathlib import Path
+
+import numpy as np
+
+from .rotorfile import RotorFile, example_file, load_rotor_file
+
+#: Short example name -> shipped rotor file stem.
+EXAMPLE_FILES = {
+    "turbomolecular-pump": "turbomolecular_pump",
+    "two-disc": "two_disc_rotor",
+    "bladed-shaft": "bladed_shaft_rotor",
+    "bladed-disc": "bladed_disc_rotor",
+    "pendulum": "paper_pendulum",
+    "blade-row": "paper_blade_row",
+    "staggered": "staggered_rotor",
+}
+
+#: Reduction used when a file has no ``[reduction]`` table.
+DEFAULT_REDUCTION = {"method": "modal", "cutoff_hz": 3000.0}
+
+#: Speed grid used when a file has no ``[speeds]`` table [rad/s].
+DEFAULT_SPEEDS = np.linspace(0.0, 3000.0, 7)
+
+
+def load_case(example: str | None = None, rotor_file: str | Path | None = None) -> RotorFile:
+    """The rotor file ``rotor_file``, else the built-in ``example``.
+
+    Raises
+    ------
+    ValueError
+        Unknown example name, or both / neither given.
+    """
+    if rotor_file is not None and example is not None:
+        raise ValueError("give a rotor file or an example, not both")
+    if rotor_file is not None:
+        return load_rotor_file(rotor_file)
+    if example is None:
+        raise ValueError("give a rotor file (--rotor FILE) or an example (--example NAME)")
+    if example not in EXAMPLE_FILES:
+        raise ValueError(f"example = {example!r}: expected one of {sorted(EXAMPLE_FILES)}")
+    return load_rotor_file(example_file(EXAMPLE_FILES[example]))
+
+
+def speeds_of(case: RotorFile) -> np.ndarray:
+    """The file's speed grid [rad/s] (:data:`DEFAULT_SPEEDS` when it has none)."""
+    return np.asarray(case.speeds, float) if case.speeds is not None and len(case.speeds) else \
+        DEFAULT_SPEEDS.copy()
+
+
+def reduction_of(case: RotorFile) -> dict:
+    """Keyword arguments of :func:`rotormodel.reduce` for the case.
+
+    The file's ``[reduction]`` table, else :data:`DEFAULT_REDUCTION`; the
+    speed range defaults to the largest speed of the grid.
+    """
+    kw = dict(case.reduction) if case.reduction else dict(DEFAULT_REDUCTION)
+    kw.setdefault("max_speed", float(np.max(np.abs(speeds_of(case)))) or None)
+    if kw["max_speed"] is None:
+        kw.pop("max_speed")
+    return kw
+
+
+def reduce_case(case: RotorFile, model=None):
+    """The reduced plant of the case (``rotormodel.reduce`` with :func:`reduction_of`)."""
+    from .reduction import reduce
+
+    model = case.rotor.assemble() if model is None else model
+    return reduce(model, **reduction_of(case))
+
+
+def rigid_disc_case(case: RotorFile) -> RotorFile:
+    """The same case on the rigid-disc model of the rotor."""
+    return dataclasses.replace(case, rotor=case.rotor.rigid_disc_equivalent())
