@@ -15,7 +15,6 @@ import math
 import os
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Callable
 
 import numpy as np
 
@@ -133,6 +132,8 @@ def cosimulate(plant_fmu, controller_fmu, connections=None, *, t_end: float, ste
         Variables to record; default every output of both FMUs and the
         inputs given in ``inputs``.
     engine : {"fmpy", "libcosimpy"}
+        ``"libcosimpy"`` takes FMI 2.0 FMUs only and lowers libcosim's log
+        level to warnings (a process-wide setting of libcosim).
     progress : bool, optional
         Show a tqdm progress bar; default only for runs of 20000 steps or more.
 
@@ -218,7 +219,6 @@ def _is_real(v) -> bool:
 
 def _resolve(owner, units, name, what, accept, available):
     """``(unit, variable)`` for a prefixed or unambiguous unprefixed name among ``accept``."""
-    hits = []
     for u in units:
         if name.startswith(u.role + "."):
             v = u.variables.get(name[len(u.role) + 1:])
@@ -342,7 +342,6 @@ class _Instance:
                   modelIdentifier=md.coSimulation.modelIdentifier, instanceName=unit.role)
         if unit.fmi3:
             from fmpy.fmi3 import FMU3Slave
-            kw["instantiationToken"] = kw.pop("guid")
             self.fmu = FMU3Slave(**kw)
             self.get, self.set = self.fmu.getFloat64, self.fmu.setFloat64
         else:
@@ -441,6 +440,11 @@ def _run_libcosim(owner, units, plan, n_steps, step, show):
     from libcosimpy.CosimObserver import CosimObserver
     from libcosimpy.CosimSlave import CosimLocalSlave
 
+    for u in units:
+        if u.fmi3:
+            # libcosimpy 0.0.6's libcosim crashes (SIGSEGV) in add_local_slave on an FMI 3 FMU
+            raise ValueError(f"{owner}: {u.role}_fmu = {u.path!r} is an FMI {u.md.fmiVersion} "
+                             "FMU; engine='libcosimpy' runs FMI 2.0 FMUs only (use engine='fmpy')")
     # libcosim counts time in integer nanoseconds
     step_ns = int(round(step * 1e9))
     if step_ns < 1 or abs(step_ns * 1e-9 - step) > 1e-9 * step:

@@ -17,23 +17,42 @@ the Python interpreter of the host process. It therefore needs:
   (and nothing else of the project: no scipy, no rotormodel). Python hosts
   such as fmpy (``fmpy.simulate_fmu``, ``FMU2Slave``) or libcosimpy in a
   Python process with numpy work as they are;
-* for a native host (a C/C++ master such as ``cosim`` of the Open Simulation
-  Platform, or fmpy's compiled tools), the libpython the FMU binary was built
-  against must be loaded globally before the FMU, otherwise loading fails
-  with ``undefined symbol: _Py_NoneStruct``; e.g. on Linux::
+* for a native host (a C/C++ master such as the Open Simulation Platform's
+  ``cosim`` tool or a tool's own FMI importer), the libpython the FMU binary
+  was built against must be loaded globally before the FMU, otherwise
+  loading fails with ``undefined symbol: _Py_NoneStruct``; the embedded
+  interpreter must also find numpy. On Linux, e.g.::
 
       LD_PRELOAD=/usr/lib/x86_64-linux-gnu/libpython3.11.so.1.0 \\
-      PYTHONPATH=/path/to/venv/lib/python3.11/site-packages  cosim run ...
+      PYTHONPATH=/path/to/venv/lib/python3.11/site-packages  <native host> model.fmu
 
-  (``PYTHONHOME``/``PYTHONPATH`` must point the embedded interpreter at a
-  numpy). Such hosts have been seen to abort at process exit when a slave
-  imported scipy; this slave never imports scipy, but prefer a Python host or
-  :func:`fmu.export_native` (a self-contained C FMU) for native tools.
+  (``PYTHONHOME`` too when that libpython is not the system's). Tried with a
+  minimal C host (dlopen, fmi2Instantiate ... fmi2FreeInstance): the steps
+  and outputs are correct, but the process aborts at exit inside the
+  interpreter's finalization (``free(): corrupted unsorted chunks``,
+  SIGABRT), with this numpy-only slave as with slaves importing scipy. For
+  native tools prefer :func:`fmu.export_native` (a self-contained C FMU).
 
 The FMU is stateful in the usual FMI way: ``fmi2GetFMUstate`` /
 ``fmi2SetFMUstate`` / ``fmi2SerializeFMUstate`` cover the full state (state
 vector, time, inputs, rotor angle, parameters), so that stepping after a
 restore reproduces the trajectory exactly.
+
+Refused values and FMI status
+-----------------------------
+A non-positive or non-finite step, a step that is not a whole number of
+samples of a discrete system, a NaN or infinite input or parameter, ``|speed|``
+above ``max_speed`` and an unknown value reference are refused with a message
+at fmi2Error level (category ``logStatusError``) that names the variable, the
+value and what is allowed. pythonfmu 0.7.0 gives a Python slave no way to
+return fmi2Error: a raised exception becomes fmi2Fatal and its wrapper then
+drops its references to the slave object and class (a later call or
+fmi2Reset touches freed memory). So the slave never raises: a refused
+``fmi2SetReal`` keeps the previous value and returns fmi2OK after the logged
+error, and ``fmi2DoStep`` returns fmi2Discard (the one failure status
+pythonfmu lets a slave return) for a bad step or while a refused value has
+not been set validly. fmi2Reset gives a fresh instance. The native FMU
+returns fmi2Error for the same cases.
 
 Two FMUs of this kind in one process share the Python modules ``lti_slave``
 and ``lti_system`` (pythonfmu imports the slave module by name); they are the

@@ -168,3 +168,30 @@ def test_bad_arguments(loop, kwargs, match):
 def test_result_type():
     r = CosimResult(time=np.array([0.0, 1.0]), signals={"a": np.array([1.0, 2.0])})
     assert r.to_dict() == {"time": [0.0, 1.0], "a": [1.0, 2.0]}
+
+
+def test_fmi3_native_plant_gives_the_same_loop(tmp_path):
+    """An FMI 3.0 plant (fmu.export_native) drives the fmpy master like the pythonfmu plant."""
+    try:
+        from fmu.native import export_native
+    except ImportError:
+        pytest.skip("fmu.native not available")
+    np.random.seed(5)
+    g = control.rss(4, 2, 2, strictly_proper=True)
+    plant = control.ss(g.A, g.B, g.C, 0, inputs=["amb_a_i_x", "amb_a_i_y"],
+                       outputs=["amb_a_x", "amb_a_y"], name="plant")
+    k = control.rss(3, 2, 2)
+    c = control.c2d(control.ss(k.A, k.B, k.C, k.D, inputs=["amb_a_x", "amb_a_y"],
+                               outputs=["amb_a_i_x", "amb_a_i_y"], name="ctrl"), 1e-3, "tustin")
+    try:
+        p3 = export_native(plant, tmp_path / "p3.fmu", fmi_version="3.0")
+    except Exception as e:          # noqa: BLE001 - no C compiler on this machine
+        pytest.skip(f"native FMU not built: {e}")
+    p2 = export_pythonfmu(plant, tmp_path / "p2.fmu")
+    cf = export_pythonfmu(c, tmp_path / "c.fmu")
+    kw = dict(t_end=0.03, step=1e-3, parameters={"plant.x0[1]": 1.0})
+    a, b = cosimulate(p3, cf, **kw), cosimulate(p2, cf, **kw)
+    for name in b.signals:
+        assert np.max(np.abs(a[name] - b[name])) <= RTOL * np.max(np.abs(b[name])), name
+    with pytest.raises(ValueError, match="FMI 2.0 FMUs only"):
+        cosimulate(p3, cf, engine="libcosimpy", **kw)
