@@ -513,6 +513,22 @@ static int discretize(LtiCore *c, double h, double speed)
                        "%.17g s at speed %.17g rad/s (singular Pade denominator)", h, speed);
         return LTI_ERROR;
     }
+    /* keep Phi and Gamma transposed: the step then runs over contiguous
+     * columns (axpy, which compilers vectorize) while summing every x+[i] in
+     * the same order as a row-times-vector product */
+    {
+        const int n = m->n, nu = m->m;
+        int i, j;
+        for (i = 0; i < n; i++)
+            for (j = i + 1; j < n; j++) {
+                const double t = c->Phi[(size_t)i * n + j];
+                c->Phi[(size_t)i * n + j] = c->Phi[(size_t)j * n + i];
+                c->Phi[(size_t)j * n + i] = t;
+            }
+        memcpy(c->work, c->Gamma, sizeof(double) * (size_t)n * nu);
+        for (i = 0; i < n; i++)
+            for (j = 0; j < nu; j++) c->Gamma[(size_t)j * n + i] = c->work[(size_t)i * nu + j];
+    }
     c->cache_valid = 1;
     c->cache_h = h;
     c->cache_speed = speed;
@@ -562,12 +578,17 @@ int lti_core_step(LtiCore *c, double t, double h)
             if (st != LTI_OK) return st;
         }
         effective_input(c); /* the force is held at its start-of-step value */
-        for (i = 0; i < n; i++) {
-            double acc = 0.0;
-            const double *a = c->Phi + (size_t)i * n, *g = c->Gamma + (size_t)i * nu;
-            for (j = 0; j < n; j++) acc += a[j] * c->x[j];
-            for (j = 0; j < nu; j++) acc += g[j] * c->ueff[j];
-            c->xnew[i] = acc;
+        /* x+ = Phi x + Gamma u with the transposed Phi, Gamma (see discretize) */
+        for (i = 0; i < n; i++) c->xnew[i] = 0.0;
+        for (j = 0; j < n; j++) {
+            const double a = c->x[j], *restrict col = c->Phi + (size_t)j * n;
+            double *restrict xn = c->xnew;
+            for (i = 0; i < n; i++) xn[i] += col[i] * a;
+        }
+        for (j = 0; j < nu; j++) {
+            const double a = c->ueff[j], *restrict col = c->Gamma + (size_t)j * n;
+            double *restrict xn = c->xnew;
+            for (i = 0; i < n; i++) xn[i] += col[i] * a;
         }
         tmp = c->x; c->x = c->xnew; c->xnew = tmp;
         c->angle += c->speed * h;

@@ -85,7 +85,7 @@ typedef struct {
     double angle;                      /* integral of the speed [rad]       */
     double *x, *u, *y, *x0, *unb;      /* unb: (U [kg m], phase [rad]) pairs */
     int y_valid;
-    /* the discretization (Phi, Gamma) for step cache_h at cache_speed */
+    /* the discretization (Phi, Gamma, stored transposed) for step cache_h at cache_speed */
     int cache_valid;
     double cache_h, cache_speed;
     double *Phi, *Gamma;
