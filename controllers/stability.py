@@ -434,7 +434,15 @@ class StabilityMap:
             _, ax = plt.subplots(figsize=(7, 4.5))
         rpm = self.speeds * 60 / (2 * np.pi)
         if self.values.size > 1 and self.speeds.size > 1:
-            cs = ax.contourf(rpm, self.values, self.min_damping, levels=20, cmap="RdYlGn")
+            from matplotlib.colors import TwoSlopeNorm
+
+            # zero damping at the middle of the colour scale: red unstable, green stable,
+            # however lopsided the two sides are
+            lo = min(float(self.min_damping.min()), -1e-9)
+            hi = max(float(self.min_damping.max()), 1e-9)
+            levels = np.unique(np.concatenate([np.linspace(lo, 0.0, 11), np.linspace(0.0, hi, 11)]))
+            cs = ax.contourf(rpm, self.values, self.min_damping, levels=levels, cmap="RdYlGn",
+                             norm=TwoSlopeNorm(0.0, lo, hi))
             ax.figure.colorbar(cs, ax=ax, label="minimum damping ratio [-]")
             if np.any(self.min_damping < 0) and np.any(self.min_damping > 0):
                 ax.contour(rpm, self.values, self.min_damping, levels=[0.0], colors="k", linewidths=1.5)

@@ -1,6 +1,23 @@
-"""FMI co-simulation export of rotormodel plants and controllers.
+"""FMI co-simulation export of rotormodel plants and controllers, and co-simulation.
 
-Depends on ``rotormodel`` and ``controllers``. Nothing is exported yet.
+- :func:`export_native`: an FMI 2.0 or 3.0 co-simulation FMU in C (no Python at
+  run time), compiled here, with its ``sources/`` for other platforms.
+- :func:`export_pythonfmu`: an FMI 2.0 co-simulation FMU built with pythonfmu
+  (the host process needs a Python with numpy).
+- :func:`cosimulate`: a fixed-step master for a plant FMU and a controller
+  FMU, through fmpy or the Open Simulation Platform's libcosim (libcosimpy).
+
+``system`` is a ``control.StateSpace`` (a plant at one speed, a continuous or
+discrete controller) or a ``rotormodel.ReducedModel``, whose FMU takes the
+spin speed as the input ``speed`` [rad/s]. Both exports have the same
+variables (dotted signal names, units), parameters (``x0[k]``, unbalance) and
+exact zero-order-hold stepping.
+
+Depends on ``rotormodel`` and ``controllers``; neither depends on it.
 """
 
-__all__: list[str] = []
+from .cosim import CosimResult, cosimulate
+from .native import export_native
+from .pythonfmu_export import export_pythonfmu
+
+__all__ = ["CosimResult", "cosimulate", "export_native", "export_pythonfmu"]

@@ -100,6 +100,9 @@ class CampbellResult:
                     if g0 == 0.0 or g0 * g1 < 0:
                         t = 0.0 if g0 == 0.0 else g0 / (g0 - g1)
                         ws = w[k] + t * (w[k + 1] - w[k])
+                        fs = f[k] + t * (f[k + 1] - f[k])
+                        if ws <= 0.0 and fs <= 0.0:
+                            continue   # a zero-frequency mode at rest is no critical speed
                         out.append(CriticalSpeed(b, float(order), float(ws),
                                                  float(f[k] + t * (f[k + 1] - f[k])),
                                                  self.whirl[b], self.family[b]))

@@ -1,0 +1,54 @@
+"""``rotormodel demo`` end to end on its quick setting, and ``export-fmu``: subprocesses,
+exit codes, files written, nothing overwritten unasked."""
+
+import json
+import subprocess
+import sys
+
+import pytest
+
+pytestmark = pytest.mark.fmu
+
+
+def run(*args):
+    return subprocess.run([sys.executable, "-m", "rotormodel.cli", *args], capture_output=True,
+                          text=True)
+
+
+def test_demo_quick_writes_everything_and_never_overwrites(tmp_path):
+    out = tmp_path / "demo"
+    r = run("demo", "--out", str(out), "--quick", "--json")
+    assert r.returncode == 0, r.stderr
+    summary = json.loads(r.stdout)
+    for name in ("report.md", "summary.json", "campbell.png", "stability_pid.png",
+                 "stability_pid_rigid_disc.png", "stability_map.png", "stability_lqg.png",
+                 "time_responses.png", "cosimulation.png", "fmus/pump_plant.fmu",
+                 "fmus/pump_pid.fmu", "fmus/pump_plant_pythonfmu.fmu"):
+        assert (out / name).stat().st_size > 500, name
+    # the verdicts come from the model (tests/test_cli.py checks the same PID through
+    # `rotormodel check`): the rigid-disc model accepts the PID, the bladed model does not
+    assert summary["pid"]["rigid_disc_model"]["passed"] is True
+    assert summary["pid"]["bladed_model"]["passed"] is False
+    assert any("ND" in lbl for lbl in summary["pid"]["bladed_model"]["least_damped"])
+    # co-simulation of the two native FMUs equals the library's sampled-data loop
+    assert summary["cosimulation_relative_difference"] < 1e-9
+    report = (out / "report.md").read_text()
+    assert "What the rigid-rotor model missed" in report
+    before = report
+    r = run("demo", "--out", str(out), "--quick")
+    assert r.returncode == 2 and "--force" in r.stderr
+    assert (out / "report.md").read_text() == before
+
+
+def test_export_fmu_writes_validated_fmus(tmp_path):
+    from fmpy.validation import validate_fmu
+
+    out = tmp_path / "fmus"
+    r = run("export-fmu", "--example", "staggered", "--out", str(out), "--json")
+    assert r.returncode == 0, r.stderr
+    files = json.loads(r.stdout)["files"]
+    assert len(files) == 2
+    for f in files:
+        assert validate_fmu(f) == [], f
+    r = run("export-fmu", "--example", "staggered", "--out", str(out))
+    assert r.returncode == 2 and "overwrite" in r.stderr
