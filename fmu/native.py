@@ -432,9 +432,10 @@ def _find_compiler() -> str | None:
 
 def _compile(compiler: str, sources_dir: Path, c_files, out: Path, flags) -> None:
     out.parent.mkdir(parents=True, exist_ok=True)
-    # -O2 without -ffast-math: IEEE arithmetic in source order, so a rebuild
+    # -O3 (vectorizes the column-wise step) without -ffast-math and, with -std=c99,
+    # without FMA contraction: IEEE arithmetic in source order, so a rebuild
     # from sources/ and a restored FMU state step bit for bit the same
-    cmd = [compiler, "-O2", "-std=c99", *flags, "-I", str(sources_dir),
+    cmd = [compiler, "-O3", "-std=c99", *flags, "-I", str(sources_dir),
            *(str(sources_dir / f) for f in c_files), "-o", str(out), "-lm"]
     res = subprocess.run(cmd, capture_output=True, text=True)
     if res.returncode != 0:
