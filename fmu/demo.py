@@ -43,7 +43,7 @@ class _Clock:
 
     def step(self, what: str) -> None:
         now = time.perf_counter()
-        self.steps[what] = round(now - self.last, 3)
+        self.steps[what.split(":")[0].split(" (")[0]] = round(now - self.last, 3)
         self.last = now
         if self.progress:
             print(f"[{now - self.t0:6.1f} s] {what}", flush=True)
