@@ -146,8 +146,25 @@ def lq(plant, *, Q=None, R=None, state_weight: float = 1e10, control_weight: flo
         raise ValueError(f"{owner}.Q: the state weight does not see the marginal mode(s) "
                          + "; ".join(b.describe() for b in bad) + "; weight them in Q")
 
-    K, _, _ = control.lqr(Aa, Ba, Qa, Ra)
-    L, _, _ = control.lqe(A, B, C, W * np.eye(nu), V * np.eye(ny))
+    try:
+        K, _, _ = control.lqr(Aa, Ba, Qa, Ra)
+    except (np.linalg.LinAlgError, ValueError) as exc:   # scipy: no stabilizing solution
+        raise ValueError(f"{owner}: the LQR Riccati equation has no stabilizing solution ({exc}): "
+                         "a mode on or near the imaginary axis is (almost) not controllable by the "
+                         "AMB currents; " + _marginal(Aa, names) + ". Undamped modes the bearings "
+                         "cannot move (torsion, blade modes) do this: give the structure damping "
+                         "(rotormodel.reduce(..., modal_damping=1e-3)); so does free rigid-body "
+                         "torsion: constrain rz, or reduce with rigid_torsion='remove'") from None
+    try:
+        L, _, _ = control.lqe(A, B, C, W * np.eye(nu), V * np.eye(ny))
+    except (np.linalg.LinAlgError, ValueError) as exc:   # scipy: no stabilizing solution
+        raise ValueError(f"{owner}: the Kalman filter's Riccati equation has no stabilizing solution "
+                         f"({exc}): a mode on or near the imaginary axis is (almost) not observable "
+                         "by the sensors or not driven by the process noise; " + _marginal(A, states)
+                         + ". Undamped modes the sensors cannot see do this: give the structure "
+                         "damping (rotormodel.reduce(..., modal_damping=1e-3)); so does free "
+                         "rigid-body torsion: constrain rz, or reduce with rigid_torsion='remove'"
+                         ) from None
     K = np.asarray(K)
     L = np.asarray(L)
     Kx, Kz = K[:, :n], K[:, n:]
@@ -160,6 +177,15 @@ def lq(plant, *, Q=None, R=None, state_weight: float = 1e10, control_weight: flo
     if dt is not None:
         sys = control.c2d(sys, dt, method=discretization, name=name)
     return sys
+
+
+def _marginal(A, names, n_show: int = 4) -> str:
+    """The eigenvalues of ``A`` closest to the imaginary axis, with their dominant state."""
+    lam, V = np.linalg.eig(A)
+    order = np.argsort(np.abs(lam.real) / np.maximum(np.abs(lam), 1.0))[:n_show]
+    parts = [f"s = {lam[k].real:.3g}{lam[k].imag:+.3g}j ({names[int(np.argmax(np.abs(V[:, k])))]})"
+             for k in order]
+    return "modes closest to the axis: " + ", ".join(parts)
 
 
 def _weight(owner: str, name: str, value, sizes, definite: bool = False) -> np.ndarray:
