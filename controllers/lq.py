@@ -147,7 +147,7 @@ def lq(plant, *, Q=None, R=None, state_weight: float = 1e10, control_weight: flo
                          + "; ".join(b.describe() for b in bad) + "; weight them in Q")
 
     try:
-        K, _, _ = control.lqr(Aa, Ba, Qa, Ra)
+        K = _riccati_gain(lambda A_: control.lqr(A_, Ba, Qa, Ra)[0], Aa)
     except (np.linalg.LinAlgError, ValueError) as exc:   # scipy: no stabilizing solution
         raise ValueError(f"{owner}: the LQR Riccati equation has no stabilizing solution ({exc}): "
                          "a mode on or near the imaginary axis is (almost) not controllable by the "
@@ -156,7 +156,7 @@ def lq(plant, *, Q=None, R=None, state_weight: float = 1e10, control_weight: flo
                          "(rotormodel.reduce(..., modal_damping=1e-3)); so does free rigid-body "
                          "torsion: constrain rz, or reduce with rigid_torsion='remove'") from None
     try:
-        L, _, _ = control.lqe(A, B, C, W * np.eye(nu), V * np.eye(ny))
+        L = _riccati_gain(lambda A_: control.lqe(A_, B, C, W * np.eye(nu), V * np.eye(ny))[0], A)
     except (np.linalg.LinAlgError, ValueError) as exc:   # scipy: no stabilizing solution
         raise ValueError(f"{owner}: the Kalman filter's Riccati equation has no stabilizing solution "
                          f"({exc}): a mode on or near the imaginary axis is (almost) not observable "
@@ -167,6 +167,19 @@ def lq(plant, *, Q=None, R=None, state_weight: float = 1e10, control_weight: flo
                          ) from None
     K = np.asarray(K)
     L = np.asarray(L)
+    # the gains must stabilize: a marginal mode the currents cannot move or the sensors
+    # cannot see keeps its open-loop eigenvalue, and the solver may return regardless
+    for what, Acl, nm in (("LQR state feedback", Aa - Ba @ K, names),
+                          ("Kalman estimator", A - L @ C, states)):
+        worst = float(np.max(np.linalg.eigvals(Acl).real))
+        if not worst < 0.0:
+            raise ValueError(f"{owner}: the {what} does not stabilize the design plant (largest "
+                             f"real part {worst:.3g} 1/s): a mode on the imaginary axis cannot be "
+                             f"{'moved by the AMB currents' if what.startswith('LQR') else 'seen by the sensors'}; "
+                             + _marginal(Acl, nm) + ". Undamped modes the bearings cannot reach "
+                             "(torsion, blade modes) do this: give the structure damping "
+                             "(rotormodel.reduce(..., modal_damping=1e-3)); so does free rigid-body "
+                             "torsion: constrain rz, or reduce with rigid_torsion='remove'")
     Kx, Kz = K[:, :n], K[:, n:]
     Ac = np.block([[A - B @ Kx - L @ C, -B @ Kz], [np.zeros((na - n, n)), np.zeros((na - n, na - n))]])
     Bc = np.vstack([L, np.eye(ny)]) if integral_action else L
@@ -177,6 +190,27 @@ def lq(plant, *, Q=None, R=None, state_weight: float = 1e10, control_weight: flo
     if dt is not None:
         sys = control.c2d(sys, dt, method=discretization, name=name)
     return sys
+
+
+#: Degree of stability of the retry when the Riccati solver fails [rad/s].
+RICCATI_SHIFT = 1e-2
+
+
+def _riccati_gain(solve, A):
+    """``solve(A)``, retried once on ``A + alpha I`` (``alpha`` = :data:`RICCATI_SHIFT`).
+
+    A lightly damped mode that the loop can reach only weakly (a gyroscopically
+    stabilized rigid-body mode at speed, with ``Re(s)`` of 1e-4 rad/s) leaves the
+    Hamiltonian's eigenvalues so close to the imaginary axis that scipy's
+    ordered QZ fails. The design with a prescribed degree of stability ``alpha``
+    (cost weighted by ``exp(2 alpha t)``, Anderson and Moore, *Optimal Control*,
+    sec. 3.5) moves them off the axis and changes the gains negligibly for
+    ``alpha`` = 0.01 rad/s (a 100 s time constant).
+    """
+    try:
+        return np.asarray(solve(A))
+    except (np.linalg.LinAlgError, ValueError):
+        return np.asarray(solve(A + RICCATI_SHIFT * np.eye(A.shape[0])))
 
 
 def _marginal(A, names, n_show: int = 4) -> str:

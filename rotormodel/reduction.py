@@ -294,23 +294,24 @@ def _split_rigid(model, Phi, lam, shift, remove: bool):
 
     Returns the basis with the rigid-body columns replaced by an M-orthonormal
     basis of their controllable-or-observable part, the eigenvalues to match,
-    and the number of removed (uncontrollable and unobservable) directions.
+    and the removed (uncontrollable and unobservable) directions, M-orthonormal.
     """
     rigid = np.flatnonzero(np.abs(lam) < 1e-6 * shift)
+    none = np.zeros((Phi.shape[0], 0))
     if not remove or rigid.size == 0:
-        return Phi, lam, 0
+        return Phi, lam, none
     R = Phi[:, rigid]
     bn = max(float(abs(model.B).max()) if model.B.nnz else 0.0, 1e-300)
     A = np.vstack([(model.B.T @ R) / bn, model.C_out @ R])
     null = la.null_space(A, rcond=1e-9) if A.size else np.eye(rigid.size)
     if null.shape[1] == 0:
-        return Phi, lam, 0
+        return Phi, lam, none
     reach = la.null_space(null.T) if null.shape[1] < rigid.size else np.zeros((rigid.size, 0))
     R_keep = R @ reach
     flex = np.setdiff1d(np.arange(lam.size), rigid)
     Phi2 = np.concatenate([R_keep, Phi[:, flex]], axis=1)
     lam2 = np.concatenate([np.zeros(R_keep.shape[1]), lam[flex]])
-    return Phi2, lam2, int(null.shape[1])
+    return Phi2, lam2, R @ null
 
 
 def _describe_mode(j, lam):
@@ -533,10 +534,10 @@ def _project(model, method, V, names, kept, w_ref, cutoff_hz) -> ReducedModel:
 def _modal_basis(model, Ks, M, shift, cutoff_hz, max_modes, rigid_torsion, kept, factor=1.0,
                  speed_correction=True, max_speed=None):
     lam, Phi = _modes_below(Ks, M, factor * cutoff_hz, shift, max_modes)
-    Phi, lam, n_drop = _split_rigid(model, Phi, lam, shift, rigid_torsion == "remove")
+    Phi, lam, removed = _split_rigid(model, Phi, lam, shift, rigid_torsion == "remove")
     keep = list(range(lam.size))
     kept["removed"] = [f"rigid-body motion {j} (uncontrollable and unobservable, e.g. free torsion)"
-                       for j in range(n_drop)]
+                       for j in range(removed.shape[1])]
     kept["modes_hz"] = np.sqrt(np.maximum(lam[keep], 0.0)) / (2 * np.pi)
     lu = spla.splu((Ks + shift * M).tocsc())
     W = lu.solve(model.B.toarray()) if model.B.shape[1] else np.zeros((M.shape[0], 0))
@@ -592,6 +593,18 @@ def _modal_basis(model, Ks, M, shift, cutoff_hz, max_modes, rigid_torsion, kept,
             names += [f"speed correction {k}" for k in range(E.shape[1])]
             kept["speed_corrections"] = E.shape[1]
             V = np.concatenate([V, E], axis=1)
+    if removed.shape[1]:
+        # the static and speed corrections, solved with the shifted stiffness, carry a
+        # little of the removed rigid motion (a near-zero, uncontrollable and
+        # unobservable mode in the plant otherwise): take it out of every column
+        before = np.sqrt(np.einsum("ij,ij->j", V, M @ V))
+        V = V - removed @ (removed.T @ (M @ V))
+        after = np.sqrt(np.einsum("ij,ij->j", V, M @ V))
+        # a column that was (almost) only that motion is dropped; the others keep their
+        # scale, so that the reduced matrices stay as well conditioned as before
+        ok = after > 1e-6 * before
+        V = V[:, ok] * (before[ok] / after[ok])[None, :]
+        names = [n for n, k in zip(names, ok) if k]
     return V, names
 
 
