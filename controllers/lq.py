@@ -19,11 +19,14 @@ from __future__ import annotations
 
 import numpy as np
 
+from rotormodel._threads import one_blas_thread
+
 from ._channels import channels
 from ._modal_checks import uncontrollable_modes, unobservable_modes
 from .pid import _positive
 
 
+@one_blas_thread
 def lq(plant, *, Q=None, R=None, state_weight: float = 1e10, control_weight: float = 1.0,
        integral_action: bool = False, integral_weight=None, process_noise: float = 1.0,
        measurement_noise: float = 1e-12, dt=None, discretization: str = "tustin",

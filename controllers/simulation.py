@@ -23,6 +23,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 import numpy as np
+from rotormodel._threads import one_blas_thread
 import scipy.linalg as la
 
 from rotormodel.state_space import control_name
@@ -97,6 +98,7 @@ def _zoh(A, B, h):
     return E[:n, :n], E[:n, n:]
 
 
+@one_blas_thread
 def simulate(reduced, controller, scenario: str = "unbalance", *, speed: float | None = None,
              speeds=None, t_end: float = 0.1, dt: float | None = None, unbalance: float = 1e-5,
              site: str | None = None, step_force: float = 10.0, step_input: str | None = None,

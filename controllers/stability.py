@@ -19,6 +19,8 @@ from typing import Callable, Sequence
 
 import numpy as np
 
+from rotormodel._threads import one_blas_thread
+
 from .loop import close_loop
 
 ISO_14839_3_ZONES = (("A", 3.0), ("B", 4.0), ("C", 5.0), ("D", np.inf))
@@ -324,6 +326,7 @@ def _labels(reduced, vectors: np.ndarray) -> list[str]:
     return out
 
 
+@one_blas_thread
 def stability(reduced, controller, speeds: Sequence[float], *,
               sensitivity_speeds: Sequence[float] | None = None,
               frequencies_hz=None, band_hz: float | None = None) -> StabilityReport:
@@ -454,6 +457,7 @@ class StabilityMap:
         return ax
 
 
+@one_blas_thread
 def stability_map(make: Callable, values, speeds, *, parameter: str = "parameter",
                   progress: bool = False) -> StabilityMap:
     """Sweep a design parameter: ``make(value) -> (reduced, controller)``.

@@ -190,8 +190,12 @@ def build_parser() -> argparse.ArgumentParser:
 def main(argv: list[str] | None = None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
+    from ._threads import single_threaded_blas
+
     try:
-        return args.func(args)
+        # many small dense solves: one BLAS thread is several times faster here
+        with single_threaded_blas():
+            return args.func(args)
     except (ValueError, FileExistsError, FileNotFoundError) as exc:
         print(f"rotormodel {args.command}: {exc}", file=sys.stderr)
         return 2
