@@ -209,13 +209,25 @@ def run_demo(out, *, force: bool = False, progress: bool = True, quick: bool = F
     # 6. FMUs and co-simulation
     fmus = out / "fmus"
     fmus.mkdir(exist_ok=True)
-    plant_fmu = export_native(reduced, fmus / "pump_plant.fmu", overwrite=force)
-    ctrl_fmu = export_native(pid_d, fmus / "pump_pid.fmu", overwrite=force)
+    import warnings
+
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        plant_fmu = export_native(reduced, fmus / "pump_plant.fmu", overwrite=force)
+        ctrl_fmu = export_native(pid_d, fmus / "pump_pid.fmu", overwrite=force)
+    compiled = not any("no C compiler" in str(w.message) for w in caught)
     plant_py = export_pythonfmu(reduced, fmus / "pump_plant_pythonfmu.fmu", overwrite=force)
-    files += [f"fmus/{p.name}" for p in (plant_fmu, ctrl_fmu, plant_py)]
-    clock.step("FMUs exported (native plant and PID, pythonfmu plant)")
+    exported = [plant_fmu, ctrl_fmu, plant_py]
+    if not compiled:
+        # source-only native FMUs (no C compiler here): co-simulate the pythonfmu exports
+        ctrl_py = export_pythonfmu(pid_d, fmus / "pump_pid_pythonfmu.fmu", overwrite=force)
+        exported.append(ctrl_py)
+    files += [f"fmus/{p.name}" for p in exported]
+    clock.step("FMUs exported (native plant and PID" + ("" if compiled else ", sources only: no C "
+                                                        "compiler") + "; pythonfmu plant)")
     t_cos = 0.005 if quick else 0.02
-    cos = cosimulate(plant_fmu, ctrl_fmu, t_end=t_cos, step=DT,
+    cos_pair = (plant_fmu, ctrl_fmu) if compiled else (plant_py, ctrl_py)
+    cos = cosimulate(*cos_pair, t_end=t_cos, step=DT,
                      inputs={"plant.speed": 0.0, "plant.unbalance.f_x": 10.0}, progress=False)
     # the same loop in the library: the master's exchange delays the controller by one step
     ref = ct.simulate(reduced, _delayed(pid_d, control), "step", speed=0.0, t_end=t_cos,
@@ -225,7 +237,8 @@ def run_demo(out, *, force: bool = False, progress: bool = True, quick: bool = F
     n = min(len(y_cos), len(y_ref))
     cosim_error = float(np.max(np.abs(y_cos[:n] - y_ref[:n])) / max(np.max(np.abs(y_ref[:n])), 1e-300))
     ax = cos.plot(["plant.amb_a.x", "plant.amb_b.x"])
-    ax.set_title("co-simulation (fmpy): native plant FMU + native discrete PID FMU, 10 N step")
+    kind = "native" if compiled else "pythonfmu"
+    ax.set_title(f"co-simulation (fmpy): {kind} plant FMU + {kind} discrete PID FMU, 10 N step")
     _save(ax.figure, out / "cosimulation.png", files)
     clock.step(f"co-simulated with fmpy (vs library: {cosim_error:.1e} relative)")
 
@@ -261,7 +274,7 @@ def run_demo(out, *, force: bool = False, progress: bool = True, quick: bool = F
                           "iso_zones": rep_lq_s.iso_zones},
         "unbalance_response_peak_um": {k: v * 1e6 for k, v in unb.peak("outputs").items()},
         "cosimulation_relative_difference": cosim_error,
-        "fmus": [f"fmus/{p.name}" for p in (plant_fmu, ctrl_fmu, plant_py)],
+        "fmus": [f"fmus/{p.name}" for p in exported], "native_fmus_compiled": compiled,
         "timing_s": clock.steps, "quick": quick,
     }
     lines = [
@@ -329,7 +342,11 @@ def run_demo(out, *, force: bool = False, progress: bool = True, quick: bool = F
         "- `fmus/pump_pid.fmu`: the PID, discrete at 20 kHz, native C, FMI 2.0.",
         "- `fmus/pump_plant_pythonfmu.fmu`: the same plant built with pythonfmu (the host process "
         "needs a Python with numpy).", "",
-        f"Co-simulated with fmpy (step {DT:g} s, 10 N step force at rest): the result equals the "
+        *([] if compiled else ["No C compiler was found: the native FMUs hold their sources only "
+                               "(`fmpy compile` builds them where a compiler exists); the "
+                               "co-simulation below uses the pythonfmu FMUs.", ""]),
+        f"Co-simulated ({'native' if compiled else 'pythonfmu'} FMUs) with fmpy (step {DT:g} s, "
+        "10 N step force at rest): the result equals the "
         f"library's sampled-data simulation of the same loop to {cosim_error:.1e} relative "
         "(the master's exchange delays the controller output by one step, modelled in the "
         "reference).", "", "![co-simulation](cosimulation.png)", "",

@@ -52,3 +52,17 @@ def test_export_fmu_writes_validated_fmus(tmp_path):
         assert validate_fmu(f) == [], f
     r = run("export-fmu", "--example", "staggered", "--out", str(out))
     assert r.returncode == 2 and "overwrite" in r.stderr
+
+
+def test_demo_without_a_c_compiler_falls_back_to_pythonfmu(tmp_path, monkeypatch):
+    # no compiler: the native FMUs are source-only and the co-simulation runs the pythonfmu
+    # FMUs instead; the result still equals the library's sampled-data loop
+    import fmu.native as native
+    from fmu.demo import run_demo
+
+    monkeypatch.setattr(native, "_find_compiler", lambda: None)
+    summary = run_demo(tmp_path / "demo", progress=False, quick=True)
+    assert summary["native_fmus_compiled"] is False
+    assert "fmus/pump_pid_pythonfmu.fmu" in summary["fmus"]
+    assert summary["cosimulation_relative_difference"] < 1e-9
+    assert "No C compiler was found" in (tmp_path / "demo" / "report.md").read_text()
