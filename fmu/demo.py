@@ -133,7 +133,7 @@ def run_demo(out, *, force: bool = False, progress: bool = True, quick: bool = F
     # 1. Campbell diagram, on bearings of the controller's design stiffness (the uncontrolled
     # AMBs are negative springs: no critical speeds to read)
     k_design = float(case.controller.get("stiffness", 3e5))
-    on_springs = _on_springs(case.rotor, k_design).assemble()
+    on_springs = case.rotor.ambs_as_bearings(k_design).assemble()
     n_camp = 5 if quick else 21
     camp = on_springs.campbell(np.linspace(0.0, top, n_camp), n_modes=14, progress=progress)
     crit = camp.critical_speeds()
@@ -357,17 +357,6 @@ def run_demo(out, *, force: bool = False, progress: bool = True, quick: bool = F
     summary["files"] = files + ["summary.json"]
     (out / "summary.json").write_text(json.dumps(summary, indent=2, default=float))
     return summary
-
-
-def _on_springs(rotor, stiffness: float):
-    """The rotor with each AMB replaced by a bearing of ``stiffness`` [N/m] on its axes."""
-    from rotormodel import Bearing
-
-    bearings = list(rotor.bearings)
-    for b in rotor.magnetic_bearings:
-        k = {a: stiffness if a in b.axes else 0.0 for a in ("x", "y", "z")}
-        bearings.append(Bearing(b.node, k["x"], k["y"], kzz=k["z"]))
-    return replace(rotor, magnetic_bearings=(), bearings=bearings, force_inputs=())
 
 
 def _delayed(ctrl, control):

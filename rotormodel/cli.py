@@ -65,9 +65,23 @@ def _modes_dict(res) -> dict:
     }
 
 
+def _rotor_for_modes(case, args):
+    """The case's rotor, its AMBs as springs when asked (or when it has AMBs: see --help)."""
+    rotor = case.rotor
+    k = args.amb_stiffness
+    if k is None and rotor.magnetic_bearings and case.controller.get("stiffness") is not None \
+            and not isinstance(case.controller["stiffness"], dict):
+        k = float(case.controller["stiffness"])
+    if k is not None and k > 0 and rotor.magnetic_bearings:
+        if not args.json:
+            print(f"(magnetic bearings as springs of {k:g} N/m per axis)", file=sys.stderr)
+        return rotor.ambs_as_bearings(k)
+    return rotor
+
+
 def cmd_modes(args) -> int:
     case = case_from_args(args)
-    res = case.rotor.assemble().modes(speed=args.speed, n_modes=args.n_modes)
+    res = _rotor_for_modes(case, args).assemble().modes(speed=args.speed, n_modes=args.n_modes)
     if args.json:
         print(json.dumps(_modes_dict(res), indent=2))
     else:
@@ -80,7 +94,7 @@ def cmd_campbell(args) -> int:
     case = case_from_args(args)
     if args.out:
         out = check_output_path(Path(args.out), args.force)
-    model = case.rotor.assemble()
+    model = _rotor_for_modes(case, args).assemble()
     top = args.speed_max if args.speed_max is not None else float(np.max(speeds_of(case)))
     speeds = np.linspace(0.0, top, args.n_speeds)
     camp = model.campbell(speeds, n_modes=args.n_modes, progress=not args.json)
@@ -143,6 +157,13 @@ def _plugins():
     return sorted(entry_points(group="rotormodel.commands"), key=lambda e: e.name)
 
 
+def _amb_stiffness_argument(sp) -> None:
+    sp.add_argument("--amb-stiffness", type=float, default=None, metavar="K",
+                    help="model each AMB axis as a spring of K [N/m] (default: the rotor file's "
+                         "controller stiffness if it has one; 0: keep the uncontrolled AMBs, "
+                         "negative springs)")
+
+
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(
         prog="rotormodel",
@@ -154,6 +175,7 @@ def build_parser() -> argparse.ArgumentParser:
                         description="Damped modes of the full FE model at one speed.")
     add_case_arguments(sp)
     sp.add_argument("--speed", type=float, default=0.0, help="spin speed [rad/s] (default 0)")
+    _amb_stiffness_argument(sp)
     sp.add_argument("--n-modes", type=int, default=10, help="number of modes (default 10)")
     sp.set_defaults(func=cmd_modes)
 
@@ -164,6 +186,7 @@ def build_parser() -> argparse.ArgumentParser:
                     help="highest speed [rad/s] (default: the rotor file's)")
     sp.add_argument("--n-speeds", type=int, default=41, help="number of speeds (default 41)")
     sp.add_argument("--n-modes", type=int, default=8, help="modes tracked (default 8)")
+    _amb_stiffness_argument(sp)
     sp.add_argument("--out", help="PNG file for the diagram")
     sp.add_argument("--force", action="store_true", help="overwrite --out if it exists")
     sp.set_defaults(func=cmd_campbell)

@@ -195,6 +195,24 @@ class Rotor:
             discs.append(RigidDisc(node, r.mass, r.polar_inertia, r.transverse_inertia))
         return dataclasses.replace(self, discs=discs, blade_rows=())
 
+    def ambs_as_bearings(self, stiffness: float) -> "Rotor":
+        """The rotor with every magnetic bearing replaced by a spring of ``stiffness`` [N/m].
+
+        Each AMB axis becomes a bearing of that stiffness (the closed-loop
+        stiffness a controller is designed for): the usual model for a Campbell
+        diagram of an AMB rotor, whose uncontrolled bearings are negative
+        springs. Force inputs and outputs are dropped with the AMBs' signals.
+        """
+        import dataclasses
+
+        k = check.positive("Rotor.ambs_as_bearings", "stiffness", stiffness, "N/m")
+        bearings = list(self.bearings)
+        for b in self.magnetic_bearings:
+            kk = {a: k if a in b.axes else 0.0 for a in ("x", "y", "z")}
+            bearings.append(Bearing(b.node, kk["x"], kk["y"], kzz=kk["z"]))
+        return dataclasses.replace(self, magnetic_bearings=(), bearings=bearings, force_inputs=(),
+                                   outputs=())
+
     def assemble(self) -> "Model":
         """Assemble the sparse matrices of the rotor.
 

@@ -30,8 +30,18 @@ def test_campbell_writes_png_and_refuses_to_overwrite(tmp_path):
     assert r.returncode == 2 and "exists" in r.stderr
 
 
+def test_campbell_of_an_amb_rotor_uses_the_design_stiffness():
+    # the pump's AMBs become 3e5 N/m springs (its controller's stiffness): rigid-body modes
+    # near 58 Hz give critical speeds near 360 rad/s (58 Hz * 2 pi)
+    r = run("campbell", "--example", "turbomolecular-pump", "--n-speeds", "11", "--json")
+    assert r.returncode == 0, r.stderr
+    crit = json.loads(r.stdout)["critical_speeds"]
+    assert crit and abs(crit[0]["speed"] - 2 * 3.14159 * crit[0]["frequency_hz"]) < 1.0
+    assert 300.0 < crit[0]["speed"] < 450.0
+
+
 def test_every_subcommand_has_help():
-    for cmd in ("modes", "campbell", "plant", "check", "simulate"):
+    for cmd in ("modes", "campbell", "plant", "check", "simulate", "export-fmu", "demo"):
         r = run(cmd, "--help")
         assert r.returncode == 0 and "--json" in r.stdout, (cmd, r.stderr)
 

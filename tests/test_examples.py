@@ -92,3 +92,20 @@ def test_every_example_builds(name):
     model = ex.example(name).assemble()
     assert model.n_dofs > 0
     assert np.all(np.isfinite(model.M.data))
+
+
+def test_ambs_as_bearings_is_the_rotor_on_springs():
+    # the same rotor written by hand with bearings of that stiffness: identical matrices
+    import dataclasses
+
+    rotor = ex.turbomolecular_pump()
+    k = 3e5
+    springs = rotor.ambs_as_bearings(k)
+    by_hand = dataclasses.replace(
+        rotor, magnetic_bearings=(), force_inputs=(),
+        bearings=[rm.Bearing(2, k, k), rm.Bearing(14, k, k), rm.Bearing(0, 0.0, 0.0, kzz=k)])
+    a, b = springs.assemble(), by_hand.assemble()
+    for name in ("M", "K", "G", "K_w", "M_ni"):
+        assert (getattr(a, name) != getattr(b, name)).nnz == 0, name
+    with pytest.raises(ValueError, match="stiffness"):
+        rotor.ambs_as_bearings(-1.0)
