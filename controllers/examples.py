@@ -75,16 +75,27 @@ def warning_case(stagger: float, structural_damping: float = 1e-3, *, rigid_disc
     g = tune_pid(reduced, mass={"amb_a": m / 2, "amb_b": m / 2, "amb_z": m}, stiffness=1e6,
                  damping_ratio=0.4)
     P0 = reduced.state_space(0.0)
-    radial = pid(P0, kp=g.kp, kd=g.kd, derivative_cutoff_hz=3000.0, axes=["amb_a", "amb_b"],
-                 name="radial")
-    axial = pid(P0, kp=g.kp, kd=g.kd, derivative_cutoff_hz=1500.0, amplifier_bandwidth_hz=2000.0,
-                sensor_cutoff_hz=5000.0, rolloff_hz=500.0, rolloff_damping=0.5, delay=1.5e-4,
-                axes=["amb_z"], name="axial")
+    radial_loop, axial_loop = ({k: v for k, v in loop.items() if k != "axes"}
+                               for loop in WARNING_PID["loops"])
+    radial = pid(P0, kp=g.kp, kd=g.kd, axes=["amb_a", "amb_b"], name="radial", **radial_loop)
+    axial = pid(P0, kp=g.kp, kd=g.kd, axes=["amb_z"], name="axial", **axial_loop)
     both = control.append(radial, axial)
     both = control.ss(both.A, both.B, both.C, both.D,
                       inputs=radial.input_labels + axial.input_labels,
                       outputs=radial.output_labels + axial.output_labels, name="amb_controller")
     return WarningCase(rotor, reduced, both, axial)
+
+
+#: The controller of :func:`warning_case` as settings (a rotor file's ``[controller]``,
+#: ``controllers.settings.design``): radial PD loops with a 3 kHz derivative filter, and
+#: the axial industrial chain (1.5 kHz derivative filter, 2 kHz amplifier, 5 kHz sensor,
+#: 500 Hz roll-off with damping 0.5, 150 us delay), tuned for 1 MN/m and damping ratio 0.4.
+WARNING_PID = {
+    "type": "pid", "stiffness": 1e6, "damping_ratio": 0.4,
+    "loops": [{"axes": ["amb_a", "amb_b"], "derivative_cutoff_hz": 3000.0},
+              {"axes": ["amb_z"], "derivative_cutoff_hz": 1500.0, "amplifier_bandwidth_hz": 2000.0,
+               "sensor_cutoff_hz": 5000.0, "rolloff_hz": 500.0, "rolloff_damping": 0.5,
+               "delay": 1.5e-4}]}
 
 
 def disc_rotor(*, rigid_disc: bool = False, n: int = 16):

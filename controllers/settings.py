@@ -8,6 +8,11 @@ or axis) or, instead, the targets of :func:`controllers.tune_pid`
 table per bearing, or ``"auto"``, the default). ``design_speed`` [rad/s] is
 the speed of the plant the controller is designed on (default 0).
 
+A PID may also hold ``loops``: a list of settings, each with its own
+``axes`` (bearings or axes), for loops that differ (an axial chain with a
+roll-off beside plain radial loops); the other keys are their defaults. The
+loops are designed one by one and joined into one controller block.
+
 ``mass = "auto"`` splits the rotor's mass between two radial bearings by the
 lever rule about the centre of mass (each bearing carries the share of the
 weight it would carry statically), and gives a thrust bearing the whole mass.
@@ -24,13 +29,14 @@ from .pid import pid, tune_pid
 
 _TUNING = ("stiffness", "damping_ratio", "mass")
 _COMMON = ("type", "design_speed")
+_LOOPS = ("loops",)
 
 
 def allowed_keys(kind: str) -> tuple[str, ...]:
     """Keys a ``[controller]`` table of ``type = kind`` may hold."""
     if kind == "pid":
-        params = [p for p in inspect.signature(pid).parameters if p not in ("plant", "name")]
-        return tuple(_COMMON) + tuple(params) + _TUNING
+        params = [p for p in inspect.signature(pid).parameters if p not in ("plant", "name", "ambs")]
+        return tuple(_COMMON) + tuple(params) + _TUNING + _LOOPS
     if kind == "lq":
         params = [p for p in inspect.signature(lq).parameters if p not in ("plant", "name", "Q", "R")]
         return tuple(_COMMON) + tuple(params)
@@ -53,6 +59,23 @@ def check_settings(settings: dict, owner: str = "controller") -> dict:
             hint = f" (did you mean {near[0]!r}?)" if near else ""
             raise ValueError(f"{owner}: unknown key {key!r} for type {kind!r}{hint}; allowed: "
                              f"{', '.join(allowed)}")
+    if kind == "pid" and settings.get("loops"):
+        shared = {k: v for k, v in settings.items() if k != "loops"}
+        axes_seen = set()
+        for j, loop in enumerate(settings["loops"], 1):
+            if not isinstance(loop, dict) or not loop.get("axes"):
+                raise ValueError(f"{owner}.loops #{j}: expected a table with 'axes' (the bearings "
+                                 "or axes of this loop)")
+            bad = [k for k in loop if k in ("type", "design_speed", "loops")]
+            if bad:
+                raise ValueError(f"{owner}.loops #{j}: {bad[0]!r} belongs to the controller, not "
+                                 "to one loop")
+            dup = axes_seen & set(loop["axes"])
+            if dup:
+                raise ValueError(f"{owner}.loops #{j}: axes {sorted(dup)} are in another loop too")
+            axes_seen |= set(loop["axes"])
+            check_settings({**shared, **loop}, owner=f"{owner}.loops #{j}")
+        return dict(settings)
     if kind == "pid":
         has_gains = "kp" in settings or "kd" in settings
         has_targets = "stiffness" in settings or "damping_ratio" in settings
@@ -67,6 +90,31 @@ def check_settings(settings: dict, owner: str = "controller") -> dict:
         if "derivative_cutoff_hz" not in settings:
             raise ValueError(f"{owner}: a PID needs 'derivative_cutoff_hz' [Hz]")
     return dict(settings)
+
+
+def _restrict(table: dict, axes) -> dict:
+    """The entries of a per-bearing / per-axis table that belong to ``axes``."""
+    axes = [axes] if isinstance(axes, str) else list(axes)
+    bearings = {a.split(".")[0] for a in axes}
+    return {k: v for k, v in table.items() if k in axes or k.split(".")[0] in bearings}
+
+
+def join(controllers, *, name: str = "amb_controller"):
+    """Controllers of disjoint axes as one block (block diagonal, signals by name)."""
+    import control
+
+    ins = [str(x) for c in controllers for x in c.input_labels]
+    outs = [str(x) for c in controllers for x in c.output_labels]
+    for pool, what in ((ins, "input"), (outs, "output")):
+        dup = sorted({x for x in pool if pool.count(x) > 1})
+        if dup:
+            raise ValueError(f"join: {what}s {dup} appear in more than one controller")
+    dts = {c.dt for c in controllers}
+    if len(dts) > 1:
+        raise ValueError(f"join: the controllers have different sample times {sorted(map(str, dts))}")
+    both = control.append(*controllers)
+    return control.ss(both.A, both.B, both.C, both.D, controllers[0].dt, inputs=ins, outputs=outs,
+                      name=name)
 
 
 def auto_masses(rotor, bearing_names=None) -> dict:
@@ -122,6 +170,12 @@ def design(reduced, settings: dict, *, rotor=None, name: str = "amb_controller")
     control.StateSpace
     """
     s = check_settings(settings)
+    if s.get("loops"):
+        loops = s.pop("loops")
+        parts = [design(reduced, {**s, **loop}, rotor=rotor, name=f"{name}_{k}")
+                 for k, loop in enumerate(loops, 1)]
+        return join(parts, name=name)
+    s.pop("loops", None)
     kind = s.pop("type")
     speed = float(s.pop("design_speed", 0.0))
     if not np.isfinite(speed):
@@ -129,6 +183,11 @@ def design(reduced, settings: dict, *, rotor=None, name: str = "amb_controller")
     plant = reduced.state_space(speed)
     if kind == "lq":
         return lq(plant, name=name, **s)
+    if s.get("axes"):
+        # per-bearing tables of a loop's settings may name bearings of other loops
+        for key in ("kp", "kd", "ki", "stiffness", "damping_ratio", "mass"):
+            if isinstance(s.get(key), dict):
+                s[key] = _restrict(s[key], s["axes"])
     if "stiffness" in s:
         mass = s.pop("mass", "auto")
         stiffness = s.pop("stiffness")
@@ -140,6 +199,8 @@ def design(reduced, settings: dict, *, rotor=None, name: str = "amb_controller")
             if rotor is None:
                 raise ValueError("controller: mass = 'auto' needs the rotor (pass rotor=)")
             mass = auto_masses(rotor)
+            if s.get("axes"):
+                mass = _restrict(mass, s["axes"])
         gains = tune_pid(reduced, mass=mass, stiffness=stiffness, damping_ratio=zeta,
                          ki=s.pop("ki", 0.0), axes=s.get("axes"))
         s.update(kp=gains.kp, kd=gains.kd, ki=gains.ki)

@@ -180,7 +180,12 @@ PID_KEYS = {"type": _req("str"), "kp": _opt("gain", "A/m"), "ki": _opt("gain", "
             # tuning targets of controllers.tune_pid, instead of kp and kd
             "stiffness": _opt("gain", "N/m"), "damping_ratio": _opt("gain"), "mass": _opt("mass", "kg"),
             # speed of the plant the controller is designed on (controllers.settings.design)
-            "design_speed": _opt("float", "rad/s")}
+            "design_speed": _opt("float", "rad/s"),
+            # one PID per group of axes ([[controller.loops]], each with its own axes);
+            # the keys of [controller] are the defaults of every loop
+            "loops": _opt("tables")}
+#: Keys of a [[controller.loops]] entry.
+LOOP_KEYS = {k: v for k, v in PID_KEYS.items() if k not in ("type", "loops", "design_speed", "name")}
 TUNE_TARGETS = ("stiffness", "damping_ratio", "mass")
 LQ_KEYS = {"type": _req("str"), "Q": _opt("matrix"), "R": _opt("matrix", "1/A^2"),
            "state_weight": _opt("float", "1/m^2"), "control_weight": _opt("float", "1/A^2"),
@@ -593,21 +598,43 @@ def _read_controller(r: _Reader, t) -> dict:
         raise r.key_error(where, "discretization", kw["discretization"], 'expected "tustin" or "zoh"')
     for a in kw.get("axes", ()):
         r.amb_key(where, "axes", a)
-    if typ == "pid":
-        targets = [k for k in TUNE_TARGETS if k in kw]
-        gains = [k for k in ("kp", "kd") if k in kw]
-        if targets and gains:
-            raise r.error(where, f"{', '.join(gains)} and {', '.join(targets)}: give the gains kp "
-                          "and kd (controllers.pid) or the tuning targets stiffness, damping_ratio "
-                          "and mass (controllers.tune_pid), not both")
-        need = ("stiffness", "damping_ratio") if targets else ("kp", "kd")
-        need += ("derivative_cutoff_hz",)
-        for key in need:
-            if key not in kw:
-                raise r.error(where, f'missing required key "{key}" (give kp, kd or the tuning '
-                              "targets stiffness, damping_ratio (and mass, default \"auto\"); "
-                              "and derivative_cutoff_hz)")
+    if typ == "pid" and "loops" in kw:
+        loops, seen = [], {}
+        for j, lt in enumerate(kw["loops"], 1):
+            lw = f"[[controller.loops]] #{j}"
+            loop = r.table(lw, lt, LOOP_KEYS)
+            if "axes" not in loop:
+                raise r.error(lw, 'missing required key "axes" (the bearings or axes of this loop, '
+                              'e.g. ["amb_z"])')
+            for a in loop["axes"]:
+                r.amb_key(lw, "axes", a)
+                if a in seen:
+                    raise r.key_error(lw, "axes", loop["axes"], f"{a!r} is already in "
+                                      f"[[controller.loops]] #{seen[a]}")
+                seen[a] = j
+            _check_pid_keys(r, lw, {**{k: v for k, v in kw.items() if k != "loops"}, **loop})
+            loops.append({k: loop[k] for k in LOOP_KEYS if k in loop})
+        kw["loops"] = loops
+    elif typ == "pid":
+        _check_pid_keys(r, where, kw)
     return kw
+
+
+def _check_pid_keys(r: _Reader, where: str, kw: dict) -> None:
+    """Gains or tuning targets (not both), and the derivative filter, of one PID."""
+    targets = [k for k in TUNE_TARGETS if k in kw]
+    gains = [k for k in ("kp", "kd") if k in kw]
+    if targets and gains:
+        raise r.error(where, f"{', '.join(gains)} and {', '.join(targets)}: give the gains kp "
+                      "and kd (controllers.pid) or the tuning targets stiffness, damping_ratio "
+                      "and mass (controllers.tune_pid), not both")
+    need = ("stiffness", "damping_ratio") if targets else ("kp", "kd")
+    need += ("derivative_cutoff_hz",)
+    for key in need:
+        if key not in kw:
+            raise r.error(where, f'missing required key "{key}" (give kp, kd or the tuning '
+                          "targets stiffness, damping_ratio (and mass, default \"auto\"); "
+                          "and derivative_cutoff_hz)")
 
 
 def load_rotor_file(path: str | Path) -> RotorFile:
@@ -837,7 +864,10 @@ def _in_schema_order(table: str, settings: Mapping) -> dict:
     keys = {"reduction": REDUCTION_KEYS, "check": CHECK_KEYS,
             "controller": LQ_KEYS if settings.get("type") == "lq" else PID_KEYS}[table]
     order = {k: i for i, k in enumerate(keys)}
-    return dict(sorted(settings.items(), key=lambda kv: order.get(kv[0], len(order))))
+    out = dict(sorted(settings.items(), key=lambda kv: order.get(kv[0], len(order))))
+    if table == "controller" and out.get("loops"):
+        out["loops"] = [{k: loop[k] for k in LOOP_KEYS if k in loop} for loop in out["loops"]]
+    return out
 
 
 def _rotor_materials(rotor: Rotor):

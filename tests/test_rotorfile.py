@@ -194,7 +194,7 @@ def test_settings_keys_are_the_signatures():
         return set(inspect.signature(f).parameters) - set(drop)
 
     assert set(rotorfile.REDUCTION_KEYS) == params(rm.reduce, {"model"})
-    assert set(rotorfile.PID_KEYS) - {"type", "design_speed", *rotorfile.TUNE_TARGETS} == \
+    assert set(rotorfile.PID_KEYS) - {"type", "design_speed", "loops", *rotorfile.TUNE_TARGETS} == \
         params(controllers.pid, {"plant", "ambs"})
     assert set(rotorfile.LQ_KEYS) - {"type", "design_speed"} == params(controllers.lq, {"plant"})
     assert set(rotorfile.TUNE_TARGETS) <= params(controllers.tune_pid, ())
@@ -485,3 +485,39 @@ def test_every_builtin_example_round_trips(name, tmp_path):
         rf = load_rotor_file(p)
     assert_same_model(rf.rotor, rotor)
     assert save_rotor_file(rf, tmp_path / "s.toml").read_text() == p.read_text()
+
+
+# -- controller loops ----------------------------------------------------------
+
+
+def test_shipped_loops_build_the_warning_case_controller():
+    # [[controller.loops]] of staggered_rotor.toml are controllers.examples.warning_case's
+    # radial and axial loops: designed from the file, the controller is the same system
+    import controllers as ct
+    from controllers.examples import warning_case
+
+    rf = load_rotor_file(example_file("staggered_rotor"))
+    case = warning_case(0.5)
+    ctrl = ct.design(case.reduced, rf.controller, rotor=rf.rotor)
+    ref = case.controller
+    assert list(ctrl.input_labels) == list(ref.input_labels)
+    assert list(ctrl.output_labels) == list(ref.output_labels)
+    for m in ("A", "B", "C", "D"):
+        np.testing.assert_allclose(getattr(ctrl, m), getattr(ref, m), rtol=1e-12, atol=0)
+
+
+@pytest.mark.parametrize("loops, match", [
+    ([{"derivative_cutoff_hz": 1.0}], r'\[\[controller.loops\]\] #1: missing required key "axes"'),
+    ([{"axes": ["amb_a"], "derivative_cutoff_hz": 1.0},
+      {"axes": ["amb_a"], "derivative_cutoff_hz": 2.0}],
+     r"\[\[controller.loops\]\] #2: axes = .*'amb_a' is already in \[\[controller.loops\]\] #1"),
+    ([{"axes": ["amb_a"], "derivative_cutof_hz": 1.0}], r'did you mean "derivative_cutoff_hz"'),
+    ([{"axes": ["amb_q"], "derivative_cutoff_hz": 1.0}], r"amb_q"),
+    ([{"axes": ["amb_a"]}], r'#1: missing required key "derivative_cutoff_hz"'),
+])
+def test_controller_loop_errors(tmp_path, loops, match):
+    rf = load_rotor_file(example_file("staggered_rotor"))
+    doc = rotor_to_dict(rf)
+    doc["controller"]["loops"] = loops
+    with pytest.raises(ValueError, match=match):
+        rotor_from_dict(doc, source="loops.toml")

@@ -54,15 +54,14 @@ def shipped() -> dict:
     out["staggered_rotor"] = RotorFile(
         rotor, speeds=np.linspace(0.0, 3000.0, 7),
         reduction={"method": "modal", "cutoff_hz": 2500.0, "max_speed": 3000.0, "modal_damping": 1e-3},
-        controller={"type": "pid", "stiffness": 1e6, "damping_ratio": 0.4,
-                    "mass": {"amb_a": m / 2, "amb_b": m / 2, "amb_z": m},
-                    "derivative_cutoff_hz": 3000.0},
+        controller=dict(cex.WARNING_PID, mass={"amb_a": m / 2, "amb_b": m / 2, "amb_z": m}),
         check={"zone": "B"},
         name="staggered", description="shaft on two radial AMBs and a thrust AMB, 20 blades at "
                                       "stagger 0.5 rad (Genta and Tonoli's warning)",
         header=_header(cex.staggered_rotor, "controllers.examples.staggered_rotor(0.5)",
-                       "The controller is the radial loop of controllers.examples.warning_case\n"
-                       "(PD tuned for the rigid rotor: 1 MN/m, damping ratio 0.4) on every axis."))
+                       "The controller is that of controllers.examples.warning_case: radial PD\n"
+                       "loops and the axial industrial chain, tuned for the rigid rotor (1 MN/m,\n"
+                       "damping ratio 0.4), as two [[controller.loops]]."))
     out["turbomolecular_pump"] = RotorFile(
         examples.turbomolecular_pump(), speeds=np.linspace(0.0, 4000.0, 9),
         reduction=dict(cex.PUMP_REDUCTION), controller=dict(cex.PUMP_PID), check={"zone": "B"},
