@@ -63,11 +63,10 @@ def staggered_rotor(stagger: float, *, rigid_disc: bool = False, n: int = 16):
 def warning_case(stagger: float, structural_damping: float = 1e-3, *, rigid_disc: bool = False,
                  cutoff_hz: float = 2500.0) -> WarningCase:
     """Rotor, reduced plant (with ``structural_damping``) and the controllers."""
-    import control
-
     import rotormodel as rm
 
     from .pid import pid, tune_pid
+    from .settings import join
 
     rotor = staggered_rotor(stagger, rigid_disc=rigid_disc)
     reduced = rm.reduce(rotor.assemble(), cutoff_hz=cutoff_hz, modal_damping=structural_damping)
@@ -79,11 +78,7 @@ def warning_case(stagger: float, structural_damping: float = 1e-3, *, rigid_disc
                                for loop in WARNING_PID["loops"])
     radial = pid(P0, kp=g.kp, kd=g.kd, axes=["amb_a", "amb_b"], name="radial", **radial_loop)
     axial = pid(P0, kp=g.kp, kd=g.kd, axes=["amb_z"], name="axial", **axial_loop)
-    both = control.append(radial, axial)
-    both = control.ss(both.A, both.B, both.C, both.D,
-                      inputs=radial.input_labels + axial.input_labels,
-                      outputs=radial.output_labels + axial.output_labels, name="amb_controller")
-    return WarningCase(rotor, reduced, both, axial)
+    return WarningCase(rotor, reduced, join([radial, axial]), axial)
 
 
 #: The controller of :func:`warning_case` as settings (a rotor file's ``[controller]``,
@@ -135,11 +130,10 @@ def radial_case(structural_damping: float = 1e-3, *, rigid_disc: bool = False, r
     The axial loop has the same chain without the roll-off (its phase is
     positive at the disc modes). ``axial_controller`` holds the radial block.
     """
-    import control
-
     import rotormodel as rm
 
     from .pid import pid, tune_pid
+    from .settings import join
 
     rotor = disc_rotor(rigid_disc=rigid_disc)
     reduced = rm.reduce(rotor.assemble(), cutoff_hz=cutoff_hz, modal_damping=structural_damping)
@@ -152,11 +146,7 @@ def radial_case(structural_damping: float = 1e-3, *, rigid_disc: bool = False, r
     roll = dict(rolloff_hz=800.0, rolloff_damping=0.5) if rolloff else {}
     radial = pid(P0, kp=g.kp, kd=g.kd, axes=["amb_a", "amb_b"], name="radial", **chain, **roll)
     axial = pid(P0, kp=g.kp, kd=g.kd, axes=["amb_z"], name="axial", **chain)
-    both = control.append(radial, axial)
-    both = control.ss(both.A, both.B, both.C, both.D,
-                      inputs=radial.input_labels + axial.input_labels,
-                      outputs=radial.output_labels + axial.output_labels, name="amb_controller")
-    return WarningCase(rotor, reduced, both, radial)
+    return WarningCase(rotor, reduced, join([radial, axial]), radial)
 
 
 #: Reduction of the turbomolecular-pump example (rotormodel.examples.turbomolecular_pump):

@@ -3,13 +3,14 @@
 from __future__ import annotations
 
 import json
-import sys
 from datetime import datetime
 from pathlib import Path
 
 
 def cmd_export(args) -> int:
-    from controllers.commands import build
+    from controllers.commands import controller_settings
+    from controllers.settings import design
+    from rotormodel.cases import reduce_case
     from rotormodel.cli import case_from_args
 
     from .native import export_native
@@ -19,22 +20,19 @@ def cmd_export(args) -> int:
     out = Path(args.out)
     if out.exists() and not out.is_dir():
         raise ValueError(f"--out = {str(out)!r}: expected a folder")
+    what = ("plant", "controller") if args.what == "both" else (args.what,)
+    settings = None
+    if "controller" in what:
+        # checked before any work: a missing or mismatched [controller] is a clear error
+        settings = dict(controller_settings(case, args.controller), dt=args.dt)
     out.mkdir(parents=True, exist_ok=True)
     stem = (case.name or "rotor").replace(" ", "_")
-    what = ("plant", "controller") if args.what == "both" else (args.what,)
     written = []
-    _, reduced, ctrl = build(case, args.controller) if "controller" in what else \
-        (None, __import__("rotormodel.cases", fromlist=["x"]).reduce_case(case), None)
+    reduced = reduce_case(case)
     systems = {}
     if "plant" in what:
         systems["plant"] = reduced if args.speed is None else reduced.state_space(args.speed)
-    if "controller" in what:
-        from controllers.settings import design
-
-        settings = dict(case.controller or {"type": "lq"})
-        if args.controller == "lq":
-            settings = {"type": "lq"}
-        settings["dt"] = args.dt
+    if settings is not None:
         systems["controller"] = design(reduced, settings, rotor=case.rotor, name="controller")
     for role, system in systems.items():
         for kind in (("native", "pythonfmu") if args.kind == "both" else (args.kind,)):

@@ -25,7 +25,6 @@ from __future__ import annotations
 
 import json
 import time
-from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -105,7 +104,6 @@ def run_demo(out, *, force: bool = False, progress: bool = True, quick: bool = F
     import matplotlib.pyplot as plt
 
     import controllers as ct
-    from controllers.examples import PUMP_PID
     from rotormodel.cases import load_case, reduce_case, rigid_disc_case, speeds_of
 
     from .cosim import cosimulate

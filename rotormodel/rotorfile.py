@@ -30,7 +30,6 @@ from __future__ import annotations
 import dataclasses
 import difflib
 import importlib.resources
-import inspect
 import math
 import re
 import sys

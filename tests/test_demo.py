@@ -66,3 +66,10 @@ def test_demo_without_a_c_compiler_falls_back_to_pythonfmu(tmp_path, monkeypatch
     assert "fmus/pump_pid_pythonfmu.fmu" in summary["fmus"]
     assert summary["cosimulation_relative_difference"] < 1e-9
     assert "No C compiler was found" in (tmp_path / "demo" / "report.md").read_text()
+
+
+def test_export_fmu_without_a_controller_is_a_clear_error(tmp_path):
+    out = tmp_path / "fmus"
+    r = run("export-fmu", "--example", "two-disc", "--what", "controller", "--out", str(out))
+    assert r.returncode == 2 and "no [controller] table" in r.stderr
+    assert not out.exists()          # checked before anything is written

@@ -56,7 +56,7 @@ def test_auto_masses_lever_rule(loop):
     assert masses["amb_z"] == pytest.approx(m_total, rel=1e-9)
 
 
-def _closed(reduced, ctrl, speed, inputs):
+def _closed(reduced, ctrl, speed):
     plant = reduced.state_space(speed)
     return ct.close_loop(plant, ctrl)  # free plant inputs (forces) stay inputs
 
@@ -66,7 +66,7 @@ def test_step_response_matches_python_control(loop):
     dt, t_end = 2e-5, 0.05
     res = ct.simulate(reduced, ctrl, "step", speed=500.0, t_end=t_end, dt=dt, step_force=20.0,
                       step_input="unbalance.f_x")
-    cl = _closed(reduced, ctrl, 500.0, None)
+    cl = _closed(reduced, ctrl, 500.0)
     import control
 
     cld = control.c2d(cl, dt, method="zoh")
@@ -88,7 +88,7 @@ def test_unbalance_amplitude_is_the_closed_loop_frequency_response(loop):
     rotor, reduced, ctrl = loop
     W, U = 800.0, 1e-5
     res = ct.simulate(reduced, ctrl, "unbalance", speed=W, t_end=0.25, dt=1e-5, unbalance=U)
-    cl = _closed(reduced, ctrl, W, None)
+    cl = _closed(reduced, ctrl, W)
     H = cl(1j * W)
     io, ix, iy = (list(cl.output_labels).index("amb_b_x"), list(cl.input_labels).index("unbalance_f_x"),
                   list(cl.input_labels).index("unbalance_f_y"))
