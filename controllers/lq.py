@@ -149,8 +149,11 @@ def lq(plant, *, Q=None, R=None, state_weight: float = 1e10, control_weight: flo
         raise ValueError(f"{owner}.Q: the state weight does not see the marginal mode(s) "
                          + "; ".join(b.describe() for b in bad) + "; weight them in Q")
 
+    # method="scipy": with slycot installed python-control would call SB02MD, whose
+    # Schur ordering fails on the rotor's lightly damped, nearly uncontrollable modes
+    # where scipy's solver succeeds (seen on the examples of tests/test_controllers.py)
     try:
-        K = _riccati_gain(lambda A_: control.lqr(A_, Ba, Qa, Ra)[0], Aa)
+        K = _riccati_gain(lambda A_: control.lqr(A_, Ba, Qa, Ra, method="scipy")[0], Aa)
     except (np.linalg.LinAlgError, ValueError) as exc:   # scipy: no stabilizing solution
         raise ValueError(f"{owner}: the LQR Riccati equation has no stabilizing solution ({exc}): "
                          "a mode on or near the imaginary axis is (almost) not controllable by the "
@@ -159,7 +162,7 @@ def lq(plant, *, Q=None, R=None, state_weight: float = 1e10, control_weight: flo
                          "(rotormodel.reduce(..., modal_damping=1e-3)); so does free rigid-body "
                          "torsion: constrain rz, or reduce with rigid_torsion='remove'") from None
     try:
-        L = _riccati_gain(lambda A_: control.lqe(A_, B, C, W * np.eye(nu), V * np.eye(ny))[0], A)
+        L = _riccati_gain(lambda A_: control.lqe(A_, B, C, W * np.eye(nu), V * np.eye(ny), method="scipy")[0], A)
     except (np.linalg.LinAlgError, ValueError) as exc:   # scipy: no stabilizing solution
         raise ValueError(f"{owner}: the Kalman filter's Riccati equation has no stabilizing solution "
                          f"({exc}): a mode on or near the imaginary axis is (almost) not observable "

@@ -63,8 +63,12 @@ def test_loop_broken_at_one_axis_with_the_others_closed():
     sens = {a.axis: a.magnitude for a in ct.sensitivity(P, C, frequencies_hz=f)}
     u, y = C.output_labels, C.input_labels
     Pr = P[[P.output_labels.index(s) for s in y], [P.input_labels.index(s) for s in u]]
-    Gf = (C * Pr).frequency_response(2 * np.pi * f)
-    G = np.moveaxis(np.asarray(Gf.fresp), -1, 0)
+    # G = C(jw) P(jw) evaluated from each system's own (A, B, C, D) by numpy: python-control's
+    # frequency response depends on whether slycot is installed (TB05AD loses digits here)
+    def fr(sys, w):
+        A, B, Cm, D = (np.asarray(x) for x in (sys.A, sys.B, sys.C, sys.D))
+        return Cm @ np.linalg.solve(1j * w * np.eye(A.shape[0]) - A, B) + D
+    G = np.array([fr(C, 2 * np.pi * fk) @ fr(Pr, 2 * np.pi * fk) for fk in f])
     for k in range(f.size):
         Sd = np.abs(np.diag(np.linalg.inv(np.eye(len(u)) - G[k])))
         np.testing.assert_allclose([sens[a][k] for a in u], Sd, rtol=1e-8)
