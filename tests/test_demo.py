@@ -54,6 +54,7 @@ def test_export_fmu_writes_validated_fmus(tmp_path):
     assert r.returncode == 2 and "overwrite" in r.stderr
 
 
+@pytest.mark.slow      # a second whole demo run (35 s); the quick demo test above stays default
 def test_demo_without_a_c_compiler_falls_back_to_pythonfmu(tmp_path, monkeypatch):
     # no compiler: the native FMUs are source-only and the co-simulation runs the pythonfmu
     # FMUs instead; the result still equals the library's sampled-data loop

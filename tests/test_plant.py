@@ -92,6 +92,53 @@ def test_frequency_response_matches_full_model_up_to_cutoff(method, band, max_sp
     assert mask[:, live].mean() > 0.4     # the comparison covers most of the band
 
 
+def _foh_response(M, D, K, B, Cq, t, u):
+    """Exact response of ``M q'' + D q' + K q = B u`` for inputs linear between samples.
+
+    The state form is built here from the second-order matrices, and each step is the
+    exponential of the augmented matrix ``[[A, B1, 0], [0, 0, I/h], [0, 0, 0]]`` (Van Loan's
+    method for a first-order hold), so it shares nothing with the plant's own state space.
+    """
+    n, m = M.shape[0], B.shape[1]
+    Minv = la.inv(M)
+    A = np.block([[np.zeros((n, n)), np.eye(n)], [-Minv @ K, -Minv @ D]])
+    B1 = np.vstack([np.zeros((n, m)), Minv @ B])
+    h = t[1] - t[0]
+    Z = np.zeros((2 * n + 2 * m, 2 * n + 2 * m))
+    Z[:2 * n, :2 * n] = A * h
+    Z[:2 * n, 2 * n:2 * n + m] = B1 * h
+    Z[2 * n:2 * n + m, 2 * n + m:] = np.eye(m)
+    E = la.expm(Z)
+    Ad, G0, G1 = E[:2 * n, :2 * n], E[:2 * n, 2 * n:2 * n + m], E[:2 * n, 2 * n + m:]
+    x = np.zeros(2 * n)
+    y = np.empty((Cq.shape[0], t.size))
+    y[:, 0] = Cq @ x[:n]
+    for k in range(t.size - 1):
+        x = Ad @ x + (G0 - G1) @ u[:, k] + G1 @ u[:, k + 1]
+        y[:, k + 1] = Cq @ x[:n]
+    return y
+
+
+def test_forced_response_equals_exact_first_order_hold_solution():
+    # Independent reference (fast variant of the Radau test below): the FE equations'
+    # exact solution for inputs linear between samples, by the matrix exponential of the
+    # second-order system built in the test; python-control's forced_response of the
+    # full-order plant interpolates inputs the same way and must agree to 1e-9 of the peak
+    # (observed 9e-12; the same reference at 1400 instead of 1500 rad/s differs by 9e-3).
+    model = amb_rotor(n=8, blades=False, springs=2e6).assemble()
+    speed = 1500.0
+    P = model.state_space(speed)
+    t = np.linspace(0.0, 0.02, 401)
+    u = np.zeros((P.ninputs, t.size))
+    u[model.input_names.index("amb_a.i_x")] = np.sin(2 * np.pi * 300 * t)
+    u[model.input_names.index("unbalance.f_y")] = 5.0 * (t >= 0.005)
+    y = control.forced_response(P, T=t, U=u).outputs
+    M, D, K = (X.toarray() for X in model.dynamic_matrices(speed))
+    y_ref = _foh_response(M, D, K + model.K_amb.toarray(), model.B.toarray(), model.C_out.toarray(), t, u)
+    assert np.max(np.abs(y - y_ref)) < 1e-9 * np.max(np.abs(y_ref))
+
+
+@pytest.mark.slow
 def test_forced_response_equals_independent_integration():
     # Independent reference: the second-order FE equations integrated by scipy's
     # Radau solver; python-control's forced_response of the (full-order) plant must agree
@@ -116,8 +163,11 @@ def test_forced_response_equals_independent_integration():
         q, v = z[:n], z[n:]
         return np.concatenate([v, Minv @ (B @ ff - D @ v - K @ q)])
 
+    # the Jacobian is constant: giving it saves Radau 2n finite-difference calls per step
+    # (110 s -> a few seconds), the integration itself is unchanged
+    jac = np.block([[np.zeros((n, n)), np.eye(n)], [-Minv @ K, -Minv @ D]])
     sol = solve_ivp(rhs, (0, t[-1]), np.zeros(2 * n), t_eval=t, method="Radau", rtol=1e-10,
-                    atol=1e-16, max_step=2e-5)
+                    atol=1e-16, max_step=2e-5, jac=jac)
     y_ref = model.C_out.toarray() @ sol.y[:n]
     assert np.max(np.abs(y - y_ref)) < 1e-5 * np.max(np.abs(y_ref))
 
