@@ -14,14 +14,12 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-control = pytest.importorskip("control")
-pytest.importorskip("fmpy")
-pytest.importorskip("pythonfmu")
+import control
 
-import controllers as ct  # noqa: E402
-from fmu._system import dotted_name  # noqa: E402
-from fmu.cosim import CosimResult, cosimulate  # noqa: E402
-from fmu.pythonfmu_export import export_pythonfmu  # noqa: E402
+import controllers as ct
+from fmu._system import dotted_name
+from fmu.cosim import CosimResult, cosimulate
+from fmu.pythonfmu_export import export_pythonfmu
 
 pytestmark = pytest.mark.fmu
 
@@ -105,7 +103,6 @@ def test_recorded_signals_and_result(runs, tmp_path):
     assert np.all(res["plant.speed"] == SPEED)
     d = res.to_dict()
     assert d["time"][0] == 0.0 and len(d["plant.amb_a.x"]) == len(res.time)
-    pytest.importorskip("matplotlib")
     import matplotlib
 
     matplotlib.use("Agg")
@@ -172,10 +169,13 @@ def test_result_type():
 
 def test_fmi3_native_plant_gives_the_same_loop(tmp_path):
     """An FMI 3.0 plant (fmu.export_native) drives the fmpy master like the pythonfmu plant."""
-    try:
-        from fmu.native import export_native
-    except ImportError:
-        pytest.skip("fmu.native not available")
+    import fmu.native
+    from fmu.native import export_native
+
+    # the one legitimate skip: no C compiler (the export then writes a source-only FMU);
+    # any other failure of the export or the run is a failure
+    if fmu.native._find_compiler() is None:
+        pytest.skip("no C compiler: the native FMU cannot be built")
     np.random.seed(5)
     g = control.rss(4, 2, 2, strictly_proper=True)
     plant = control.ss(g.A, g.B, g.C, 0, inputs=["amb_a_i_x", "amb_a_i_y"],
@@ -183,10 +183,7 @@ def test_fmi3_native_plant_gives_the_same_loop(tmp_path):
     k = control.rss(3, 2, 2)
     c = control.c2d(control.ss(k.A, k.B, k.C, k.D, inputs=["amb_a_x", "amb_a_y"],
                                outputs=["amb_a_i_x", "amb_a_i_y"], name="ctrl"), 1e-3, "tustin")
-    try:
-        p3 = export_native(plant, tmp_path / "p3.fmu", fmi_version="3.0")
-    except Exception as e:          # noqa: BLE001 - no C compiler on this machine
-        pytest.skip(f"native FMU not built: {e}")
+    p3 = export_native(plant, tmp_path / "p3.fmu", fmi_version="3.0")
     p2 = export_pythonfmu(plant, tmp_path / "p2.fmu")
     cf = export_pythonfmu(c, tmp_path / "c.fmu")
     kw = dict(t_end=0.03, step=1e-3, parameters={"plant.x0[1]": 1.0})
