@@ -38,11 +38,15 @@ class CosimResult:
         value it holds during the step that starts there.
     engine : str
         ``"fmpy"`` or ``"libcosimpy"``.
+    units : dict of str to str
+        Per recorded variable its unit from the FMU's model description
+        (``"m"``, ``"A"``; ``""`` where the FMU declares none).
     """
 
     time: np.ndarray
     signals: dict = field(default_factory=dict)
     engine: str = "fmpy"
+    units: dict = field(default_factory=dict)
 
     def __getitem__(self, name: str) -> np.ndarray:
         return self.signals[name]
@@ -77,8 +81,24 @@ class CosimResult:
         for n in names:
             ax.plot(self.time, self.signals[n], label=n)
         ax.set_xlabel("time [s]")
+        found = list(dict.fromkeys(self.units.get(n, "") for n in names))
+        if len(found) == 1 and found[0]:
+            ax.set_ylabel(f"value [{found[0]}]")
+        else:
+            # mixed or undeclared units: each curve's unit goes into its legend entry
+            ax.set_ylabel("value [unit in legend]")
+            for line, n in zip(ax.get_lines()[-len(names):], names):
+                line.set_label(f"{n} [{self.units.get(n) or '-'}]")
         ax.legend(loc="best", fontsize="small")
         return ax
+
+
+def _unit_of(variable) -> str:
+    """Unit of an fmpy ModelVariable: its own, else its declared type's (FMI 2 and 3)."""
+    unit = getattr(variable, "unit", None)
+    if not unit and getattr(variable, "declaredType", None) is not None:
+        unit = getattr(variable.declaredType, "unit", None)
+    return str(unit or "")
 
 
 @dataclass
@@ -186,7 +206,9 @@ def cosimulate(plant_fmu, controller_fmu, connections=None, *, t_end: float, ste
         time, values = _run_fmpy(units, plan, n_steps, step, t_end, show)
     else:
         time, values = _run_libcosim(owner, units, plan, n_steps, step, show)
-    return CosimResult(time=time, signals=dict(zip(plan["record"], values.T)), engine=engine)
+    signal_units = {key: _unit_of(v) for key, (_, v) in zip(plan["record"], plan["lookup"])}
+    return CosimResult(time=time, signals=dict(zip(plan["record"], values.T)), engine=engine,
+                       units=signal_units)
 
 
 # -- validation ----------------------------------------------------------------

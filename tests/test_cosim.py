@@ -106,7 +106,10 @@ def test_recorded_signals_and_result(runs, tmp_path):
     import matplotlib
 
     matplotlib.use("Agg")
+    # units come from the FMUs' model descriptions: sensor readings in m, currents in A
+    assert res.units["plant.amb_a.x"] == "m" and res.units["controller.amb_a.i_x"] == "A"
     ax = res.plot(["plant.amb_a.x", "plant.amb_b.x"])
+    assert ax.get_ylabel() == "value [m]"
     assert len(ax.lines) == 2
     with pytest.raises(ValueError, match="no signal"):
         res.plot(["nope"])
