@@ -23,7 +23,7 @@ def _lateral_planar(res):
 @pytest.mark.parametrize("od,idi", [(0.1, 0.0), (0.1, 0.06)], ids=["solid", "hollow"])
 def test_pinned_pinned_timoshenko(od, idi):
     # Closed form: Timoshenko simply supported beam (sin modes are exact).
-    # Tolerance 0.1 % on the first five (DESIGN.md validation table). With elements
+    # Tolerance 0.1 % on the first five (docs/validation.md). With elements
     # shorter than the diameter the shear-interpolated element converges as h^2
     # (its shape functions tend to linear ones as 12 EI / (k G A h^2) grows), so a
     # beam of slenderness 10 needs ~80 elements for mode 5.

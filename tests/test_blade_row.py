@@ -2,7 +2,7 @@
 
 Sources: Genta and Tonoli (1997), "A harmonic finite element for the
 analysis of flexural, torsional and axial rotordynamic behavior of blade
-arrays", J. Sound Vib. 207(5) (Tables 1-5; ../shared/reference/); closed-form
+arrays", J. Sound Vib. 207(5) (Tables 1-5); closed-form
 Euler-Bernoulli cantilever; Wright, Smith, Thresher and Wang (1982), J. Appl.
 Mech. 49; the independent Rayleigh-Ritz rotating-beam solver
 tests/reference/rotating_beam.py; finite differences of the exact kinetic
@@ -77,7 +77,7 @@ def test_closed_form_matches_paper_closed_form():
 @pytest.mark.parametrize("stagger", [PSI_AXIAL_LONG, PSI_CIRC_LONG], ids=["axial-long", "circ-long"])
 def test_tables_2_3_at_rest_12_elements(stagger):
     # Source: closed-form Euler-Bernoulli cantilever; paper Tables 2, 3 model
-    # 2 (12 elements) errors <= 0.16 %. Tolerance 0.2 % (DESIGN.md).
+    # 2 (12 elements) errors <= 0.16 %. Tolerance 0.2 % (docs/validation.md).
     row = prismatic(12, stagger)
     in_i, out_i = (I2, I3) if stagger == PSI_AXIAL_LONG else (I3, I2)
     np.testing.assert_allclose(freqs(row, 0.0, "torsional"), cantilever_hz(in_i), rtol=2e-3)
@@ -191,7 +191,7 @@ TABLE_CASES = [(PSI_CIRC_LONG, I2, TABLE4, s) for s in TABLE4] + \
                          ids=["T4-1500", "T4-3000", "T5-1500", "T5-3000"])
 def test_tables_4_5_rotating_row(stagger, inertia, table, speed):
     # Source: paper Tables 4, 5, "present model 2" (12 elements, 14 masters);
-    # the same 12-element discretization must agree within 0.1 % (DESIGN.md);
+    # the same 12-element discretization must agree within 0.1 % (docs/validation.md);
     # observed <= 0.036 % (mode 5, where the paper's model carries its own
     # discretization and Guyan-reduction error).
     got = freqs(prismatic(12, stagger), speed, "axial")
@@ -216,7 +216,7 @@ def test_wright_1982_flapwise(speed, expected):
     # Source: Wright, Smith, Thresher and Wang (1982), J. Appl. Mech. 49,
     # uniform cantilever, flapwise, hub radius 0, nondimensional
     # omega sqrt(rho A L^4 / EI) at W sqrt(rho A L^4 / EI). Unit beam, so both
-    # are plain numbers. Tolerance 0.1 % (DESIGN.md); 20 elements.
+    # are plain numbers. Tolerance 0.1 % (docs/validation.md); 20 elements.
     row = BladeRow(6, 0.0, 1.0, 1.0, 1.0, 1.0, 0.0, rm.Material(E=1.0, rho=1.0), 20)
     got = freqs(row, speed, "axial", 3) * TWO_PI
     np.testing.assert_allclose(got, expected, rtol=1e-3)
@@ -276,7 +276,7 @@ def _blocks(row):
 
 @pytest.mark.parametrize("stagger", [0.0, 0.3, 0.7, np.pi / 2])
 def test_zero_nd_frequencies_are_principal_cantilevers_for_any_stagger(stagger):
-    # Source: BLADE-ELEMENT.md "Stagger": with the hub fixed the zero-ND
+    # Source: the element's kinematics (docs/blade_element.md): with the hub fixed the zero-ND
     # frequencies are the principal-plane cantilever frequencies for every
     # psi. Against the psi = 0 discrete model: 1e-9 (same beams, rotated DOFs).
     ref = np.sort(np.concatenate([freqs(prismatic(8), 0.0, "torsional", 8),

@@ -62,7 +62,7 @@ def test_free_bladed_rotor_has_exactly_six_rigid_body_modes():
 
 @pytest.mark.parametrize("speed", [0.0, 1500.0, 3000.0])
 def test_bladed_rotor_real_and_complex_forms_agree(speed):
-    # Internal (DESIGN.md): complex coordinates of shaft and blade harmonics give the
+    # Internal (docs/validation.md): complex coordinates of shaft and blade harmonics give the
     # real form's spectrum to 1e-9 relative; this also checks the blade DOF pairs.
     import scipy.linalg as la
     from scipy.optimize import linear_sum_assignment

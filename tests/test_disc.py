@@ -80,7 +80,7 @@ def test_clamped_free_annulus_at_rest(ratio):
     # Source: exact Bessel solution (tests/reference/annular_plate.py, checked
     # above against Leissa Table 2.1 and Blevins): first three frequencies of
     # zero (axial family, w0) and one (lateral out-of-plane family, wx, wy,
-    # each twice) nodal diameters, 8 elements. Tolerance 1 % (DESIGN.md);
+    # each twice) nodal diameters, 8 elements. Tolerance 1 % (docs/validation.md);
     # observed <= 0.22 % (b/a = 0.1, where the uniform mesh is coarse against
     # the bore's 1/r fields), <= 0.08 % for b/a >= 0.3.
     disc = Disc(0, ratio * 0.3, 0.3, 0.002, STEEL, 8)
@@ -125,7 +125,7 @@ def test_spinning_uniform_disc_against_rayleigh_ritz(speed):
     # frequency is 38.6 Hz at rest, so 1500 rad/s stiffens it sevenfold.
     # Zero ND: the axial family is the rotating-frame spectrum. One ND: in the
     # fixed frame lambda + W (forward) and |lambda - W| (backward). 8
-    # elements, tolerance 1 % (DESIGN.md); observed <= 0.15 %.
+    # elements, tolerance 1 % (docs/validation.md); observed <= 0.15 %.
     disc = Disc(0, 0.05, 0.25, 0.002, STEEL, 8)
     m = disc.material
     stress = lambda r: ref.prestress_uniform(m.E, m.rho, m.nu, 0.05, 0.25, 0.002, r)  # noqa: E731
@@ -173,7 +173,7 @@ def test_spinning_tapered_disc_with_rim_pull_against_rayleigh_ritz():
     # tapered annulus (24 polynomials) and a rim pull, both independent of
     # the element (which uses its ODE prestress). Tapered 4 -> 1.5 mm, rim
     # pull 2 kg m (W^2 * 2 N spread over the rim). 10 elements, tolerance 1 %
-    # (DESIGN.md); observed <= 0.05 %.
+    # (docs/validation.md); observed <= 0.05 %.
     a, b, h0, h1, pull = 0.05, 0.25, 0.004, 0.0015, 2.0
     disc = Disc(0, a, b, (h0, h1), STEEL, 10)
     m = disc.material
@@ -239,7 +239,7 @@ def test_in_plane_torsional_radial_and_one_nd_against_bessel():
     # (v0, zero ND, shear waves), radial (u0, zero ND, plane-stress
     # dilatational waves) and one ND (ux, uy, vx, vy; Helmholtz potentials).
     # Linear elements, 24 of them, first three modes of each: tolerance 1 %
-    # (DESIGN.md); observed <= 0.45 % (third torsional and radial modes).
+    # (docs/validation.md); observed <= 0.45 % (third torsional and radial modes).
     a, b = 0.05, 0.25
     disc = Disc(0, a, b, 0.003, STEEL, 24)
     E, rho, nu = STEEL.E, STEEL.rho, STEEL.nu

@@ -194,7 +194,7 @@ def test_free_rotor_with_flexible_disc_has_six_rigid_body_modes():
 
 @pytest.mark.parametrize("speed", [0.0, 1500.0, 3000.0])
 def test_real_and_complex_forms_agree(speed):
-    # Internal (DESIGN.md): the complex coordinates of shaft, disc and blade
+    # Internal (docs/validation.md): the complex coordinates of shaft, disc and blade
     # harmonics give the real form's lateral spectrum to 1e-9 relative; this
     # checks that the disc's pairs are mapped to global DOFs and that the
     # transition keeps the isotropic structure (observed <= 3.3e-11).
@@ -303,7 +303,7 @@ def test_labels_families_dominant_and_dependent_roots():
 
 
 def test_disc_dominated_frequency_converges_with_disc_elements():
-    # Observed convergence (STYLE.md reference hierarchy): the first one- and
+    # Observed convergence (docs/validation.md, reference hierarchy): the first one- and
     # zero-nodal-diameter disc-dominated frequencies of a thin disc (3 mm,
     # b / a = 8) on the shaft, for 4, 8, 16 and 32 disc elements. Each
     # refinement changes them less, at an observed order of at least 2.5

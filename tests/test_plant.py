@@ -40,7 +40,7 @@ def full_plant_eigenvalues(model, speed, n):
 
 @pytest.mark.parametrize("method,max_speed", [("craig-bampton", None), ("modal", None), ("modal", 3000.0)])
 def test_reduced_eigenvalues_match_full_model_over_speed_range(method, max_speed):
-    # Internal (DESIGN.md): the reduced plant's eigenvalues equal the full model's for
+    # Internal (docs/validation.md): the reduced plant's eigenvalues equal the full model's for
     # every mode below the cutoff within 0.5 % over the speed range.
     model = amb_rotor(probe=("x", "y", "z")).assemble()
     red = rm.reduce(model, method, cutoff_hz=2500.0, max_speed=max_speed)

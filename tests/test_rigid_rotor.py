@@ -42,7 +42,7 @@ def closed_form(speed):
 @pytest.mark.parametrize("speed", [0.0, 20.0, 60.0, 150.0])
 def test_forward_backward_against_closed_form(speed, method):
     # Closed form of the rigid gyroscopic rotor (Genta, Dynamics of Rotating Systems,
-    # 2005, sec. 4.4); tolerance 0.1 % (DESIGN.md); the model is within its
+    # 2005, sec. 4.4); tolerance 0.1 % (docs/validation.md); the model is within its
     # shaft-flexibility error RTOL_RIGID.
     model = rigid_rotor().assemble()
     res = model.modes(speed, n_modes=6, method=method)
@@ -113,7 +113,7 @@ def _flexible_isotropic():
 
 @pytest.mark.parametrize("speed", [0.0, 800.0, 2500.0])
 def test_real_and_complex_forms_give_identical_eigenvalues(speed):
-    # Internal consistency (DESIGN.md): the paper's complex coordinates X + iY,
+    # Internal consistency (docs/validation.md): the paper's complex coordinates X + iY,
     # Phi_y - i Phi_x and the real x/y form have the same spectrum, 1e-9 relative.
     model = _flexible_isotropic().assemble()
     cf = rm.complex_form(model)

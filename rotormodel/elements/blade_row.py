@@ -29,7 +29,7 @@ of :data:`NODE_DOFS`. ``beta_w* = d v*/dr`` (rotation about the axial
 direction ``w``) and ``beta_v* = d w*/dr`` (the slope of the axial deflection;
 the right-handed rotation about ``v`` is ``-d w/dr``).
 
-Matrices (equations of motion of the project, DESIGN.md "Conventions")::
+Matrices (equations of motion of the project, docs/conventions.md)::
 
     M q'' + speed G q' + (K + speed^2 (K_w - M_ni)) q = f
 
