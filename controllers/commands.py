@@ -72,20 +72,45 @@ def scheduled(reduced, settings: dict, rotor):
     return at
 
 
+def _number(x):
+    """A float for JSON: NaN (not measured) as None."""
+    x = float(x)
+    return None if np.isnan(x) else x
+
+
 def report_dict(report, zone, min_damping, passed, reasons) -> dict:
+    """The check's verdict and figures for ``--json`` (zone None for an unstable loop)."""
+    def axis(s):
+        return {"stable": s.stable, "zone": s.zone, "zone_text": s.zone_text,
+                "peak": _number(s.peak), "peak_frequency_hz": _number(s.peak_frequency_hz),
+                "current_side_peak": _number(s.output_peak),
+                "sensor": s.sensor, "sensor_side_peak": _number(s.input_peak),
+                "gain_margin": _number(s.gain_margin),
+                "lower_gain_margin": _number(s.lower_gain_margin),
+                "phase_margin_deg": _number(s.phase_margin_deg),
+                "gain_crossovers": [{"frequency_hz": f, "phase_margin_deg": p}
+                                    for f, p in s.gain_crossovers],
+                "band_hz": list(s.band_hz)}
+
     return {
         "passed": passed, "reasons": reasons, "zone_required": zone,
         "min_damping_ratio_required": min_damping,
         "stable": report.stable, "min_damping_ratio": report.min_damping_ratio,
         "unstable_speeds": report.unstable_speeds.tolist(),
+        "onset_speeds": report.onset_speeds.tolist(),
+        "onsets": [{"speed": o.speed, "kind": o.kind, "bracket": list(o.bracket), "mode": o.mode}
+                   for o in report.onsets],
+        "unstable_windows": [list(w) for w in report.unstable_windows],
         "speeds": report.speeds.tolist(),
         "min_damping_per_speed": report.min_damping_per_speed.tolist(),
         "least_damped": list(report.least_damped),
-        "sensitivity_peaks": report.sensitivity_peaks, "iso_zones": report.iso_zones,
-        "margins": {f"{speed:g}": {s.axis: {"gain_margin": s.gain_margin,
-                                            "phase_margin_deg": s.phase_margin_deg,
-                                            "peak": s.peak, "peak_frequency_hz": s.peak_frequency_hz}
-                                   for s in sens}
+        "evaluated_speeds": report.evaluated_speeds.tolist(),
+        "added_speeds": report.added_speeds, "refinement_capped": report.refinement_capped,
+        "band_hz": _number(report.band_hz) if np.isfinite(report.band_hz) else None,
+        "sensitivity_peaks": {k: _number(v) for k, v in report.sensitivity_peaks.items()},
+        "iso_zones": report.iso_zones,
+        "zones_shown": {k: (z if z is not None else "unstable") for k, z in report.iso_zones.items()},
+        "margins": {f"{speed:g}": {s.axis: axis(s) for s in sens}
                     for speed, sens in report.sensitivity.items()},
     }
 
@@ -107,9 +132,11 @@ def cmd_check(args) -> int:
     if args.schedule:
         settings = controller_settings(used, args.controller)
         ctrl_at = scheduled(reduced, settings, used.rotor)
-        report = stability(reduced, ctrl_at, speeds, sensitivity_speeds=[speeds[0], speeds[-1]])
+        report = stability(reduced, ctrl_at, speeds, sensitivity_speeds=[speeds[0], speeds[-1]],
+                           extrapolate=args.extrapolate)
     else:
-        report = stability(reduced, ctrl, speeds, sensitivity_speeds=[speeds[0], speeds[-1]])
+        report = stability(reduced, ctrl, speeds, sensitivity_speeds=[speeds[0], speeds[-1]],
+                           extrapolate=args.extrapolate)
     passed, reasons = report.verdict(zone, min_damping)
     if plot is not None:
         import matplotlib
@@ -152,7 +179,7 @@ def cmd_simulate(args) -> int:
         kw = dict(speed=args.speed if args.speed is not None else float(grid[-1]))
     res = simulate(reduced, ctrl, args.scenario, t_end=args.t_end, dt=args.dt,
                    unbalance=args.unbalance, step_force=args.step_force, step_input=args.step_input,
-                   progress=not args.json, **kw)
+                   progress=not args.json, extrapolate=args.extrapolate, **kw)
     if out is not None:
         import matplotlib
 
@@ -183,7 +210,9 @@ def register(sub, add_case_arguments) -> None:
         description="Closed-loop check of the rotor file's controller (or a default LQG) on the "
                     "reduced bladed model over the speed range: stability, minimum damping, "
                     "sensitivity peaks and ISO 14839-3 zones, margins. Exit status 0 when the "
-                    "loop is stable, damped and every axis within --zone; 1 otherwise.")
+                    "loop is stable at every speed (the sampled ones and those added between them "
+                    "to find every onset of instability), damped and every axis within --zone; "
+                    "1 otherwise.")
     add_case_arguments(sp)
     sp.add_argument("--controller", choices=("file", "pid", "lq"), default=None,
                     help="controller: the rotor file's [controller] (default), or lq for an "
@@ -199,6 +228,9 @@ def register(sub, add_case_arguments) -> None:
                          "designed once at the file's design_speed)")
     sp.add_argument("--rigid-disc", action="store_true",
                     help="check the rigid-disc model of the rotor instead (what a rigid design sees)")
+    sp.add_argument("--extrapolate", action="store_true",
+                    help="check speeds above the reduced model's max_speed anyway (with a warning; "
+                         "refused otherwise)")
     sp.add_argument("--plot", help="PNG: minimum damping vs speed and |S| per axis")
     sp.add_argument("--force", action="store_true", help="overwrite --plot if it exists")
     sp.set_defaults(func=cmd_check)
@@ -219,6 +251,8 @@ def register(sub, add_case_arguments) -> None:
     sp.add_argument("--unbalance", type=float, default=1e-5, help="U [kg m] (default 1e-5)")
     sp.add_argument("--step-force", type=float, default=10.0, help="step force [N] (default 10)")
     sp.add_argument("--step-input", default=None, help="force input of the step (default: first)")
+    sp.add_argument("--extrapolate", action="store_true",
+                    help="simulate above the reduced model's max_speed anyway (with a warning)")
     sp.add_argument("--out", help="PNG of the response")
     sp.add_argument("--force", action="store_true", help="overwrite --out if it exists")
     sp.set_defaults(func=cmd_simulate)

@@ -102,7 +102,8 @@ def _zoh(A, B, h):
 def simulate(reduced, controller, scenario: str = "unbalance", *, speed: float | None = None,
              speeds=None, t_end: float = 0.1, dt: float | None = None, unbalance: float = 1e-5,
              site: str | None = None, step_force: float = 10.0, step_input: str | None = None,
-             speed_resolution: float | None = None, progress: bool = False) -> TimeResponse:
+             speed_resolution: float | None = None, progress: bool = False,
+             extrapolate: bool = False) -> TimeResponse:
     """Closed-loop time response of ``reduced`` under ``controller``.
 
     Parameters
@@ -127,8 +128,13 @@ def simulate(reduced, controller, scenario: str = "unbalance", *, speed: float |
         ``"unbalance"``).
     step_force : float
         [N], for ``"step"``, on ``step_input`` (default: the first force input).
+    extrapolate : bool
+        Accept speeds above the reduced model's ``max_speed`` (with a warning);
+        refused otherwise (:func:`rotormodel.speed_range.check_speed_range`).
     """
     from tqdm import tqdm
+
+    from rotormodel.speed_range import check_speed_range
 
     if scenario not in ("unbalance", "run-up", "step"):
         raise _bad("scenario", scenario, "expected 'unbalance', 'run-up' or 'step'")
@@ -197,6 +203,7 @@ def simulate(reduced, controller, scenario: str = "unbalance", *, speed: float |
         if speed is None or not np.isfinite(speed):
             raise _bad("speed", speed, "expected a finite speed [rad/s]")
         w0 = w1 = float(speed)
+    check_speed_range(reduced, [w0, w1], extrapolate=extrapolate, owner="simulate")
     if speed_resolution is None:
         speed_resolution = max(abs(w1 - w0) / 200.0, 1e-9)
 

@@ -15,7 +15,9 @@ figure, not a grid sample):
   changes (to :data:`SPEED_TOLERANCE` of the range) and split where the
   deciding damping ratio, or that of any lightly damped mode, is within
   :data:`REFINE_SAFETY` times its change over the step of zero; at most
-  ``max_added_speeds`` speeds are added. A window that leaves no such trace
+  ``max_added_speeds`` speeds are added. The steps beside an onset are not
+  split for the fast-change test (the damping approaches zero there by
+  definition). A window that leaves no such trace
   at the sampled speeds (a dip narrower than the sampling, with flat
   damping on both sides) cannot be found from them: sample more speeds. Every onset speed
   (stable to unstable and back) is reported.
@@ -815,7 +817,8 @@ class StabilityReport:
         a1.set_xlabel("frequency [Hz]")
         a1.set_ylabel("|S| [dB]")
         a1.set_title("sensitivity per axis (v: converged peak), ISO 14839-3 zones")
-        a1.legend(fontsize="x-small", loc="lower right")
+        if self.sensitivity:
+            a1.legend(fontsize="x-small", loc="lower right")
         a1.grid(True, which="both", alpha=0.3)
         return axes
 
@@ -893,14 +896,19 @@ def _flag(points: dict, tol: float) -> list:
     """Intervals to split, by priority: 0 stability changes, 1 the deciding damping changes
     by more than its distance to zero (own or neighbouring slope), 2 a light mode dips."""
     ws = sorted(points)
+    flips = {i for i in range(len(ws) - 1) if points[ws[i]].unstable != points[ws[i + 1]].unstable}
     out = []
     for i in range(len(ws) - 1):
         a, b = ws[i], ws[i + 1]
         if b - a <= tol:
             continue
         pa, pb = points[a], points[b]
-        if pa.unstable != pb.unstable:
+        if i in flips:
             out.append((0, a, b))
+            continue
+        if i - 1 in flips or i + 1 in flips:
+            # beside an onset the damping approaches zero by definition; splitting there
+            # would only chase that onset (a second onset inside the same step is missed)
             continue
         rate = abs(pb.damping - pa.damping) / (b - a)
         if i > 0:

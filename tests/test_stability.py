@@ -22,9 +22,23 @@ def test_sensitivity_of_one_axis_matches_hand_computation():
     (axis,) = ct.sensitivity(P, C, frequencies_hz=f)
     assert axis.axis == "amb_a_i_x"
     np.testing.assert_allclose(axis.magnitude, S, rtol=1e-9)
-    assert axis.peak == pytest.approx(S.max(), rel=1e-12)
-    assert axis.peak_frequency_hz == f[np.argmax(S)]
-    assert axis.zone == ct.iso_zone(S.max())
+    # the reported peak is the supremum, not the grid's maximum: against a bounded scalar
+    # maximization of the hand-computed |S| around the grid's best point (1e-6 relative)
+    from scipy.optimize import minimize_scalar
+
+    def mag(x):
+        sx = 2j * np.pi * x
+        return abs(1 / (1 + (KP + KD * sx / (1 + sx / (2 * np.pi * FD))) * KI / (M * sx**2 - KS)))
+
+    k = int(np.argmax(S))
+    best = minimize_scalar(lambda x: -mag(x), bounds=(f[k - 1], f[k + 1]), method="bounded",
+                           options={"xatol": 1e-9})
+    assert S.max() <= axis.peak
+    assert axis.peak == pytest.approx(-best.fun, rel=1e-6)
+    assert axis.peak_frequency_hz == pytest.approx(best.x, rel=1e-3)
+    assert axis.zone == ct.iso_zone(-best.fun)
+    # a stable loop: the lower gain margin of the negative stiffness, k_s / (kp k_i) (closed form)
+    assert axis.lower_gain_margin == pytest.approx(KS / (KP * KI), rel=1e-9)
     # phase margin from the same L at its gain crossover (hand: interpolate |L| = 1)
     k = np.flatnonzero(np.diff(np.sign(np.abs(L) - 1)) != 0)[-1]
     pm = 180 + np.degrees(np.angle(0.5 * (L[k] + L[k + 1])))
