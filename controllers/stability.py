@@ -651,6 +651,10 @@ class StabilityReport:
         Speeds the refinement added (at most ``max_added_speeds``).
     refinement_capped : bool
         Whether the refinement stopped at its cap with intervals left to split.
+    refinement_failures : tuple of (float, str)
+        Added speeds where the controller (a ``controller(plant, speed)``
+        callable) could not be designed, with the error; their intervals were
+        not refined further.
     """
 
     speeds: np.ndarray
@@ -669,6 +673,7 @@ class StabilityReport:
     onsets: tuple = ()
     added_speeds: int = 0
     refinement_capped: bool = False
+    refinement_failures: tuple = ()
 
     @property
     def stable(self) -> bool:
@@ -702,6 +707,12 @@ class StabilityReport:
         if start is not None:
             out.append((start, float(ws[-1])))
         return tuple(out)
+
+    @property
+    def deciding(self) -> tuple[float, str]:
+        """``(speed [rad/s], mode)`` that decides the verdict: the most unstable mode where the
+        loop is unstable, else the least damped in the band, over every evaluated speed."""
+        return self._deciding()
 
     def _deciding(self) -> tuple[float, str]:
         ws = self.evaluated_speeds if self.evaluated_speeds.size else self.speeds
@@ -755,6 +766,10 @@ class StabilityReport:
                  f"{self.min_damping_ratio:.2e}"]
         for o in self.onsets:
             lines.append(f"{o.kind} at {o.speed:.0f} rad/s ({o.mode})")
+        if self.refinement_capped:
+            lines.append(f"speed refinement stopped at its cap ({self.added_speeds} speeds added)")
+        for w, _ in self.refinement_failures:
+            lines.append(f"no controller design at {w:.0f} rad/s: not refined there")
         w, mode = self._deciding()
         lines.append(f"{'deciding' if not self.stable else 'least damped'}: {mode} at {w:.0f} rad/s")
         if self.sensitivity:
@@ -1022,11 +1037,11 @@ def stability(reduced, controller, speeds: Sequence[float], *,
         label = _labels(reduced, _eigenvector(A, lam_k)[:, None])[0]
         return point(w, s, zeta, k, label)
 
-    added, capped = 0, False
+    added, capped, failed = 0, False, {}
     tol = SPEED_TOLERANCE * (speeds[-1] - speeds[0])
     if refine and speeds.size > 1:
         while True:
-            flagged = _flag(points, tol)
+            flagged = [f for f in _flag(points, tol) if 0.5 * (f[1] + f[2]) not in failed]
             if not flagged:
                 break
             room = int(max_added_speeds) - added
@@ -1035,7 +1050,13 @@ def stability(reduced, controller, speeds: Sequence[float], *,
                 break
             for _, a, b in flagged[:room]:
                 m = 0.5 * (a + b)
-                points[m] = evaluate(m)
+                try:
+                    points[m] = evaluate(m)
+                except ValueError as exc:
+                    # a controller designed per speed may have no design at an added speed
+                    # (an LQ Riccati equation without solution): reported, not hidden
+                    failed[m] = str(exc)
+                    continue
                 added += 1
     ws = np.array(sorted(points))
     pts = [points[w] for w in ws]
@@ -1066,7 +1087,8 @@ def stability(reduced, controller, speeds: Sequence[float], *,
         sensitivity_peaks=peaks, iso_zones=zones, band_hz=band, evaluated_speeds=ws,
         evaluated_min_damping=np.array([p.damping for p in pts]),
         evaluated_least_damped=tuple(p.label for p in pts), onsets=tuple(onsets),
-        added_speeds=added, refinement_capped=capped)
+        added_speeds=added, refinement_capped=capped,
+        refinement_failures=tuple(sorted(failed.items())))
 
 
 @dataclass(frozen=True)

@@ -64,20 +64,29 @@ def _report_rows(report) -> list[str]:
     rows = []
     for speed, sens in report.sensitivity.items():
         for s in sens:
+            if not s.stable:     # an unstable loop has no sensitivity to measure
+                rows.append(f"| {speed:.0f} | {s.axis} | - | - | unstable | - | - |")
+                continue
             gm = "inf" if not np.isfinite(s.gain_margin) else f"{s.gain_margin:.2f}"
             pm = "inf" if not np.isfinite(s.phase_margin_deg) else f"{s.phase_margin_deg:.0f}"
             rows.append(f"| {speed:.0f} | {s.axis} | {s.peak:.2f} | {s.peak_frequency_hz:.0f} | "
-                        f"{s.zone} | {gm} | {pm} |")
+                        f"{s.zone} | {s.lower_gain_margin:.2f} / {gm} | {pm} |")
     return rows
 
 
+def _worst_zone(report) -> str:
+    zones = list(report.iso_zones.values())
+    if not zones:
+        return "-"
+    return "unstable" if any(z is None for z in zones) else max(zones)
+
+
 def _verdict_line(name, report, zone) -> str:
-    passed, reasons = report.verdict(zone)
-    k = int(np.argmin(report.min_damping_per_speed))
-    worst = max(report.iso_zones.values()) if report.iso_zones else "-"
+    passed, _ = report.verdict(zone)
+    speed, mode = report.deciding
     return (f"| {name} | {'PASS' if passed else 'FAIL'} | {'yes' if report.stable else 'no'} | "
-            f"{report.min_damping_ratio:.2e} | {report.least_damped[k]} at {report.speeds[k]:.0f} rad/s "
-            f"| {worst} |")
+            f"{report.min_damping_ratio:.2e} | {mode} at {speed:.0f} rad/s "
+            f"| {_worst_zone(report)} |")
 
 
 def run_demo(out, *, force: bool = False, progress: bool = True, quick: bool = False) -> dict:
@@ -293,12 +302,13 @@ def run_demo(out, *, force: bool = False, progress: bool = True, quick: bool = F
     if rigid_ok and not pid_ok:
         lines += [
             "The rigid-disc model accepts the PID: stable over the whole range with every axis in "
-            f"zone {max(rep_pid_rigid.iso_zones.values())}. The bladed model rejects it: "
+            f"zone {_worst_zone(rep_pid_rigid)}. The bladed model rejects it: "
             + "; ".join(pid_reasons) + ". The one-nodal-diameter modes of the blade rows couple "
             "with the shaft's lateral motion; near 600-800 Hz the PID's roll-off, amplifier and "
             "delay make the bearing force lag the motion (negative damping), and the blades' "
-            "structural damping (1e-3) is not enough. The sensitivity peaks do not warn: the "
-            "instability is a lightly damped mode, not a small margin.", ""]
+            "structural damping (1e-3) is not enough. The bladed loop, being unstable, has no "
+            "sensitivity function to measure and so no ISO zone: the rigid-disc model's zone says "
+            "nothing about it.", ""]
     else:
         lines += [f"PID on the rigid-disc model: {'PASS' if rigid_ok else 'FAIL'}; on the bladed "
                   f"model: {'PASS' if pid_ok else 'FAIL'}.", ""]
@@ -311,7 +321,7 @@ def run_demo(out, *, force: bool = False, progress: bool = True, quick: bool = F
            if stable_rolloffs else "No roll-off frequency of the sweep is stable over the whole range."),
         "", "![stability map](stability_map.png)", "",
         "## Sensitivity and margins, PID on the bladed model", "",
-        "| speed [rad/s] | axis | peak abs(S) | at [Hz] | ISO zone | gain margin | phase margin [deg] |",
+        "| speed [rad/s] | axis | peak abs(S) | at [Hz] | ISO zone | gain margins (lower / upper) | phase margin [deg] |",
         "| --- | --- | --- | --- | --- | --- | --- |", *_report_rows(rep_pid), "",
         "![PID, bladed model](stability_pid.png)", "",
         "![PID, rigid-disc model](stability_pid_rigid_disc.png)", "",
