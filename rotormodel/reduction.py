@@ -322,7 +322,8 @@ def reduce(model, method: str = "modal", *, cutoff_hz: float | None = None,
            masters=None, reference_speed: float = 0.0, rigid_torsion: str = "remove",
            mode_range_factor: float = 2.0, speed_correction: bool = True,
            tol: float | None = 1e-3, modal_damping: float | None = None,
-           max_speed: float | None = None, max_modes: int = 400) -> ReducedModel:
+           max_speed: float | None = None, max_modes: int = 400,
+           loss_factor: float | None = None) -> ReducedModel:
     """Reduce an assembled model to a small plant.
 
     Parameters
@@ -375,13 +376,33 @@ def reduce(model, method: str = "modal", *, cutoff_hz: float | None = None,
         there and only those above ``SHAPE_CHANGE_TOL`` are kept (measured on a
         1,370-DOF bladed rotor: 282 instead of 358 states, same 2e-4 accuracy).
     modal_damping : float, optional
-        Structural damping ratio ``zeta`` [-] of the rotating structure: given
-        to every flexible mode of the rotor at rest, without bearing and AMB
-        stiffness, as a constant damping matrix added to ``C``
-        (``C_s = M Psi diag(2 zeta omega_k) Psi^T M`` on the reduced
-        coordinates, ``Psi`` the mass-normalized free-rotor modes of the plant,
-        rigid-body modes undamped). Typical blade and disc values are 1e-4 to
-        1e-3. It acts in the fixed frame (non-rotating).
+        Material damping ratio ``zeta`` [-] of the rotor (viscous model): every
+        flexible mode of the free rotor at rest (no bearing or AMB stiffness)
+        gets the modal damping coefficient ``c_j = 2 zeta omega_j``; rigid-body
+        modes are undamped. The damping acts on the deformation rates seen in
+        the rotating frame (every part of the model's rotor spins: shaft,
+        discs, blades): ``C_r = M Psi diag(c_j) Psi^T M`` on the reduced
+        coordinates, added to ``C``, and its circulatory partner
+        ``K_c = -C_r R`` (``R`` turns every lateral pair and one-nodal-diameter
+        pair by +90 degrees; zero on axial, torsional and zero-nodal-diameter
+        coordinates), added to ``K_c`` so that the plant carries
+        ``speed K_c``. Decay rates of the free rotor's modes in its rotating
+        frame do not change with speed; the shaft's own material damping then
+        destabilizes super-critical forward whirl on soft bearings (the
+        physical internal-damping threshold). Typical blade and disc values
+        are 1e-4 to 1e-3. Stationary damping (``Bearing`` ``cxx``, ...) stays
+        in the fixed frame.
+    loss_factor : float, optional
+        Material loss factor ``eta`` [-] (hysteretic damping, complex
+        stiffness ``K (1 + i eta)``), as its viscous equivalent at each mode's
+        own frequency: ``c_j = eta k_j / omega_j = eta omega_j`` for the free
+        rotor's flexible modes at rest, so every such mode decays at
+        ``eta omega_j / 2`` (damping ratio ``eta / 2``, independent of
+        frequency), in the rotating frame as for ``modal_damping``. The
+        coefficients are those of rest: the LPV plant's damping does not
+        depend on speed, so a mode stiffened by spin from ``omega_0`` to
+        ``omega`` keeps the decay rate ``eta omega_0 / 2`` (docs/conventions.md,
+        "Damping"). Exclusive with ``modal_damping``.
     max_modes : int
         Safety limit on the number of modes computed.
 
@@ -458,18 +479,49 @@ def reduce(model, method: str = "modal", *, cutoff_hz: float | None = None,
                           f"{err:.2e} from the full model (tol {tol:g})", RuntimeWarning, stacklevel=2)
     # Exporters read the speed range the basis was built for (None: not given).
     red.kept["max_speed"] = w_max
+    if modal_damping is not None and loss_factor is not None:
+        raise ValueError(f"reduce: modal_damping = {modal_damping!r} and loss_factor = "
+                         f"{loss_factor!r}: give one material damping model, not both")
     if modal_damping is not None:
         zeta = check.non_negative("reduce", "modal_damping", modal_damping)
         if zeta >= 1.0:
             raise ValueError(f"reduce: modal_damping = {modal_damping!r}: expected a damping ratio "
                              "in [0, 1)")
-        red = _with_modal_damping(red, model, zeta)
+        red = _with_modal_damping(red, model, zeta, "modal_damping")
+    if loss_factor is not None:
+        eta = check.non_negative("reduce", "loss_factor", loss_factor)
+        if eta >= 2.0:
+            raise ValueError(f"reduce: loss_factor = {loss_factor!r}: expected a loss factor in "
+                             "[0, 2) (damping ratio eta / 2 below 1)")
+        red = _with_modal_damping(red, model, 0.5 * eta, "loss_factor")
     return red
 
 
-def _with_modal_damping(red: ReducedModel, model, zeta: float) -> ReducedModel:
-    """Add the constant modal damping matrix of the free rotor at rest."""
+def _with_modal_damping(red: ReducedModel, model, zeta: float, source: str) -> ReducedModel:
+    """Add the rotor's material damping, acting in its rotating frame.
+
+    ``C_r = M Psi diag(2 zeta omega_j) Psi^T M`` from the flexible modes
+    ``Psi`` (mass-normalized) of the free rotor at rest, on the reduced
+    coordinates, and its circulatory partner ``K_c = -C_r R_r``.
+
+    Why ``-C_r R``: the rotor's deflection ``q`` (inertial coordinates, lateral
+    and one-nodal-diameter pairs ``a + i b`` whirling like ``x + i y``) is its
+    rotating-frame deflection ``p`` turned by the spin angle,
+    ``q = exp(speed t R) p``; the deformation rate the material sees is
+    ``p' = exp(-speed t R) (q' - speed R q)``. A damping force ``-C_r p'`` in
+    the rotating frame is, for an axisymmetric rotor (``C_r R = R C_r``), the
+    inertial force ``-C_r q' + speed C_r R q``. Zero-nodal-diameter,
+    axial and torsional coordinates are invariant under the turn (``R = 0``
+    there): no circulatory term.
+
+    ``R_r = M_r^-1 V^T M R V`` is the Galerkin image of ``R`` on the basis
+    ``V``; it is exact when ``span(V)`` is closed under the turn (an
+    isotropic rotor keeps both members of each whirl pair), and the share of
+    ``R V`` outside the span is recorded in ``kept["rotation_residual"]``.
+    """
     import dataclasses
+
+    from .rotor import _rotation
 
     V = red.basis
     Ks = V.T @ np.asarray((model.K - (model.K_support if model.K_support is not None else 0 * model.K)) @ V)
@@ -480,9 +532,18 @@ def _with_modal_damping(red: ReducedModel, model, zeta: float) -> ReducedModel:
     flexible = lam > 1e-9 * lam_max
     MP = red.M @ Psi[:, flexible]
     Cs = MP @ np.diag(2.0 * zeta * omega[flexible]) @ MP.T
-    kept = dict(red.kept, modal_damping=zeta, damped_modes=int(flexible.sum()))
-    red2 = dataclasses.replace(red, C=red.C + 0.5 * (Cs + Cs.T), kept=kept)
-    return red2
+    Cs = 0.5 * (Cs + Cs.T)
+    RV = np.asarray(_rotation(model.dofs) @ V)
+    MRV = V.T @ np.asarray(model.M @ RV)
+    R_r = la.solve(red.M, MRV, assume_a="pos")
+    out = RV - V @ R_r
+    size = np.sqrt(max(float(np.einsum("ij,ij->", RV, np.asarray(model.M @ RV))), 1e-300))
+    residual = np.sqrt(max(float(np.einsum("ij,ij->", out, np.asarray(model.M @ out))), 0.0)) / size
+    kept = dict(red.kept, damped_modes=int(flexible.sum()), damping_model=source,
+                damping_frame="rotating", rotation_residual=residual)
+    kept["modal_damping" if source == "modal_damping" else "loss_factor"] = \
+        zeta if source == "modal_damping" else 2.0 * zeta
+    return dataclasses.replace(red, C=red.C + Cs, K_c=red.K_c - Cs @ R_r, kept=kept)
 
 
 def _residual_error(red, model, speed, cutoff_hz, lu_M) -> float:
