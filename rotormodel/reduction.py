@@ -497,6 +497,47 @@ def reduce(model, method: str = "modal", *, cutoff_hz: float | None = None,
     return red
 
 
+ROTATION_CLOSURE_TOL = 1e-6
+"""Share (M-norm) of a turned basis vector outside the basis above which the
+modal-damping step adds its missing whirl partner to the basis."""
+
+
+def _close_under_rotation(red: ReducedModel, model, R) -> ReducedModel:
+    """The reduced model on ``span(V, R V, P V)``, closed under the turn ``R``.
+
+    ``P = -R^2`` keeps the lateral and one-nodal-diameter part of a vector. A
+    basis that holds one member of a whirl pair but not the other (a spin
+    correction truncated between two nearly equal singular values, a
+    degenerate blade mode mixing zero and one nodal diameter) cannot carry an
+    axisymmetric rotating damping: its turned image is partly outside. Only
+    the missing directions are added (M-orthonormal, those whose share of a
+    unit column exceeds ``ROTATION_CLOSURE_TOL``), named ``"rotation partner k"``.
+    """
+    V = red.basis
+    M = model.M
+    RV = np.asarray(R @ V)
+    X = np.concatenate([RV, -np.asarray(R @ RV)], axis=1)
+    norm = np.sqrt(np.einsum("ij,ij->j", X, np.asarray(M @ X)))
+    X = X[:, norm > 1e-12 * max(float(norm.max(initial=0.0)), 1e-300)]
+    if X.shape[1] == 0:
+        return red
+    X = X / np.sqrt(np.einsum("ij,ij->j", X, np.asarray(M @ X)))
+    Mr = 0.5 * (red.M + red.M.T)
+    for _ in range(2):                           # M-orthogonal to span(V), twice for round-off
+        X = X - V @ la.solve(Mr, V.T @ np.asarray(M @ X), assume_a="pos")
+    Gm = X.T @ np.asarray(M @ X)
+    lam, Q = la.eigh(0.5 * (Gm + Gm.T))
+    sv = np.sqrt(np.maximum(lam, 0.0))
+    keep = sv > ROTATION_CLOSURE_TOL
+    if not np.any(keep):
+        return red
+    E = X @ (Q[:, keep] / sv[keep])
+    names = list(red.coordinate_names) + [f"rotation partner {k}" for k in range(E.shape[1])]
+    kept = dict(red.kept, rotation_partners=int(E.shape[1]))
+    return _project(model, red.method, np.concatenate([V, E], axis=1), names, kept,
+                    red.reference_speed, red.cutoff_hz)
+
+
 def _with_modal_damping(red: ReducedModel, model, zeta: float, source: str) -> ReducedModel:
     """Add the rotor's material damping, acting in its rotating frame.
 
@@ -514,15 +555,17 @@ def _with_modal_damping(red: ReducedModel, model, zeta: float, source: str) -> R
     axial and torsional coordinates are invariant under the turn (``R = 0``
     there): no circulatory term.
 
-    ``R_r = M_r^-1 V^T M R V`` is the Galerkin image of ``R`` on the basis
-    ``V``; it is exact when ``span(V)`` is closed under the turn (an
-    isotropic rotor keeps both members of each whirl pair), and the share of
-    ``R V`` outside the span is recorded in ``kept["rotation_residual"]``.
+    ``R_r = M_r^-1 V^T M R V`` is the image of ``R`` on the basis ``V``, exact
+    once ``span(V)`` is closed under the turn (:func:`_close_under_rotation`
+    makes it so); the share of ``R V`` left outside is recorded in
+    ``kept["rotation_residual"]``.
     """
     import dataclasses
 
     from .rotor import _rotation
 
+    R = _rotation(model.dofs)
+    red = _close_under_rotation(red, model, R)
     V = red.basis
     Ks = V.T @ np.asarray((model.K - (model.K_support if model.K_support is not None else 0 * model.K)) @ V)
     Ks = 0.5 * (Ks + Ks.T)
@@ -533,14 +576,14 @@ def _with_modal_damping(red: ReducedModel, model, zeta: float, source: str) -> R
     MP = red.M @ Psi[:, flexible]
     Cs = MP @ np.diag(2.0 * zeta * omega[flexible]) @ MP.T
     Cs = 0.5 * (Cs + Cs.T)
-    RV = np.asarray(_rotation(model.dofs) @ V)
-    MRV = V.T @ np.asarray(model.M @ RV)
-    R_r = la.solve(red.M, MRV, assume_a="pos")
+    RV = np.asarray(R @ V)
+    R_r = la.solve(red.M, V.T @ np.asarray(model.M @ RV), assume_a="pos")
     out = RV - V @ R_r
     size = np.sqrt(max(float(np.einsum("ij,ij->", RV, np.asarray(model.M @ RV))), 1e-300))
     residual = np.sqrt(max(float(np.einsum("ij,ij->", out, np.asarray(model.M @ out))), 0.0)) / size
     kept = dict(red.kept, damped_modes=int(flexible.sum()), damping_model=source,
                 damping_frame="rotating", rotation_residual=residual)
+    kept.setdefault("rotation_partners", 0)
     kept["modal_damping" if source == "modal_damping" else "loss_factor"] = \
         zeta if source == "modal_damping" else 2.0 * zeta
     return dataclasses.replace(red, C=red.C + Cs, K_c=red.K_c - Cs @ R_r, kept=kept)
