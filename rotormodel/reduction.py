@@ -498,8 +498,8 @@ def reduce(model, method: str = "modal", *, cutoff_hz: float | None = None,
 
 
 ROTATION_CLOSURE_TOL = 1e-6
-"""Share (M-norm) of a turned basis vector outside the basis above which the
-modal-damping step adds its missing whirl partner to the basis."""
+"""Part (M-norm, relative to the basis vector) of a turned basis vector outside the
+basis above which the modal-damping step adds the missing whirl partner."""
 
 
 def _close_under_rotation(red: ReducedModel, model, R) -> ReducedModel:
@@ -510,18 +510,19 @@ def _close_under_rotation(red: ReducedModel, model, R) -> ReducedModel:
     correction truncated between two nearly equal singular values, a
     degenerate blade mode mixing zero and one nodal diameter) cannot carry an
     axisymmetric rotating damping: its turned image is partly outside. Only
-    the missing directions are added (M-orthonormal, those whose share of a
-    unit column exceeds ``ROTATION_CLOSURE_TOL``), named ``"rotation partner k"``.
+    the missing directions are added (M-orthonormal, the singular directions
+    of the turned images' part outside the basis, each image scaled by the
+    M-norm of its basis vector, above ``ROTATION_CLOSURE_TOL``), named
+    ``"rotation partner k"``.
     """
     V = red.basis
     M = model.M
     RV = np.asarray(R @ V)
     X = np.concatenate([RV, -np.asarray(R @ RV)], axis=1)
-    norm = np.sqrt(np.einsum("ij,ij->j", X, np.asarray(M @ X)))
-    X = X[:, norm > 1e-12 * max(float(norm.max(initial=0.0)), 1e-300)]
-    if X.shape[1] == 0:
-        return red
-    X = X / np.sqrt(np.einsum("ij,ij->j", X, np.asarray(M @ X)))
+    # shares relative to the basis vector itself (not to its turned image, which for an
+    # axial or torsional vector is round-off and would be blown up into a spurious partner)
+    size = np.sqrt(np.maximum(np.einsum("ij,ij->j", V, np.asarray(M @ V)), 1e-300))
+    X = X / np.concatenate([size, size])[None, :]
     Mr = 0.5 * (red.M + red.M.T)
     for _ in range(2):                           # M-orthogonal to span(V), twice for round-off
         X = X - V @ la.solve(Mr, V.T @ np.asarray(M @ X), assume_a="pos")
