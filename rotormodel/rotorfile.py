@@ -166,7 +166,7 @@ SPEEDS_KEYS = {"min": _opt("float", "rad/s"), "max": _opt("float", "rad/s"), "n"
 REDUCTION_KEYS = {"method": _opt("str"), "cutoff_hz": _opt("float", "Hz"), "masters": _opt("masters"),
                   "reference_speed": _opt("float", "rad/s"), "rigid_torsion": _opt("str"),
                   "mode_range_factor": _opt("float"), "speed_correction": _opt("bool"),
-                  "tol": _opt("float"), "modal_damping": _opt("float"),
+                  "tol": _opt("float"), "modal_damping": _opt("float"), "loss_factor": _opt("float"),
                   "max_speed": _opt("float", "rad/s"), "max_modes": _opt("int")}
 CHECK_KEYS = {"zone": _opt("str"), "min_damping_ratio": _opt("float")}
 PID_KEYS = {"type": _req("str"), "kp": _opt("gain", "A/m"), "ki": _opt("gain", "A/(m s)"),
