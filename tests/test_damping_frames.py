@@ -254,3 +254,15 @@ def test_loss_factor_decay_rate_is_eta_omega_over_two_for_every_mode_at_rest():
 def test_loss_factor_bad_input(kw, match):
     with pytest.raises(ValueError, match=match):
         rm.reduce(fixed_hub_row(0.0).assemble(), cutoff_hz=4000.0, **kw)
+
+
+def test_rotor_file_reduction_takes_a_loss_factor(tmp_path):
+    text = open(rm.example_file("staggered_rotor")).read()
+    assert "modal_damping = 0.001" in text
+    path = tmp_path / "rotor.toml"
+    path.write_text(text.replace("modal_damping = 0.001", "loss_factor = 0.002"))
+    case = rm.load_rotor_file(path)
+    assert case.reduction["loss_factor"] == 0.002 and "modal_damping" not in case.reduction
+    path.write_text(text.replace("modal_damping = 0.001", 'loss_factor = "high"'))
+    with pytest.raises(ValueError, match=r"\[reduction\]: loss_factor = \"high\""):
+        rm.load_rotor_file(path)
