@@ -391,7 +391,9 @@ def reduce(model, method: str = "modal", *, cutoff_hz: float | None = None,
         destabilizes super-critical forward whirl on soft bearings (the
         physical internal-damping threshold). Typical blade and disc values
         are 1e-4 to 1e-3. Stationary damping (``Bearing`` ``cxx``, ...) stays
-        in the fixed frame.
+        in the fixed frame. A basis vector whose turned image leaves the basis
+        (one member of a whirl pair) first gets its partner added
+        (``kept["rotation_partners"]``), so that ``R`` is exact on the plant.
     loss_factor : float, optional
         Material loss factor ``eta`` [-] (hysteretic damping, complex
         stiffness ``K (1 + i eta)``), as its viscous equivalent at each mode's
