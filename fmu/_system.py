@@ -44,6 +44,23 @@ SPEED = "speed"
 #: Relative tolerance on the step size below which a cached discretization is reused.
 STEP_RTOL = 1e-9
 
+#: Most samples of a discrete system one communication step may run. A step
+#: of ``h`` runs ``h / dt`` samples (a 1e4 s step of a 20 kHz controller would
+#: be 2e8 of them, minutes of work inside one call); above this cap the step
+#: is refused with a message. 1e6 samples take well under a second.
+MAX_SAMPLES = 1_000_000
+
+#: FMI variable names the exports accept for signals: the structured naming
+#: convention of FMI 2.0 (section 2.2.9) without quoted names, i.e.
+#: identifiers with optional array subscripts joined by ``.`` (``amb_a.i_x``,
+#: python-control's default ``u[0]``). Such a name needs no escaping in C,
+#: XML or a log message.
+_FMI_NAME = re.compile(r"^[A-Za-z_][A-Za-z0-9_]*(\[[0-9]+(,[0-9]+)*\])?"
+                       r"(\.[A-Za-z_][A-Za-z0-9_]*(\[[0-9]+(,[0-9]+)*\])?)*$")
+
+#: Names every FMU of the exports declares besides the signals.
+_TIME = "time"
+
 
 def dotted_name(label: str) -> str:
     """The project's dotted signal name of a python-control label.
@@ -56,6 +73,71 @@ def dotted_name(label: str) -> str:
         return label
     m = _SUFFIX.match(label)
     return f"{m.group(1)}.{m.group(2)}" if m else label
+
+
+def printable(text: str) -> str:
+    """``text`` with every character that is not printable replaced by its escape.
+
+    Descriptions (a system's name, state labels) go into XML attributes, C
+    comments and log messages; a newline or a control character would break
+    those files. ``*/`` would end a C comment early and is broken up as well.
+    """
+    out = "".join(ch if ch.isprintable() else ch.encode("unicode_escape").decode("ascii")
+                  for ch in str(text))
+    return out.replace("*/", "* /")
+
+
+def check_names(data: "ExportData", owner: str) -> None:
+    """Refuse FMU variable names that are not valid or not unique.
+
+    Every input and output name must match the structured FMI naming used here
+    (identifiers joined by ``.``), and no two FMU variables (signals,
+    ``speed``, ``time``, ``x0[k]``, ``<site>.unbalance``,
+    ``<site>.unbalance_phase``) may share a name.
+    """
+    for pool, what in ((data.input_names, "input"), (data.output_names, "output")):
+        for name in pool:
+            if not isinstance(name, str) or not _FMI_NAME.fullmatch(name):
+                raise ValueError(
+                    f"{owner}: system {what} name = {name!r}: not a valid FMI variable name; "
+                    "expected identifiers (a letter or '_', then letters, digits, '_'; an "
+                    "optional subscript such as '[1]') joined by '.', e.g. 'amb_a.i_x'; "
+                    "rename the signal")
+    names = list(data.input_names) + list(data.output_names) + [_TIME]
+    names += [SPEED] if data.lpv else []
+    names += [f"x0[{k + 1}]" for k in range(data.n_states)]
+    for site, _, _ in data.unbalance:
+        names += [f"{site}.unbalance", f"{site}.unbalance_phase"]
+    dup = sorted({n for n in names if names.count(n) > 1})
+    if dup:
+        raise ValueError(f"{owner}: FMU variable names {dup}: used twice (a signal named like "
+                         f"an input, an output, 'speed', 'time' or a parameter of the FMU); "
+                         "FMU variable names must be unique")
+
+
+def default_step_size(data: "ExportData") -> float:
+    """Suggested communication step [s] for the FMU's ``DefaultExperiment``.
+
+    The sample time of a discrete system. For a continuous one the zero-order
+    hold is exact for inputs held over a step, so the step only decides how
+    well a master's piecewise-constant inputs follow the loop: a twentieth of
+    the period of the fastest mode, ``2 pi / (20 rho(A))`` with ``rho`` the
+    spectral radius (of ``A(max_speed)`` for an LPV model with a finite speed
+    limit, else of ``A(speed)``), rounded down to 1, 2 or 5 times a power of
+    ten. A system with all eigenvalues at zero gets 1e-3 s.
+    """
+    if data.dt > 0.0:
+        return float(data.dt)
+    w = data.max_speed if (data.lpv and np.isfinite(data.max_speed)) else data.speed
+    rho = float(np.abs(np.linalg.eigvals(data.A(w) if data.lpv else data.A0)).max())
+    if not rho > 0.0:
+        return 1e-3
+    h = 2.0 * np.pi / (20.0 * rho)
+    decade = 10.0 ** np.floor(np.log10(h))
+    for mult in (5.0, 2.0, 1.0):
+        if mult * decade <= h:
+            return float(mult * decade)
+    return float(decade)
 
 
 def unit_of(name: str) -> str:
@@ -162,7 +244,7 @@ def _unbalance_sites(input_names) -> tuple:
 
 
 def export_data(system, *, speed: float | None = None, max_speed: float | None = None,
-                owner: str = "fmu") -> ExportData:
+                extrapolate_speed: bool = False, owner: str = "fmu") -> ExportData:
     """Convert a system to :class:`ExportData`.
 
     Parameters
@@ -176,7 +258,20 @@ def export_data(system, *, speed: float | None = None, max_speed: float | None =
         of the speed input (default 0).
     max_speed : float, optional
         Largest ``|speed|`` the FMU accepts [rad/s]; default: the ``max_speed``
-        the reduced model was built for, else no limit.
+        the reduced model was built for, else no limit. Above the reduced
+        model's ``max_speed`` only with ``extrapolate_speed``.
+    extrapolate_speed : bool
+        Let an LPV FMU run beyond the speed range its reduced model was built
+        for (``reduced.kept["max_speed"]``): no limit, or ``max_speed`` if
+        given. Off by default: the reduction basis is only checked up to that
+        speed, so the FMU refuses faster speeds.
+
+    Raises
+    ------
+    ValueError
+        Non-finite matrices, no states, names that are not valid FMI variable
+        names or not unique, a speed limit beyond the reduced model's range
+        without ``extrapolate_speed``, a start speed outside the limit.
     """
     import control
 
@@ -199,7 +294,16 @@ def export_data(system, *, speed: float | None = None, max_speed: float | None =
         states = tuple(lpv.state_names)
         dt = 0.0
         is_lpv = True
-        w_max = max_speed if max_speed is not None else system.kept.get("max_speed")
+        built_for = system.kept.get("max_speed")
+        if (max_speed is not None and built_for is not None and float(max_speed) > built_for
+                and not extrapolate_speed):
+            raise bad("max_speed", max_speed,
+                      f"above the max_speed = {built_for!r} rad/s the reduced model was built for; "
+                      "pass extrapolate_speed=True to run the LPV model beyond its range")
+        if max_speed is not None:
+            w_max = max_speed
+        else:
+            w_max = None if extrapolate_speed else built_for
         desc = (f"rotormodel reduced plant ({system.method}, {system.n_states} states), "
                 f"spin speed as input")
     elif isinstance(system, control.StateSpace):
@@ -214,7 +318,7 @@ def export_data(system, *, speed: float | None = None, max_speed: float | None =
         dt = float(system.dt or 0.0)
         is_lpv = False
         w_max = max_speed
-        desc = (f"rotormodel linear system {system.name!r} ({A0.shape[0]} states, "
+        desc = (f"rotormodel linear system {printable(repr(system.name))} ({A0.shape[0]} states, "
                 f"{'discrete, dt = %g s' % dt if dt else 'continuous'})")
     else:
         raise TypeError(f"{owner}: system: expected a control.StateSpace or a "
@@ -235,31 +339,57 @@ def export_data(system, *, speed: float | None = None, max_speed: float | None =
         raise bad("system signal names", sorted(clash | ({SPEED} if is_lpv else set())),
                   "an input and an output (or the speed input) share a name")
 
-    return ExportData(
+    data = ExportData(
         A0=A0, A1=A1, A2=A2, B=B, C=C, D=D, dt=dt,
-        input_names=inputs, output_names=outputs, state_names=states,
+        input_names=inputs, output_names=outputs,
+        state_names=tuple(printable(s) for s in states),
         input_units=tuple(unit_of(n) for n in inputs),
         output_units=tuple(unit_of(n) for n in outputs),
         lpv=is_lpv, speed=float(speed or 0.0),
         max_speed=float(w_max) if w_max else float("inf"),
         unbalance=_unbalance_sites(inputs) if dt == 0.0 else (),
-        description=desc)
+        description=printable(desc))
+    check_names(data, owner)
+    if is_lpv and abs(data.speed) > data.max_speed:
+        raise bad("speed", speed, f"the start speed must not exceed max_speed = "
+                  f"{data.max_speed!r} rad/s in magnitude")
+    return data
 
 
 def zoh(A: np.ndarray, B: np.ndarray, h: float) -> tuple[np.ndarray, np.ndarray]:
     """Exact zero-order-hold discretization ``(expm(A h), int_0^h expm(A s) ds B)``.
 
     numpy only (the pythonfmu slave may not import scipy): the exponential of
-    the augmented matrix ``[[A, B], [0, 0]] h`` by scaling and squaring with
-    the degree-13 Pade approximant (Higham, SIAM J. Matrix Anal. Appl. 26,
-    2005, Algorithm 2.3, without the lower-degree shortcuts).
+    the augmented matrix ``[[A h, B h], [0, 0]]`` (Van Loan, IEEE Trans.
+    Automat. Control 23, 1978) by scaling and squaring with the degree-13
+    Pade approximant (Higham, SIAM J. Matrix Anal. Appl. 26, 2005, Algorithm
+    2.3, without the lower-degree shortcuts), after balancing.
+
+    The last ``m`` rows of that exponential are ``[0, I]`` exactly, and are
+    set so after the Pade step: LAPACK's solve (through OpenBLAS) multiplies
+    by the reciprocal of each pivot, which leaves ``1 +- 1 ulp`` on that
+    identity block, and each of the ``s`` squarings doubles the excess, so the
+    input block came out wrong by ``2^s ulp`` relative, growing in proportion
+    to the step (1e-9 at a 1e6 s step of a plant with unit eigenvalues, where
+    ``s = 25``). The squarings then run on the blocks,
+    ``(Phi, Gamma) <- (Phi Phi, Phi Gamma + Gamma)``, as the C core does
+    (its division by the pivot gives the exact identity).
     """
+    A = np.asarray(A, dtype=float)
+    B = np.asarray(B, dtype=float)
     n, m = B.shape
     Z = np.zeros((n + m, n + m))
     Z[:n, :n] = A * h
     Z[:n, n:] = B * h
-    E = expm(Z)
-    return E[:n, :n].copy(), E[:n, n:].copy()
+    Y, d = _balance(Z)
+    F, s = _pade13_scaled(Y)
+    Phi, Gamma = F[:n, :n].copy(), F[:n, n:].copy()
+    for _ in range(s):
+        Phi, Gamma = Phi @ Phi, Phi @ Gamma + Gamma
+    # undo the balancing, exp(Z) = D exp(D^-1 Z D) D^-1 (powers of two: exact)
+    Phi = Phi * d[:n, None] / d[None, :n]
+    Gamma = Gamma * d[:n, None] / d[None, n:]
+    return Phi, Gamma
 
 
 _PADE13 = (64764752532480000., 32382376266240000., 7771770303897600., 1187353796428800.,
@@ -322,6 +452,14 @@ def _balance(X: np.ndarray):
 
 def _expm_pade13(X: np.ndarray) -> np.ndarray:
     """Pade 13 with scaling and squaring by the 1-norm (Higham 2005, Algorithm 2.3)."""
+    F, s = _pade13_scaled(X)
+    for _ in range(s):
+        F = F @ F
+    return F
+
+
+def _pade13_scaled(X: np.ndarray) -> tuple[np.ndarray, int]:
+    """``(r13(X / 2^s), s)``: the Pade 13 approximant of the scaled matrix, before squaring."""
     norm1 = np.abs(X).sum(axis=0).max() if X.size else 0.0
     s = max(0, int(np.ceil(np.log2(norm1 / _THETA13)))) if norm1 > _THETA13 else 0
     X = X / 2.0**s
@@ -333,7 +471,4 @@ def _expm_pade13(X: np.ndarray) -> np.ndarray:
     U = X @ (X6 @ (b[13] * X6 + b[11] * X4 + b[9] * X2)
              + b[7] * X6 + b[5] * X4 + b[3] * X2 + b[1] * I)
     V = X6 @ (b[12] * X6 + b[10] * X4 + b[8] * X2) + b[6] * X6 + b[4] * X4 + b[2] * X2 + b[0] * I
-    F = np.linalg.solve(V - U, V + U)
-    for _ in range(s):
-        F = F @ F
-    return F
+    return np.linalg.solve(V - U, V + U), s

@@ -294,7 +294,8 @@ int lti_core_init(LtiCore *c, const LtiModel *m, LtiAlloc alloc, LtiFree dealloc
         c->piv = (int *)alloc(owner, n + nu + 1, sizeof(int));
         if (!c->Phi || !c->Gamma || !c->work || !c->piv) goto fail;
     }
-    if (!c->x || !c->xnew || !c->x0 || !c->u || !c->ueff || !c->y || !c->unb) goto fail;
+    c->xsave = (double *)alloc(owner, n + 1, sizeof(double));
+    if (!c->x || !c->xnew || !c->xsave || !c->x0 || !c->u || !c->ueff || !c->y || !c->unb) goto fail;
     lti_core_reset(c);
     return 0;
 fail:
@@ -305,15 +306,16 @@ fail:
 
 void lti_core_free(LtiCore *c)
 {
-    void *ptrs[11];
+    void *ptrs[12];
     int i;
     if (!c || !c->dealloc) return;
     ptrs[0] = c->x; ptrs[1] = c->xnew; ptrs[2] = c->x0; ptrs[3] = c->u; ptrs[4] = c->ueff;
     ptrs[5] = c->y; ptrs[6] = c->unb; ptrs[7] = c->Phi; ptrs[8] = c->Gamma; ptrs[9] = c->work;
-    ptrs[10] = c->piv;
-    for (i = 0; i < 11; i++)
+    ptrs[10] = c->piv; ptrs[11] = c->xsave;
+    for (i = 0; i < 12; i++)
         if (ptrs[i]) c->dealloc(c->owner, ptrs[i]);
     c->x = c->xnew = c->x0 = c->u = c->ueff = c->y = c->unb = c->Phi = c->Gamma = c->work = NULL;
+    c->xsave = NULL;
     c->piv = NULL;
 }
 
@@ -434,6 +436,12 @@ int lti_core_set(LtiCore *c, unsigned int vr, double v)
     char name[256];
     int i, kind = lti_core_classify(m, vr, &i);
     lti_core_var_name(m, vr, name, sizeof name);
+    if (c->mode == LTI_MODE_ERROR) {
+        lti_core_error(c, LTI_ERROR, "set: %s cannot be set: the instance is in the error state "
+                       "after a step that gave non-finite values; reset it or restore an FMU state",
+                       name);
+        return LTI_ERROR;
+    }
     switch (kind) {
     case LTI_VR_INPUT:
         if (!isfinite(v)) {
@@ -535,27 +543,52 @@ static int discretize(LtiCore *c, double h, double speed)
     return LTI_OK;
 }
 
+static int all_finite(const double *v, int n)
+{
+    int i;
+    for (i = 0; i < n; i++)
+        if (!isfinite(v[i])) return 0;
+    return 1;
+}
+
 int lti_core_step(LtiCore *c, double t, double h)
 {
     const LtiModel *m = c->model;
     const int n = m->n, nu = m->m;
+    const double angle0 = c->angle;
     int i, j;
     double *tmp;
-    if (!isfinite(h) || !(h > 0.0)) {
+    if (!isfinite(t)) {
         lti_core_error(c, LTI_ERROR,
-                       "doStep: communication step size = %.17g s is not allowed: it must be a "
-                       "positive finite number", h);
+                       "doStep: current communication point = %.17g s is not allowed: it must be a "
+                       "finite number", t);
         return LTI_ERROR;
     }
+    if (!isfinite(h) || !(h > 0.0) || !isfinite(t + h)) {
+        lti_core_error(c, LTI_ERROR,
+                       "doStep: communication step size = %.17g s is not allowed: it must be a "
+                       "positive finite number (and t + h finite)", h);
+        return LTI_ERROR;
+    }
+    /* the state before the step: a step that ends non-finite is undone */
+    memcpy(c->xsave, c->x, sizeof(double) * (size_t)n);
     if (m->dt > 0.0) {
         /* x[k+1] = A x[k] + B u[k], k samples per communication step */
         const double k = floor(h / m->dt + 0.5);
         long s, ks;
-        if (!(k >= 1.0) || fabs(k * m->dt - h) > 1e-9 * h || k > 1e9) {
+        if (!(k >= 1.0) || fabs(k * m->dt - h) > 1e-9 * h) {
             lti_core_error(c, LTI_ERROR,
                            "doStep: communication step size = %.17g s is not allowed: it must be a "
                            "whole number of samples of dt = %.17g s (relative tolerance 1e-9)",
                            h, m->dt);
+            return LTI_ERROR;
+        }
+        if (k > m->max_samples) {
+            lti_core_error(c, LTI_ERROR,
+                           "doStep: communication step size = %.17g s is not allowed: it is %.17g "
+                           "samples of dt = %.17g s, more than the %.17g samples one step may run; "
+                           "use steps of at most %.17g s",
+                           h, k, m->dt, m->max_samples, m->max_samples * m->dt);
             return LTI_ERROR;
         }
         ks = (long)k;
@@ -593,8 +626,26 @@ int lti_core_step(LtiCore *c, double t, double h)
         tmp = c->x; c->x = c->xnew; c->xnew = tmp;
         c->angle += c->speed * h;
     }
-    c->time = t + h;
     c->y_valid = 0;
+    /* An unstable system over a long step (or an overflowing input) gives
+     * inf or NaN: never report such a step as done. The state goes back to
+     * its start-of-step values (the last valid ones, readable for diagnosis)
+     * and the instance enters the error state, which only a reset or a
+     * restored FMU state leaves (FMI 2.0 section 2.1.3, FMI 3.0 section 2.2.3). */
+    update_outputs(c);
+    if (!all_finite(c->x, n) || !all_finite(c->y, m->p) || !isfinite(c->angle)) {
+        memcpy(c->x, c->xsave, sizeof(double) * (size_t)n);
+        c->angle = angle0;
+        c->y_valid = 0;
+        c->mode = LTI_MODE_ERROR;
+        lti_core_error(c, LTI_ERROR,
+                       "doStep: the step of %.17g s from t = %.17g s gave non-finite states or "
+                       "outputs (the system grows beyond floating point over this step); the "
+                       "instance is now in the error state with the state of t = %.17g s: "
+                       "reset it or restore an FMU state", h, t, c->time);
+        return LTI_ERROR;
+    }
+    c->time = t + h;
     return LTI_OK;
 }
 
@@ -641,15 +692,46 @@ void lti_core_save(const LtiCore *c, double *buf)
     memcpy(p, c->unb, sizeof(double) * 2 * (size_t)m->n_unbalance);
 }
 
+/* NULL if the values of a state of the right model are acceptable, else why not. */
+static const char *invalid_state(const LtiModel *m, const double *buf)
+{
+    const double *p = buf + HEADER;
+    const double mode = buf[6];
+    if (!(mode >= LTI_MODE_INSTANTIATED && mode <= LTI_MODE_ERROR && mode == floor(mode)))
+        return "its mode is not one of the instance states";
+    if (!isfinite(buf[7])) return "its time is not finite";
+    if (!isfinite(buf[8]) || fabs(buf[8]) > m->max_speed)
+        return "its speed is not finite or beyond max_speed";
+    if (!isfinite(buf[9])) return "its rotor angle is not finite";
+    if (buf[10] != 0.0 && buf[10] != 1.0) return "its discretization flag is neither 0 nor 1";
+    if (buf[10] != 0.0 && (!isfinite(buf[11]) || !(buf[11] > 0.0) || !isfinite(buf[12]) ||
+                           fabs(buf[12]) > m->max_speed))
+        return "its discretization step or speed is not valid";
+    if (!all_finite(p, m->n)) return "a state value is not finite";
+    if (!all_finite(p + m->n, m->m)) return "an input value is not finite";
+    if (!all_finite(p + m->n + m->m, m->n)) return "an initial state value is not finite";
+    if (!all_finite(p + 2 * m->n + m->m, 2 * m->n_unbalance))
+        return "an unbalance parameter is not finite";
+    return NULL;
+}
+
 int lti_core_load(LtiCore *c, const double *buf, size_t length)
 {
     const LtiModel *m = c->model;
     const double *p = buf + HEADER;
+    const char *why;
     if (length != lti_core_state_length(m) || buf[0] != STATE_MAGIC || buf[1] != 1.0 ||
         buf[2] != token_hash(m->token) || buf[3] != m->n || buf[4] != m->m ||
-        buf[5] != m->n_unbalance || buf[6] < LTI_MODE_INSTANTIATED || buf[6] > LTI_MODE_TERMINATED) {
+        buf[5] != m->n_unbalance) {
         lti_core_error(c, LTI_ERROR, "the FMU state does not belong to model %s (wrong size, "
-                       "version or instantiation token)", m->model_identifier);
+                       "version or instantiation token); state not restored", m->model_identifier);
+        return LTI_ERROR;
+    }
+    why = invalid_state(m, buf);
+    if (why) {
+        lti_core_error(c, LTI_ERROR, "the FMU state is not valid for model %s: %s (speed %.17g "
+                       "rad/s, max_speed %.17g rad/s, time %.17g s, mode %.17g); state not restored",
+                       m->model_identifier, why, buf[8], m->max_speed, buf[7], buf[6]);
         return LTI_ERROR;
     }
     c->mode = (int)buf[6];

@@ -40,7 +40,8 @@ enum {
     LTI_MODE_INSTANTIATED = 0,
     LTI_MODE_INITIALIZATION,
     LTI_MODE_STEP,
-    LTI_MODE_TERMINATED
+    LTI_MODE_TERMINATED,
+    LTI_MODE_ERROR     /* a step gave non-finite values: reset or restore a state */
 };
 
 /* Status codes, numerically equal to fmi2Status / fmi3Status OK, Warning,
@@ -56,6 +57,7 @@ typedef struct {
     double speed;                      /* plant speed / speed start [rad/s] */
     double max_speed;                  /* largest |speed| accepted [rad/s]  */
     double step_rtol;                  /* relative step change reusing Phi  */
+    double max_samples;                /* most samples of one discrete step */
     int n_unbalance;                   /* unbalance sites                   */
     const int *unbalance_ix;           /* input index of <site>.f_x          */
     const int *unbalance_iy;           /* input index of <site>.f_y          */
@@ -90,7 +92,7 @@ typedef struct {
     double cache_h, cache_speed;
     double *Phi, *Gamma;
     /* scratch */
-    double *xnew, *ueff, *work;
+    double *xnew, *xsave, *ueff, *work;
     int *piv;
 } LtiCore;
 

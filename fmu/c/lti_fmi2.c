@@ -75,7 +75,9 @@ static fmi2Status unsupported(fmi2Component c, const char *fname)
 
 static fmi2Status wrong_mode(Instance *inst, const char *fname, const char *allowed)
 {
-    static const char *names[] = {"instantiated", "initialization mode", "step mode", "terminated"};
+    static const char *names[] = {"instantiated", "initialization mode", "step mode", "terminated",
+                                  "error (after a step that gave non-finite values: reset the "
+                                  "instance or restore an FMU state)"};
     lti_core_error(&inst->core, LTI_ERROR, "%s is not allowed in the state '%s' (allowed: %s)", fname,
                    names[inst->core.mode], allowed);
     return fmi2Error;
