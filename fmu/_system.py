@@ -119,12 +119,13 @@ def default_step_size(data: "ExportData") -> float:
     """Suggested communication step [s] for the FMU's ``DefaultExperiment``.
 
     The sample time of a discrete system. For a continuous one the zero-order
-    hold is exact for inputs held over a step, so the step only decides how
-    well a master's piecewise-constant inputs follow the loop: a twentieth of
-    the period of the fastest mode, ``2 pi / (20 rho(A))`` with ``rho`` the
-    spectral radius (of ``A(max_speed)`` for an LPV model with a finite speed
-    limit, else of ``A(speed)``), rounded down to 1, 2 or 5 times a power of
-    ten. A system with all eigenvalues at zero gets 1e-3 s.
+    hold is exact for inputs held over a step of any length, and stable for
+    any step, so the step only decides what a master's samples can see: the
+    Nyquist step of the fastest mode, ``pi / rho(A)`` (two samples per period,
+    no mode aliased in the outputs), with ``rho`` the spectral radius (of
+    ``A(max_speed)`` for an LPV model with a finite speed limit, else of
+    ``A(speed)``), rounded down to 1, 2 or 5 times a power of ten. A system
+    with all eigenvalues at zero gets 1e-3 s.
     """
     if data.dt > 0.0:
         return float(data.dt)
@@ -132,7 +133,7 @@ def default_step_size(data: "ExportData") -> float:
     rho = float(np.abs(np.linalg.eigvals(data.A(w) if data.lpv else data.A0)).max())
     if not rho > 0.0:
         return 1e-3
-    h = 2.0 * np.pi / (20.0 * rho)
+    h = np.pi / rho
     decade = 10.0 ** np.floor(np.log10(h))
     for mult in (5.0, 2.0, 1.0):
         if mult * decade <= h:

@@ -89,6 +89,7 @@ _IDENTIFIER = re.compile(r"^[A-Za-z_][A-Za-z0-9_]*$")
 
 
 def export_pythonfmu(system, path, *, speed: float | None = None, max_speed: float | None = None,
+                     extrapolate_speed: bool = False, step_size: float | None = None,
                      model_name: str | None = None, overwrite: bool = False) -> Path:
     """Write an FMI 2.0 co-simulation FMU of ``system`` built with pythonfmu.
 
@@ -106,7 +107,16 @@ def export_pythonfmu(system, path, *, speed: float | None = None, max_speed: flo
         start value of the ``speed`` input [rad/s] (default 0).
     max_speed : float, optional
         Largest ``|speed|`` the FMU accepts [rad/s]; default the reduced
-        model's ``max_speed``, else no limit.
+        model's ``max_speed`` (``reduced.kept["max_speed"]``), else no limit.
+        Written into modelDescription.xml as ``min`` / ``max`` of ``speed``
+        and checked at run time (a refused speed is logged with both numbers).
+    extrapolate_speed : bool
+        Allow speeds beyond the reduced model's ``max_speed`` (no limit, or
+        ``max_speed`` if given; a ``max_speed`` above the model's is an error
+        without it).
+    step_size : float, optional
+        ``stepSize`` of the ``DefaultExperiment`` [s]; default the sample time
+        of a discrete system, else :func:`fmu._system.default_step_size`.
     model_name : str, optional
         The FMU's ``modelName`` and ``modelIdentifier`` (a C identifier);
         default the file name without ``.fmu``, made into an identifier.
@@ -128,10 +138,17 @@ def export_pythonfmu(system, path, *, speed: float | None = None, max_speed: flo
     ``<site>.unbalance`` [kg.m] and ``<site>.unbalance_phase`` [rad]
     (fixed, start 0). Value references differ from the native FMU (pythonfmu counts
     from 0); names, order, causality, variability and units are the same.
+
+    The file appears at ``path`` complete or not at all: the FMU is written
+    to a temporary file beside ``path`` and renamed over it; build folders and
+    that file are removed however the export ends.
     """
     from pythonfmu import FmuBuilder
 
-    from ._system import export_data
+    import numpy as np
+
+    from ._system import default_step_size, export_data
+    from .native import _temporary_beside, _unlink
 
     owner = "export_pythonfmu"
     path = Path(os.fspath(path))
@@ -146,14 +163,17 @@ def export_pythonfmu(system, path, *, speed: float | None = None, max_speed: flo
     if not isinstance(model_name, str) or not _IDENTIFIER.match(model_name):
         raise ValueError(f"{owner}: model_name = {model_name!r}: expected a C identifier "
                          "(letters, digits, '_', not starting with a digit)")
-    data = export_data(system, speed=speed, max_speed=max_speed, owner=owner)
-    if data.lpv and abs(data.speed) > data.max_speed:
-        raise ValueError(f"{owner}: speed = {data.speed!r} rad/s: the start speed must not exceed "
-                         f"max_speed = {data.max_speed!r} rad/s")
+    data = export_data(system, speed=speed, max_speed=max_speed,
+                       extrapolate_speed=extrapolate_speed, owner=owner)
+    if step_size is None:
+        step_size = default_step_size(data)
+    elif not (np.isfinite(float(step_size)) and float(step_size) > 0.0):
+        raise ValueError(f"{owner}: step_size = {step_size!r}: expected a positive finite number [s]")
     path.parent.mkdir(parents=True, exist_ok=True)
 
-    with tempfile.TemporaryDirectory(prefix="rotormodel_fmu_") as tmp:
-        tmp = Path(tmp)
+    tmp = Path(tempfile.mkdtemp(prefix="rotormodel_fmu_"))
+    partial = None
+    try:
         project = tmp / "project"
         project.mkdir()
         script = project / TEMPLATE.name
@@ -167,9 +187,15 @@ def export_pythonfmu(system, path, *, speed: float | None = None, max_speed: flo
         # files are copied: the template finds its data there at build time as at run time
         built = _build(FmuBuilder, script, tmp / "out",
                        [project / _SHIPPED_SYSTEM, project / _DATA_FILE, project / _META_FILE])
-        tmp_fmu = tmp / "fixed.fmu"
-        _rewrite(built, tmp_fmu, data)
-        shutil.move(str(tmp_fmu), str(path))
+        # written on the target's filesystem and renamed: never a truncated FMU at path
+        partial = _temporary_beside(path)
+        _rewrite(built, partial, data, float(step_size))
+        os.replace(partial, path)
+        partial = None
+    finally:
+        if partial is not None:
+            _unlink(partial)
+        shutil.rmtree(tmp, ignore_errors=True)
     return path
 
 
@@ -194,18 +220,21 @@ def _build(builder, script: Path, dest: Path, project_files) -> Path:
         sys.modules.update(saved_modules)
 
 
-def _rewrite(src: Path, dst: Path, data) -> None:
+def _rewrite(src: Path, dst: Path, data, step_size: float) -> None:
     """Copy the FMU with a completed modelDescription.xml."""
     with zipfile.ZipFile(src) as zin, zipfile.ZipFile(dst, "w", zipfile.ZIP_DEFLATED) as zout:
         for item in zin.infolist():
             if item.filename == "modelDescription.xml":
-                zout.writestr("modelDescription.xml", _model_description(zin.read(item), data))
+                zout.writestr("modelDescription.xml",
+                              _model_description(zin.read(item), data, step_size))
             else:
                 zout.writestr(item, zin.read(item))
 
 
-def _model_description(xml: bytes, data) -> bytes:
+def _model_description(xml: bytes, data, step_size: float) -> bytes:
     """pythonfmu's modelDescription.xml with units, a complete ModelStructure and true flags."""
+    import math
+
     from ._system import SPEED
 
     root = ET.fromstring(xml)
@@ -234,6 +263,18 @@ def _model_description(xml: bytes, data) -> bytes:
             sv.find("Real").set("unit", unit)
             if unit not in used:
                 used.append(unit)
+        if data.lpv and sv.get("name") == SPEED and math.isfinite(data.max_speed):
+            # the range the reduced model was built for, as the native FMU declares it
+            sv.find("Real").set("min", repr(-data.max_speed))
+            sv.find("Real").set("max", repr(data.max_speed))
+
+    # schema order: ..., LogCategories, DefaultExperiment, VendorAnnotations, ModelVariables
+    experiment = root.find("DefaultExperiment")
+    if experiment is None:
+        experiment = ET.Element("DefaultExperiment")
+        root.insert(list(root).index(variables), experiment)
+    experiment.set("startTime", "0.0")
+    experiment.set("stepSize", repr(float(step_size)))
 
     if used:
         defs = ET.Element("UnitDefinitions")

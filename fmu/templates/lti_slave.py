@@ -28,13 +28,21 @@ import numpy as np
 from pythonfmu import Fmi2Causality, Fmi2Initial, Fmi2Slave, Fmi2Variability, Real
 from pythonfmu.enums import Fmi2Status
 
-from lti_system import SPEED, STEP_RTOL, ExportData, zoh
+from lti_system import MAX_SAMPLES, SPEED, STEP_RTOL, ExportData, zoh
 
 DATA_FILE = "lti_data.npz"
 META_FILE = "lti_meta.json"
 
 #: Relative tolerance on "the step is a whole number of samples" (discrete systems).
 SAMPLE_RTOL = 1e-9
+
+#: Life cycle of an instance, as the FMI 2.0 co-simulation state machine names it.
+INSTANTIATED, INITIALIZATION, STEP, TERMINATED, ERROR = (
+    "instantiated", "initialization mode", "step mode", "terminated", "error")
+
+#: Keys of the FMU state (see ``_get_fmu_state``).
+STATE_KEYS = frozenset({"x", "x0", "u", "speed", "unbalance", "angle", "time", "started",
+                        "refused", "mode"})
 
 
 class LtiSlave(Fmi2Slave):
@@ -110,6 +118,7 @@ class LtiSlave(Fmi2Slave):
         self._angle = 0.0
         self._time = 0.0
         self._started = False          # True once initialization mode is left
+        self._mode = INSTANTIATED      # pythonfmu's wrapper does not track it: the slave does
         self._y = None                 # cached outputs, None when stale
         self._cache = None             # (h, speed, Phi, Gamma) of the last step size
         self._refused = {}             # variable name -> message, for values refused since
@@ -215,13 +224,36 @@ class LtiSlave(Fmi2Slave):
 
     # -- FMI calls ----------------------------------------------------------
 
+    def _wrong_mode(self, call: str, allowed: str) -> bool:
+        """Log that ``call`` is not allowed now; True if so (the call then does nothing)."""
+        if self._mode == allowed:
+            return False
+        self._error(f"{self.instance_name}: {call} is not allowed in the state '{self._mode}' "
+                    f"(allowed: {allowed}); call ignored")
+        return True
+
     def setup_experiment(self, start_time, stop_time=None, tolerance=None):
-        self._time = float(start_time)
+        if self._wrong_mode("fmi2SetupExperiment", INSTANTIATED):
+            return
+        t = self._accept("startTime", start_time, "s")
+        if t is not None:
+            self._time = t
+
+    def enter_initialization_mode(self):
+        if not self._wrong_mode("fmi2EnterInitializationMode", INSTANTIATED):
+            self._mode = INITIALIZATION
 
     def exit_initialization_mode(self):
+        if self._wrong_mode("fmi2ExitInitializationMode", INITIALIZATION):
+            return
         self._x = self._x0.copy()
         self._started = True
+        self._mode = STEP
         self._y = None
+
+    def terminate(self):
+        if not self._wrong_mode("fmi2Terminate", STEP):
+            self._mode = TERMINATED
 
     def _unknown(self, vr, call: str) -> bool:
         if vr in self.vars:
@@ -291,36 +323,65 @@ class LtiSlave(Fmi2Slave):
     def do_step(self, current_time, step_size, no_set_fmu_state_prior=False):
         """One communication step; False (fmi2Discard, with a logged error) when refused."""
         h = float(step_size)
+        t = float(current_time)
+        if self._wrong_mode("fmi2DoStep", STEP):
+            return False
         if self._refused:
             self._error(f"{self.instance_name}: fmi2DoStep at t = {current_time!r} s refused: "
                         f"values were refused and not set validly since: "
                         + "; ".join(self._refused.values()))
             return False
-        if not (math.isfinite(h) and h > 0.0):
+        if not math.isfinite(t):
+            self._error(f"{self.instance_name}: current communication point = {current_time!r} s: "
+                        "expected a finite number [s]; step refused")
+            return False
+        if not (math.isfinite(h) and h > 0.0 and math.isfinite(t + h)):
             self._error(f"{self.instance_name}: communication step size = {step_size!r} s: "
                         "expected a positive finite number [s]; step refused")
             return False
         d = self._data
         u = self._effective_input()
+        x_start, angle_start = self._x, self._angle
         if d.dt > 0.0:
             k = round(h / d.dt)
             if k < 1 or abs(h - k * d.dt) > SAMPLE_RTOL * h:
                 self._error(f"{self.instance_name}: communication step size = {step_size!r} s: "
                             f"expected a whole number of samples of dt = {d.dt!r} s; step refused")
                 return False
+            if k > MAX_SAMPLES:
+                self._error(f"{self.instance_name}: communication step size = {step_size!r} s: "
+                            f"{k} samples of dt = {d.dt!r} s, more than the {MAX_SAMPLES} one "
+                            f"step may run; use steps of at most {MAX_SAMPLES * d.dt!r} s; "
+                            "step refused")
+                return False
             A = d.A0
             Bu = d.B @ u
             x = self._x
-            for _ in range(k):
-                x = A @ x + Bu
+            with np.errstate(all="ignore"):          # overflow is caught below
+                for _ in range(k):
+                    x = A @ x + Bu
             self._x = x
         else:
-            Phi, Gamma = self._discretization(h, self._speed)
-            self._x = Phi @ self._x + Gamma @ u
+            with np.errstate(all="ignore"):
+                Phi, Gamma = self._discretization(h, self._speed)
+                self._x = Phi @ self._x + Gamma @ u
             # the unbalance force was held at its start-of-step value; the angle moves on
             self._angle += self._speed * h
-        self._time = float(current_time) + h
         self._y = None
+        with np.errstate(all="ignore"):
+            y = d.C @ self._x + d.D @ self._effective_input()
+        if not (np.all(np.isfinite(self._x)) and np.all(np.isfinite(y))
+                and math.isfinite(self._angle)):
+            # an unstable system over a long step: undo the step, keep the last finite
+            # state readable, and stay in the error state until fmi2Reset or a restored state
+            self._x, self._angle, self._y = x_start, angle_start, None
+            self._mode = ERROR
+            self._error(f"{self.instance_name}: the step of {h!r} s from t = {t!r} s gave "
+                        "non-finite states or outputs (the system grows beyond floating point "
+                        f"over this step); the instance is in the error state with the state of "
+                        f"t = {self._time!r} s: reset it or restore an FMU state")
+            return False
+        self._time = t + h
         return True
 
     # -- FMU state: everything, not only the registered variables ------------
@@ -329,9 +390,77 @@ class LtiSlave(Fmi2Slave):
         return {"x": self._x.tolist(), "x0": self._x0.tolist(), "u": self._u.tolist(),
                 "speed": self._speed, "unbalance": self._unbalance.tolist(),
                 "angle": self._angle, "time": self._time, "started": self._started,
-                "refused": dict(self._refused)}
+                "refused": dict(self._refused), "mode": self._mode}
+
+    @staticmethod
+    def _fmu_state_to_bytes(state) -> bytes:
+        return json.dumps(state, allow_nan=False).encode("utf-8")
+
+    @staticmethod
+    def _fmu_state_from_bytes(state: bytes):
+        """The state of serialized bytes, or a marker of why they are not one.
+
+        Never raises: pythonfmu 0.7 turns an exception here into fmi2Fatal and
+        the next call into a crash of the host. Bytes that are no state are
+        reported when the state is set (``_set_fmu_state``).
+        """
+        try:
+            value = json.loads(bytes(state).decode("utf-8"))
+        except Exception as exc:                      # noqa: BLE001 - any failure is a bad state
+            return {"__invalid__": f"the serialized FMU state cannot be read ({type(exc).__name__})"}
+        return value if isinstance(value, dict) else {
+            "__invalid__": "the serialized FMU state is not a state of this FMU"}
+
+    def _state_problem(self, state):
+        """None if ``state`` is a valid state of this FMU, else why not."""
+        if not isinstance(state, dict):
+            return "not a state of this FMU"
+        if "__invalid__" in state:
+            return str(state["__invalid__"])
+        if set(state) != STATE_KEYS:
+            return "not a state of this FMU (wrong fields)"
+        shapes = {"x": (self._n,), "x0": (self._n,), "u": (self._m,),
+                  "unbalance": (len(self._sites), 2)}
+        for key, shape in shapes.items():
+            try:
+                a = np.array(state[key], dtype=float)
+            except (TypeError, ValueError):
+                return f"its {key} is not an array of numbers"
+            if a.size != int(np.prod(shape)) or not np.all(np.isfinite(a)):
+                return f"its {key} has the wrong size or non-finite values"
+        for key in ("speed", "angle", "time"):
+            v = state[key]
+            if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
+                return f"its {key} = {v!r} is not a finite number"
+        if abs(state["speed"]) > self._data.max_speed:
+            return (f"its speed = {state['speed']!r} rad/s is beyond max_speed = "
+                    f"{self._data.max_speed!r} rad/s")
+        if not isinstance(state["started"], bool):
+            return "its started flag is not a boolean"
+        if state["mode"] not in (INSTANTIATED, INITIALIZATION, STEP, TERMINATED, ERROR):
+            return f"its mode = {state['mode']!r} is not an instance state"
+        refused = state["refused"]
+        if not (isinstance(refused, dict)
+                and all(isinstance(k, str) and isinstance(v, str) for k, v in refused.items())):
+            return "its refused values are not text"
+        return None
 
     def _set_fmu_state(self, state):
+        """Restore ``state``, or refuse it (logged; the instance keeps its values).
+
+        A refused state cannot give fmi2Error (pythonfmu 0.7): the refusal is
+        logged at error level and, like a refused value, stops every
+        ``fmi2DoStep`` (fmi2Discard) until a valid state is set or fmi2Reset.
+        """
+        try:
+            problem = self._state_problem(state)
+        except Exception as exc:                      # noqa: BLE001 - never raise into pythonfmu
+            problem = f"it cannot be checked ({type(exc).__name__})"
+        if problem is not None:
+            message = f"{self.instance_name}: fmi2SetFMUstate: state refused: {problem}"
+            self._refused["FMU state"] = message
+            self._error(message)
+            return
         self._x = np.array(state["x"], dtype=float).reshape(self._n)
         self._x0 = np.array(state["x0"], dtype=float).reshape(self._n)
         self._u = np.array(state["u"], dtype=float).reshape(self._m)
@@ -340,5 +469,6 @@ class LtiSlave(Fmi2Slave):
         self._angle = float(state["angle"])
         self._time = float(state["time"])
         self._started = bool(state["started"])
+        self._mode = state["mode"]
         self._refused = dict(state["refused"])
         self._y = None
