@@ -463,7 +463,14 @@ def _compile(compiler: str, sources_dir: Path, c_files, out: Path, flags) -> Non
     # from sources/ and a restored FMU state step bit for bit the same
     cmd = [compiler, "-O3", "-std=c99", *flags, "-I", str(sources_dir),
            *(str(sources_dir / f) for f in c_files), "-o", str(out), "-lm"]
-    res = subprocess.run(cmd, capture_output=True, text=True)
+    # the compiler's own temporary files go to the export's build folder, which is
+    # removed however the export ends (an interrupt kills the compiler before it
+    # can delete files it put in the system's temporary directory)
+    scratch = sources_dir.parent.parent / "cc_tmp"     # beside the FMU tree, not in it
+    scratch.mkdir(exist_ok=True)
+    env = dict(os.environ, TMPDIR=str(scratch), TMP=str(scratch), TEMP=str(scratch))
+    res = subprocess.run(cmd, capture_output=True, text=True, env=env)
+    shutil.rmtree(scratch, ignore_errors=True)
     if res.returncode != 0:
         raise RuntimeError(f"{_OWNER}: compiling the FMU binary failed:\n  {' '.join(cmd)}\n"
                            f"{res.stderr.strip()}")
