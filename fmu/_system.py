@@ -367,7 +367,7 @@ def zoh(A: np.ndarray, B: np.ndarray, h: float) -> tuple[np.ndarray, np.ndarray]
     2.3, without the lower-degree shortcuts), after balancing.
 
     The last ``m`` rows of that exponential are ``[0, I]`` exactly, and are
-    set so after the Pade step: LAPACK's solve (through OpenBLAS) multiplies
+    taken as such after the Pade step rather than computed: LAPACK's solve (through OpenBLAS) multiplies
     by the reciprocal of each pivot, which leaves ``1 +- 1 ulp`` on that
     identity block, and each of the ``s`` squarings doubles the excess, so the
     input block came out wrong by ``2^s ulp`` relative, growing in proportion

@@ -19,6 +19,12 @@ each communication step, ``(Phi, Gamma)`` from the matrix exponential of
 ``[[A h, B h], [0, 0]]`` (Pade 13 with scaling and squaring, computed in C);
 a discrete one by whole samples ``x[k+1] = A x[k] + B u[k]``.
 
+Faults (docs/fmu.md, "Faults"): a refused value, step size, time or FMU
+state gives fmi2Error / fmi3Error with a logged message and changes nothing;
+a step whose states or outputs come out non-finite is undone and puts the
+instance in an error state that only a reset or a restored state leaves; a
+discrete step may run at most :data:`fmu._system.MAX_SAMPLES` samples.
+
 Value references: ``0`` is ``time`` (declared in FMI 3 only, where the
 standard requires an independent variable), then the inputs from ``1``, the
 speed input, the outputs, ``x0[1..n]`` and the unbalance parameters (site by

@@ -40,19 +40,24 @@ restore reproduces the trajectory exactly.
 
 Refused values and FMI status
 -----------------------------
-A non-positive or non-finite step, a step that is not a whole number of
-samples of a discrete system, a NaN or infinite input or parameter, ``|speed|``
-above ``max_speed`` and an unknown value reference are refused with a message
-at fmi2Error level (category ``logStatusError``) that names the variable, the
-value and what is allowed. pythonfmu 0.7.0 gives a Python slave no way to
-return fmi2Error: a raised exception becomes fmi2Fatal and its wrapper then
-drops its references to the slave object and class (a later call or
-fmi2Reset touches freed memory). So the slave never raises: a refused
-``fmi2SetReal`` keeps the previous value and returns fmi2OK after the logged
-error, and ``fmi2DoStep`` returns fmi2Discard (the one failure status
+A non-positive or non-finite step or communication point, a step that is not
+a whole number of samples of a discrete system or runs more than
+``MAX_SAMPLES`` of them, a NaN or infinite input or parameter, ``|speed|``
+above ``max_speed``, an unknown value reference, ``fmi2DoStep`` outside step
+mode and a corrupted FMU state are refused with a message at fmi2Error level
+(category ``logStatusError``) that names the variable, the value and what is
+allowed. pythonfmu 0.7.0 gives a Python slave no way to return fmi2Error: a
+raised exception becomes fmi2Fatal and its wrapper then drops its references
+to the slave object and class (a later call or fmi2Reset touches freed
+memory). So the slave never raises, not even on garbage bytes given to
+``fmi2DeSerializeFMUstate``: a refused ``fmi2SetReal`` or
+``fmi2SetFMUstate`` keeps the previous values and returns fmi2OK after the
+logged error, and ``fmi2DoStep`` returns fmi2Discard (the one failure status
 pythonfmu lets a slave return) for a bad step or while a refused value has
-not been set validly. fmi2Reset gives a fresh instance. The native FMU
-returns fmi2Error for the same cases.
+not been set validly. A step whose result is not finite is undone and leaves
+the instance in an error state (``fmi2DoStep`` fmi2Discard until fmi2Reset or
+a valid restored state). fmi2Reset gives a fresh instance. The native FMU
+returns fmi2Error for the same cases; docs/fmu.md ("Faults") lists them.
 
 Two FMUs of this kind in one process share the Python modules ``lti_slave``
 and ``lti_system`` (pythonfmu imports the slave module by name); they are the

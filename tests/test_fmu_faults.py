@@ -138,6 +138,29 @@ def test_native_non_finite_step_is_an_error_state(built, version):
 
 
 @needs_cc
+@pytest.mark.parametrize("export", ["2.0", "py"])
+def test_amb_plant_long_step_is_refused(built, reduced, export):
+    """The rotor on its AMBs without control is unstable (negative stiffness k_s)."""
+    assert np.linalg.eigvals(reduced.state_space(0.0).A).real.max() > 10.0    # 1/s
+    path = built("lpv", export)
+    if export == "py":
+        s = Slave(path)
+        s.start({"x0[1]": 1e-6})
+        y0 = s.get(["amb_a.x", "amb_b.x"])
+        _refused(s, lambda: s.step(1e6), "non-finite", status=2)
+        np.testing.assert_array_equal(s.get(["amb_a.x", "amb_b.x"]), y0)
+        s.close()
+        return
+    r = Runner(path).init(**{"x0[1]": 1e-6})
+    y0 = r.get(r.outputs)
+    _refused(r, lambda: r.step(0.0, 1e6), "non-finite")
+    y = r.get(r.outputs)
+    assert np.all(np.isfinite(y))
+    np.testing.assert_array_equal(y, y0)
+    r.free()
+
+
+@needs_cc
 @pytest.mark.parametrize("version", ["2.0", "3.0"])
 def test_native_refuses_non_finite_time(built, version):
     r = Runner(built("unstable", version)).init()

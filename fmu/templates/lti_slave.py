@@ -18,6 +18,11 @@ At run time the slave imports numpy and pythonfmu only (no scipy, no
 rotormodel). Variables are registered from the data, in this order: inputs,
 ``speed`` (LPV only), outputs, ``x0[1]`` ... ``x0[n]``, then per unbalance site
 ``<site>.unbalance`` and ``<site>.unbalance_phase``.
+
+pythonfmu's wrapper tracks no FMI state and turns an exception into
+fmi2Fatal (after which the host can crash), so the slave tracks the state
+machine itself and never raises: refusals are logged at error level and
+``do_step`` returns False (fmi2Discard); see ``fmu/pythonfmu_export.py``.
 """
 
 import json
@@ -362,9 +367,15 @@ class LtiSlave(Fmi2Slave):
                     x = A @ x + Bu
             self._x = x
         else:
-            with np.errstate(all="ignore"):
-                Phi, Gamma = self._discretization(h, self._speed)
-                self._x = Phi @ self._x + Gamma @ u
+            try:
+                with np.errstate(all="ignore"):
+                    Phi, Gamma = self._discretization(h, self._speed)
+                    self._x = Phi @ self._x + Gamma @ u
+            except (np.linalg.LinAlgError, ValueError, OverflowError):
+                # an exponential that overflowed into a singular Pade denominator:
+                # a non-finite step like any other (raising would be fmi2Fatal)
+                self._cache = None
+                self._x = np.full(self._n, np.nan)
             # the unbalance force was held at its start-of-step value; the angle moves on
             self._angle += self._speed * h
         self._y = None
