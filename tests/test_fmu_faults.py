@@ -229,21 +229,34 @@ def test_native_restored_state_is_validated(built, version, index, value, words)
     r.set(r.inputs, [0.1, 0.0, -0.1, 0.0])
     r.step(0.0, 1e-4)
     state = r.slave.getFMUState()
-    blob = bytearray(r.slave.serializeFMUState(state))
-    values = np.frombuffer(bytes(blob), dtype=float).copy()
+    values = np.frombuffer(r.slave.serializeFMUState(state), dtype=float).copy()
     before = r.get(r.outputs)
     values[index] = value
-    bad = _deserialize(r, values.tobytes())
-    _refused(r, lambda: r.slave.setFMUState(bad), "state not restored", *words)
-    # refused: the instance keeps its own state and steps on
+    # refused when deserialized, with the reason; nothing of the instance changes
+    _refused(r, lambda: _deserialize(r, values.tobytes()), "state not restored", *words)
     np.testing.assert_array_equal(r.get(r.outputs), before)
     assert r.get([r.vr["speed"]])[0] == 500.0
     r.step(1e-4, 1e-4)
     # the untouched state still restores
     r.slave.setFMUState(state)
     np.testing.assert_array_equal(r.get(r.outputs), before)
-    for s in (state, bad):
-        r.slave.freeFMUState(s)
+    r.slave.freeFMUState(state)
+    r.free()
+
+
+@needs_cc
+@pytest.mark.parametrize("version", ["2.0", "3.0"])
+def test_native_state_of_another_model_is_refused(built, version):
+    other = Runner(built("unstable", version)).init()
+    foreign = other.slave.getFMUState()
+    r = Runner(built("lpv", version)).init(**{"x0[1]": 1e-6})
+    before = r.get(r.outputs)
+    _refused(r, lambda: r.slave.setFMUState(foreign), "does not belong", "state not restored")
+    _refused(r, lambda: _deserialize(r, other.slave.serializeFMUState(foreign)), "bytes given")
+    np.testing.assert_array_equal(r.get(r.outputs), before)
+    r.step(0.0, 1e-4)
+    other.slave.freeFMUState(foreign)
+    other.free()
     r.free()
 
 

@@ -715,10 +715,9 @@ static const char *invalid_state(const LtiModel *m, const double *buf)
     return NULL;
 }
 
-int lti_core_load(LtiCore *c, const double *buf, size_t length)
+int lti_core_check(LtiCore *c, const double *buf, size_t length)
 {
     const LtiModel *m = c->model;
-    const double *p = buf + HEADER;
     const char *why;
     if (length != lti_core_state_length(m) || buf[0] != STATE_MAGIC || buf[1] != 1.0 ||
         buf[2] != token_hash(m->token) || buf[3] != m->n || buf[4] != m->m ||
@@ -734,6 +733,14 @@ int lti_core_load(LtiCore *c, const double *buf, size_t length)
                        m->model_identifier, why, buf[8], m->max_speed, buf[7], buf[6]);
         return LTI_ERROR;
     }
+    return LTI_OK;
+}
+
+int lti_core_load(LtiCore *c, const double *buf, size_t length)
+{
+    const LtiModel *m = c->model;
+    const double *p = buf + HEADER;
+    if (lti_core_check(c, buf, length) != LTI_OK) return LTI_ERROR;
     c->mode = (int)buf[6];
     c->time = buf[7];
     c->speed = buf[8];

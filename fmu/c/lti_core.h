@@ -112,6 +112,9 @@ LTI_INTERNAL int lti_core_step(LtiCore *c, double t, double h);
 LTI_INTERNAL size_t lti_core_state_length(const LtiModel *m);
 LTI_INTERNAL void lti_core_save(const LtiCore *c, double *buf);
 LTI_INTERNAL int lti_core_load(LtiCore *c, const double *buf, size_t length);
+/* LTI_OK if buf is a valid state of this model (finite values, speed within
+ * max_speed, a known mode), else LTI_ERROR after a logged message. */
+LTI_INTERNAL int lti_core_check(LtiCore *c, const double *buf, size_t length);
 
 /* Exposed for the wrappers' tests of the numerics: exact ZOH of (A, B) over h. */
 LTI_INTERNAL int lti_zoh(int n, int m, const double *A, const double *B, double h,

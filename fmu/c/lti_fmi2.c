@@ -314,7 +314,7 @@ fmi2Status fmi2SerializeFMUstate(fmi2Component c, fmi2FMUstate FMUstate, fmi2Byt
 fmi2Status fmi2DeSerializeFMUstate(fmi2Component c, const fmi2Byte serializedState[], size_t size,
                                    fmi2FMUstate *FMUstate)
 {
-    State *s;
+    State *s, *fresh;
     const size_t length = lti_core_state_length(&lti_model);
     INSTANCE(c, "fmi2DeSerializeFMUstate");
     if (!serializedState || !FMUstate)
@@ -325,13 +325,25 @@ fmi2Status fmi2DeSerializeFMUstate(fmi2Component c, const fmi2Byte serializedSta
                        (unsigned long)size, (unsigned long)(length * sizeof(double)));
         return fmi2Error;
     }
-    s = (State *)*FMUstate;
-    if (!s) s = new_state(inst);
-    if (!s) {
+    /* checked (in an aligned copy) before it replaces anything: bytes that are no
+     * valid state of this model are refused here, with the reason */
+    fresh = new_state(inst);
+    if (!fresh) {
         lti_core_error(&inst->core, LTI_ERROR, "fmi2DeSerializeFMUstate: out of memory");
         return fmi2Error;
     }
-    memcpy(s->values, serializedState, size);
+    memcpy(fresh->values, serializedState, size);
+    if (lti_core_check(&inst->core, fresh->values, fresh->length) != LTI_OK) {
+        free_with(&inst->functions, fresh);
+        return fmi2Error;
+    }
+    s = (State *)*FMUstate;
+    if (s) {
+        memcpy(s->values, fresh->values, size); /* overwrite the state given */
+        free_with(&inst->functions, fresh);
+    } else {
+        s = fresh;
+    }
     *FMUstate = s;
     return fmi2OK;
 }

@@ -428,7 +428,7 @@ fmi3Status fmi3SerializeFMUState(fmi3Instance instance, fmi3FMUState FMUState, f
 fmi3Status fmi3DeserializeFMUState(fmi3Instance instance, const fmi3Byte serializedState[], size_t size,
                                    fmi3FMUState *FMUState)
 {
-    State *s;
+    State *s, *fresh;
     const size_t length = lti_core_state_length(&lti_model);
     INSTANCE(instance);
     if (!serializedState || !FMUState)
@@ -439,13 +439,25 @@ fmi3Status fmi3DeserializeFMUState(fmi3Instance instance, const fmi3Byte seriali
                        (unsigned long)size, (unsigned long)(length * sizeof(double)));
         return fmi3Error;
     }
-    s = (State *)*FMUState;
-    if (!s) s = new_state();
-    if (!s) {
+    /* checked (in an aligned copy) before it replaces anything: bytes that are no
+     * valid state of this model are refused here, with the reason */
+    fresh = new_state();
+    if (!fresh) {
         lti_core_error(&inst->core, LTI_ERROR, "fmi3DeserializeFMUState: out of memory");
         return fmi3Error;
     }
-    memcpy(s->values, serializedState, size);
+    memcpy(fresh->values, serializedState, size);
+    if (lti_core_check(&inst->core, fresh->values, fresh->length) != LTI_OK) {
+        free(fresh);
+        return fmi3Error;
+    }
+    s = (State *)*FMUState;
+    if (s) {
+        memcpy(s->values, fresh->values, size); /* overwrite the state given */
+        free(fresh);
+    } else {
+        s = fresh;
+    }
     *FMUState = s;
     return fmi3OK;
 }
