@@ -10,7 +10,6 @@ itself (for the string escaping), and the bytes of the files on disk.
 from __future__ import annotations
 
 import os
-import shutil
 import subprocess
 import sys
 import tempfile
