@@ -43,53 +43,24 @@ def allowed_keys(kind: str) -> tuple[str, ...]:
     raise ValueError(f"controller type = {kind!r}: expected 'pid' or 'lq'")
 
 
-def check_settings(settings: dict, owner: str = "controller") -> dict:
-    """Validate key names (with a suggestion) and return a copy."""
-    import difflib
+def check_settings(settings: dict, owner: str = "controller settings", *,
+                   magnetic_bearings=None) -> dict:
+    """Settings checked against the rotor-file schema; the values as the file reader returns them.
 
-    if not isinstance(settings, dict):
-        raise ValueError(f"{owner} = {settings!r}: expected a table of settings")
-    kind = settings.get("type")
-    if kind is None:
-        raise ValueError(f"{owner}: missing key 'type' ('pid' or 'lq')")
-    allowed = allowed_keys(kind)
-    for key in settings:
-        if key not in allowed:
-            near = difflib.get_close_matches(key, allowed, n=1)
-            hint = f" (did you mean {near[0]!r}?)" if near else ""
-            raise ValueError(f"{owner}: unknown key {key!r} for type {kind!r}{hint}; allowed: "
-                             f"{', '.join(allowed)}")
-    if kind == "pid" and settings.get("loops"):
-        shared = {k: v for k, v in settings.items() if k != "loops"}
-        axes_seen = set()
-        for j, loop in enumerate(settings["loops"], 1):
-            if not isinstance(loop, dict) or not loop.get("axes"):
-                raise ValueError(f"{owner}.loops #{j}: expected a table with 'axes' (the bearings "
-                                 "or axes of this loop)")
-            bad = [k for k in loop if k in ("type", "design_speed", "loops")]
-            if bad:
-                raise ValueError(f"{owner}.loops #{j}: {bad[0]!r} belongs to the controller, not "
-                                 "to one loop")
-            dup = axes_seen & set(loop["axes"])
-            if dup:
-                raise ValueError(f"{owner}.loops #{j}: axes {sorted(dup)} are in another loop too")
-            axes_seen |= set(loop["axes"])
-            check_settings({**shared, **loop}, owner=f"{owner}.loops #{j}")
-        return dict(settings)
-    if kind == "pid":
-        has_gains = "kp" in settings or "kd" in settings
-        has_targets = "stiffness" in settings or "damping_ratio" in settings
-        if has_gains and has_targets:
-            raise ValueError(f"{owner}: give either gains (kp, kd) or tuning targets "
-                             "(stiffness, damping_ratio), not both")
-        if has_gains and not ("kp" in settings and "kd" in settings):
-            raise ValueError(f"{owner}: a PID with gains needs both 'kp' and 'kd'")
-        if not has_gains and not ("stiffness" in settings and "damping_ratio" in settings):
-            raise ValueError(f"{owner}: a PID needs gains (kp, kd) or tuning targets "
-                             "(stiffness [N/m], damping_ratio)")
-        if "derivative_cutoff_hz" not in settings:
-            raise ValueError(f"{owner}: a PID needs 'derivative_cutoff_hz' [Hz]")
-    return dict(settings)
+    One schema for a ``[controller]`` table read from a file and for settings
+    given in Python (:func:`rotormodel.rotorfile.check_settings`): the same
+    keys, types, ranges and messages. ``magnetic_bearings`` (the rotor's)
+    also checks the bearing and axis names of per-bearing tables and ``axes``.
+
+    Raises
+    ------
+    ValueError
+        (a ``rotormodel.rotorfile.RotorFileError``) naming ``owner``, the table and the key.
+    """
+    from rotormodel.rotorfile import check_settings as schema_check
+
+    return dict(schema_check("controller", settings, magnetic_bearings=magnetic_bearings,
+                             source=owner))
 
 
 def _restrict(table: dict, axes) -> dict:
@@ -169,7 +140,8 @@ def design(reduced, settings: dict, *, rotor=None, name: str = "amb_controller")
     -------
     control.StateSpace
     """
-    s = check_settings(settings)
+    ambs = rotor.magnetic_bearings if rotor is not None else None
+    s = check_settings(settings, magnetic_bearings=ambs)
     if s.get("loops"):
         loops = s.pop("loops")
         parts = [design(reduced, {**s, **loop}, rotor=rotor, name=f"{name}_{k}")

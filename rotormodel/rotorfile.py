@@ -53,9 +53,9 @@ if sys.version_info >= (3, 11):
 else:  # pragma: no cover - pyproject installs tomli there
     import tomli as tomllib
 
-__all__ = ["SCHEMA_VERSION", "RotorFile", "RotorFileError", "example_file", "list_example_files",
-           "load_rotor_file", "rotor_from_dict", "rotor_to_dict",
-           "save_rotor_file"]
+__all__ = ["MAX_DOFS", "MAX_SPEEDS", "SCHEMA_VERSION", "RotorFile", "RotorFileError",
+           "check_settings", "estimate_dofs", "example_file", "list_example_files",
+           "load_rotor_file", "rotor_from_dict", "rotor_to_dict", "save_rotor_file"]
 
 SCHEMA_VERSION = 1
 """Version of the rotor-file format this module reads and writes."""
@@ -111,44 +111,110 @@ class RotorFile:
 
 
 # ---------------------------------------------------------------------------
-# schema: key -> (kind, unit, required)
+# limits: what a file may ask for before anything is built
+
+MAX_DOFS = 5000
+"""Largest model a rotor file may describe, in degrees of freedom (the estimate
+of :func:`estimate_dofs`). Measured: a 7,000-DOF blade row takes 20 s to
+assemble and its modes no longer converge; a 70,000-DOF one ran out of memory
+after 44 s. The shipped rotors have 140 to 470 DOFs."""
+
+MAX_SPEEDS = 10_000
+"""Most spin speeds a file or a command may ask for (every speed is an eigen-solve
+or more; 10,000 speeds of the shipped pump take hours)."""
+
+MAX_SPEED = 1e5
+"""Largest spin speed magnitude [rad/s] a file may give (about 955,000 rpm; the
+fastest rotors built spin near 1e4 rad/s)."""
+
+MAX_CUTOFF_HZ = 1e5
+"""Largest reduction cutoff [Hz]: ten times beyond any AMB loop bandwidth (a
+cutoff above the model's highest mode asks for every mode and fails)."""
+
+MAX_LENGTH = 1e3
+"""Largest length a file may give [m] (lengths, diameters, radii, thicknesses)."""
+
+MAX_MODULUS = 1e13
+"""Largest Young's or shear modulus [Pa] (diamond: 1.2e12 Pa)."""
+
+MAX_DENSITY = 1e5
+"""Largest density [kg/m^3] (osmium, the densest element: 22,590 kg/m^3)."""
+
+MAX_FILE_BYTES = 10_000_000
+"""Largest rotor file read [bytes] (the shipped files are under 10 kB)."""
+
+
+# ---------------------------------------------------------------------------
+# schema: key -> kind, unit, required and the allowed range. One table per
+# TOML table; the reader checks every value against it once, when the file is
+# loaded (controllers.settings.check_settings reads settings through it too).
 
 
 class _Key(NamedTuple):
     kind: str
     unit: str = ""
     required: bool = False
+    gt: float | None = None     # allowed range: gt < v, ge <= v, v < lt, v <= le
+    ge: float | None = None
+    lt: float | None = None
+    le: float | None = None
+    why: str = ""               # said with an out-of-range value
+
+    @property
+    def bounded(self) -> bool:
+        return any(b is not None for b in (self.gt, self.ge, self.lt, self.le))
 
 
-def _req(kind: str, unit: str = "") -> _Key:
-    return _Key(kind, unit, True)
+def _req(kind: str, unit: str = "", **bounds) -> _Key:
+    return _Key(kind, unit, True, **bounds)
 
 
-def _opt(kind: str, unit: str = "") -> _Key:
-    return _Key(kind, unit, False)
+def _opt(kind: str, unit: str = "", **bounds) -> _Key:
+    return _Key(kind, unit, False, **bounds)
 
 
-MATERIAL_KEYS = {"E": _req("float", "Pa"), "rho": _req("float", "kg/m^3"), "nu": _opt("float"),
-                 "G": _opt("float", "Pa")}
-SHAFT_KEYS = {"length": _req("float", "m"), "outer_diameter": _req("float", "m"),
-              "inner_diameter": _opt("float", "m"), "material": _req("material"),
-              "n_elements": _opt("int")}
+def _range_words(key: str, spec: _Key) -> str:
+    """``0 < cutoff_hz <= 100000`` or ``kp >= 0``, for the error messages and the docs."""
+    lo = f"{spec.gt:g} < " if spec.gt is not None else f"{spec.ge:g} <= " if spec.ge is not None else ""
+    hi = f" < {spec.lt:g}" if spec.lt is not None else f" <= {spec.le:g}" if spec.le is not None else ""
+    if lo and not hi:   # one-sided: the key first
+        return f"{key} {'>' if spec.gt is not None else '>='} {lo.split()[0]}"
+    return f"{lo}{key}{hi}"
+
+
+def _in_range(v: float, spec: _Key) -> bool:
+    return not ((spec.gt is not None and not v > spec.gt) or (spec.ge is not None and not v >= spec.ge)
+                or (spec.lt is not None and not v < spec.lt) or (spec.le is not None and not v <= spec.le))
+
+
+_LEN = dict(le=MAX_LENGTH, why="lengths are metres")
+_COUNT = dict(ge=1)
+_SPEED = dict(ge=-MAX_SPEED, le=MAX_SPEED, why="spin speeds are rad/s")
+_POS = dict(gt=0.0)
+_NONNEG = dict(ge=0.0)
+_RATIO = dict(ge=0.0, lt=1.0)
+
+MATERIAL_KEYS = {"E": _req("float", "Pa", le=MAX_MODULUS), "rho": _req("float", "kg/m^3", le=MAX_DENSITY),
+                 "nu": _opt("float"), "G": _opt("float", "Pa", le=MAX_MODULUS)}
+SHAFT_KEYS = {"length": _req("float", "m", **_LEN), "outer_diameter": _req("float", "m", **_LEN),
+              "inner_diameter": _opt("float", "m", **_LEN), "material": _req("material"),
+              "n_elements": _opt("int", **_COUNT)}
 RIGID_DISC_KEYS = {"type": _req("str"), "node": _req("node"), "mass": _req("float", "kg"),
                    "polar_inertia": _req("float", "kg m^2"),
                    "transverse_inertia": _req("float", "kg m^2")}
-DISC_KEYS = {"type": _req("str"), "node": _req("node"), "inner_radius": _req("float", "m"),
-             "outer_radius": _req("float", "m"), "thickness": _req("profile", "m"),
-             "material": _req("material"), "n_elements": _req("int"), "name": _opt("str")}
-BLADE_ROW_KEYS = {"n_blades": _req("int"), "root_radius": _req("float", "m"),
-                  "tip_radius": _opt("float", "m"), "area": _opt("profile", "m^2"),
+DISC_KEYS = {"type": _req("str"), "node": _req("node"), "inner_radius": _req("float", "m", **_LEN),
+             "outer_radius": _req("float", "m", **_LEN), "thickness": _req("profile", "m", **_LEN),
+             "material": _req("material"), "n_elements": _req("int", **_COUNT), "name": _opt("str")}
+BLADE_ROW_KEYS = {"n_blades": _req("int"), "root_radius": _req("float", "m", **_LEN),
+                  "tip_radius": _opt("float", "m", **_LEN), "area": _opt("profile", "m^2"),
                   "i2": _opt("profile", "m^4"), "i3": _opt("profile", "m^4"),
                   "stagger": _opt("profile", "rad"), "material": _opt("material"),
-                  "n_elements": _opt("int"), "node": _opt("node"), "disc": _opt("disc"),
+                  "n_elements": _opt("int", **_COUNT), "node": _opt("node"), "disc": _opt("disc"),
                   "segments": _opt("tables"), "name": _opt("str")}
-SEGMENT_KEYS = {"length": _req("float", "m"), "area": _req("profile", "m^2"),
+SEGMENT_KEYS = {"length": _req("float", "m", **_LEN), "area": _req("profile", "m^2"),
                 "i2": _req("profile", "m^4"), "i3": _req("profile", "m^4"),
                 "stagger": _req("profile", "rad"), "material": _req("material"),
-                "n_elements": _req("int")}
+                "n_elements": _req("int", **_COUNT)}
 BEARING_KEYS = {"node": _req("node"), "kxx": _req("float", "N/m"), "kyy": _req("float", "N/m"),
                 "kzz": _opt("float", "N/m"), "kxy": _opt("float", "N/m"), "kyx": _opt("float", "N/m"),
                 "cxx": _opt("float", "N s/m"), "cyy": _opt("float", "N s/m"),
@@ -161,25 +227,35 @@ FORCE_INPUT_KEYS = {"name": _req("str"), "node": _req("node"), "dofs": _opt("str
 OUTPUT_KEYS = {"name": _req("str"), "node": _req("node"), "dofs": _opt("strings")}
 ROTATING_DAMPING_KEYS = {"stiffness_coefficient": _opt("float", "s")}
 
-SPEEDS_KEYS = {"min": _opt("float", "rad/s"), "max": _opt("float", "rad/s"), "n": _opt("int"),
-               "values": _opt("floats", "rad/s")}
-REDUCTION_KEYS = {"method": _opt("str"), "cutoff_hz": _opt("float", "Hz"), "masters": _opt("masters"),
-                  "reference_speed": _opt("float", "rad/s"), "rigid_torsion": _opt("str"),
-                  "mode_range_factor": _opt("float"), "speed_correction": _opt("bool"),
-                  "tol": _opt("float"), "modal_damping": _opt("float"),
-                  "max_speed": _opt("float", "rad/s"), "max_modes": _opt("int")}
-CHECK_KEYS = {"zone": _opt("str"), "min_damping_ratio": _opt("float")}
-PID_KEYS = {"type": _req("str"), "kp": _opt("gain", "A/m"), "ki": _opt("gain", "A/(m s)"),
-            "kd": _opt("gain", "A s/m"), "derivative_cutoff_hz": _opt("float", "Hz"),
-            "amplifier_bandwidth_hz": _opt("float", "Hz"), "sensor_cutoff_hz": _opt("float", "Hz"),
-            "rolloff_hz": _opt("float", "Hz"), "rolloff_damping": _opt("float"),
-            "delay": _opt("float", "s"), "pade_order": _opt("int"), "dt": _opt("float", "s"),
-            "delay_samples": _opt("int"), "discretization": _opt("str"), "axes": _opt("strings"),
-            "name": _opt("str"),
+SPEEDS_KEYS = {"min": _opt("float", "rad/s", **_SPEED), "max": _opt("float", "rad/s", **_SPEED),
+               "n": _opt("int", ge=1, le=MAX_SPEEDS, why="every speed is an eigen-solve or more"),
+               "values": _opt("floats", "rad/s", **_SPEED)}
+REDUCTION_KEYS = {"method": _opt("str"),
+                  "cutoff_hz": _opt("float", "Hz", gt=0.0, le=MAX_CUTOFF_HZ,
+                                    why="a cutoff above the model's modes asks for all of them"),
+                  "masters": _opt("masters"),
+                  "reference_speed": _opt("float", "rad/s", **_SPEED), "rigid_torsion": _opt("str"),
+                  "mode_range_factor": _opt("float", ge=1.0, le=10.0), "speed_correction": _opt("bool"),
+                  "tol": _opt("float", gt=0.0, le=1.0),
+                  "modal_damping": _opt("float", **_RATIO, why="a damping ratio"),
+                  "max_speed": _opt("float", "rad/s", gt=0.0, le=MAX_SPEED),
+                  "max_modes": _opt("int", ge=1, le=MAX_DOFS)}
+CHECK_KEYS = {"zone": _opt("str"), "min_damping_ratio": _opt("float", **_RATIO, why="a damping ratio")}
+PID_KEYS = {"type": _req("str"), "kp": _opt("gain", "A/m", **_NONNEG),
+            "ki": _opt("gain", "A/(m s)", **_NONNEG), "kd": _opt("gain", "A s/m", **_NONNEG),
+            "derivative_cutoff_hz": _opt("float", "Hz", **_POS),
+            "amplifier_bandwidth_hz": _opt("float", "Hz", **_POS),
+            "sensor_cutoff_hz": _opt("float", "Hz", **_POS),
+            "rolloff_hz": _opt("float", "Hz", **_POS), "rolloff_damping": _opt("float", **_POS),
+            "delay": _opt("float", "s", **_POS, why="leave delay out for none"),
+            "pade_order": _opt("int", ge=1, le=20), "dt": _opt("float", "s", **_POS),
+            "delay_samples": _opt("int", ge=0, le=1000), "discretization": _opt("str"),
+            "axes": _opt("strings"), "name": _opt("str"),
             # tuning targets of controllers.tune_pid, instead of kp and kd
-            "stiffness": _opt("gain", "N/m"), "damping_ratio": _opt("gain"), "mass": _opt("mass", "kg"),
+            "stiffness": _opt("gain", "N/m", **_POS), "damping_ratio": _opt("gain", **_POS),
+            "mass": _opt("mass", "kg", **_POS),
             # speed of the plant the controller is designed on (controllers.settings.design)
-            "design_speed": _opt("float", "rad/s"),
+            "design_speed": _opt("float", "rad/s", **_SPEED),
             # one PID per group of axes ([[controller.loops]], each with its own axes);
             # the keys of [controller] are the defaults of every loop
             "loops": _opt("tables")}
@@ -187,11 +263,13 @@ PID_KEYS = {"type": _req("str"), "kp": _opt("gain", "A/m"), "ki": _opt("gain", "
 LOOP_KEYS = {k: v for k, v in PID_KEYS.items() if k not in ("type", "loops", "design_speed", "name")}
 TUNE_TARGETS = ("stiffness", "damping_ratio", "mass")
 LQ_KEYS = {"type": _req("str"), "Q": _opt("matrix"), "R": _opt("matrix", "1/A^2"),
-           "state_weight": _opt("float", "1/m^2"), "control_weight": _opt("float", "1/A^2"),
-           "integral_action": _opt("bool"), "integral_weight": _opt("float", "1/(m^2 s^2)"),
-           "process_noise": _opt("float", "A^2 s"), "measurement_noise": _opt("float", "m^2 s"),
-           "dt": _opt("float", "s"), "discretization": _opt("str"), "name": _opt("str"),
-           "design_speed": _opt("float", "rad/s")}
+           "state_weight": _opt("float", "1/m^2", **_POS),
+           "control_weight": _opt("float", "1/A^2", **_POS), "integral_action": _opt("bool"),
+           "integral_weight": _opt("float", "1/(m^2 s^2)", **_POS),
+           "process_noise": _opt("float", "A^2 s", **_POS),
+           "measurement_noise": _opt("float", "m^2 s", **_POS),
+           "dt": _opt("float", "s", **_POS), "discretization": _opt("str"), "name": _opt("str"),
+           "design_speed": _opt("float", "rad/s", **_SPEED)}
 
 ROTOR_GROUPS = ("shaft", "discs", "blade_rows", "bearings", "constraints", "magnetic_bearings",
                 "force_inputs", "outputs")
@@ -282,6 +360,19 @@ class _Reader:
             out[key] = self.value(where, key, table[key], spec)
         return out
 
+    def number(self, where: str, key: str, v: Any, spec: _Key, shown: str | None = None) -> float:
+        """A finite float inside the range of ``spec`` (``shown``: the key as the message names it)."""
+        shown = shown or key
+        x = float(v)
+        if not math.isfinite(x):
+            raise self.key_error(where, shown, v, f"expected a finite number{_unit_words(spec.unit)} "
+                                 "(not nan or inf)")
+        if not _in_range(x, spec):
+            why = f"; {spec.why}" if spec.why else ""
+            raise self.key_error(where, shown, v, f"expected {_range_words(key, spec)}"
+                                 + (f" [{spec.unit}]" if spec.unit else "") + why)
+        return x
+
     def value(self, where: str, key: str, v: Any, spec: _Key) -> Any:
         kind, unit = spec.kind, spec.unit
         if kind == "any":   # a parameter of the signature the fixed table does not type
@@ -289,15 +380,17 @@ class _Reader:
         if kind == "float":
             if not _is_number(v):
                 raise self.key_error(where, key, v, f"expected a number{_unit_words(unit)}")
-            return float(v)
+            return self.number(where, key, v, spec)
         if kind in ("int", "node"):
             if not _is_int(v):
                 what = "an integer shaft node index" if kind == "node" else "an integer"
                 raise self.key_error(where, key, v, f"expected {what}")
             if kind == "node" and self.n_nodes is not None and not 0 <= v < self.n_nodes:
                 raise self.key_error(where, key, v, f"the shaft has nodes 0..{self.n_nodes - 1}")
-            if kind == "int" and key in ("n_elements", "n") and v < 1:
-                raise self.key_error(where, key, v, "expected an integer >= 1")
+            if kind == "int" and not _in_range(v, spec):
+                why = f"; {spec.why}" if spec.why else ""
+                raise self.key_error(where, key, v, f"expected an integer {_range_words(key, spec)}"
+                                     + why)
             return v
         if kind == "str":
             if not isinstance(v, str):
@@ -309,15 +402,19 @@ class _Reader:
             return v
         if kind == "profile":
             if _is_number(v):
-                return float(v)
+                return self.number(where, key, v, spec)
             if isinstance(v, list) and len(v) == 2 and all(_is_number(x) for x in v):
-                return (float(v[0]), float(v[1]))
+                return tuple(self.number(where, key, x, spec, shown=f"{key}[{i}]")
+                             for i, x in enumerate(v))
             raise self.key_error(where, key, v, f"expected a number{_unit_words(unit)}, or a "
                                  "[root, tip] array of two")
         if kind == "floats":
             if not isinstance(v, list) or not all(_is_number(x) for x in v):
                 raise self.key_error(where, key, v, f"expected an array of numbers{_unit_words(unit)}")
-            return [float(x) for x in v]
+            if len(v) > MAX_SPEEDS:
+                raise self.error(where, f"{key}: {len(v)} values, more than the limit of "
+                                 f"{MAX_SPEEDS:,} (rotormodel.rotorfile.MAX_SPEEDS)")
+            return [self.number(where, key, x, spec, shown=f"{key}[{i}]") for i, x in enumerate(v)]
         if kind == "strings":
             if not isinstance(v, list) or not all(isinstance(x, str) for x in v):
                 raise self.key_error(where, key, v, 'expected an array of strings, e.g. ["x", "y"]')
@@ -347,11 +444,11 @@ class _Reader:
             return v
         if kind in ("gain", "mass"):
             if _is_number(v):
-                return float(v)
+                return self.number(where, key, v, spec)
             if isinstance(v, dict) and all(_is_number(x) for x in v.values()):
                 for k in v:
                     self.amb_key(where, f"{key}.{k}", k)
-                return {k: float(x) for k, x in v.items()}
+                return {k: self.number(where, key, x, spec, shown=f"{key}.{k}") for k, x in v.items()}
             raise self.key_error(where, key, v, f"expected a number{_unit_words(unit)}, or a table "
                                  'of numbers per bearing or axis ("amb_a" or "amb_a.x")')
         if kind == "matrix":
@@ -359,6 +456,8 @@ class _Reader:
                                                        and all(_is_number(x) for x in r) for r in v)):
                 raise self.key_error(where, key, v, "expected a matrix: an array of equally long "
                                      "arrays of numbers")
+            if not all(math.isfinite(x) for r in v for x in r):
+                raise self.error(where, f"{key}: expected finite numbers (not nan or inf)")
             return [[float(x) for x in r] for r in v]
         raise AssertionError(kind)  # pragma: no cover
 
@@ -395,6 +494,8 @@ class _Reader:
         allowed = []
         for m in self.magnetic_bearings:
             allowed += [m.name] + [f"{m.name}.{a}" for a in m.axes] + [f"{m.name}_{a}" for a in m.axes]
+        if self.magnetic_bearings is None:   # settings checked without their rotor
+            return
         if not self.magnetic_bearings:
             raise self.error(where, f"{key}: the rotor has no [[magnetic_bearings]]")
         if name not in allowed:
@@ -505,6 +606,7 @@ def rotor_from_dict(doc: Mapping, source: str | Path = "<dict>") -> RotorFile:
                           '"disc" (the flexible disc that carries the row)')
         rows.append(r.make(where, BladeRow, kw))
 
+    _check_size(r, len(shaft) + 1, r.discs, rows)
     groups = {}
     for group, (cls, keys) in _SIMPLE_GROUPS.items():
         items = []
@@ -516,6 +618,7 @@ def rotor_from_dict(doc: Mapping, source: str | Path = "<dict>") -> RotorFile:
     if "rotating_damping" in doc:
         rd = r.make("[rotating_damping]", RotatingDamping,
                     r.table("[rotating_damping]", doc["rotating_damping"], ROTATING_DAMPING_KEYS))
+    _check_constrained_signals(r, groups)
     try:
         rotor = Rotor(shaft=shaft, discs=r.discs, blade_rows=rows, rotating_damping=rd, **groups)
     except ValueError as e:
@@ -531,6 +634,73 @@ def rotor_from_dict(doc: Mapping, source: str | Path = "<dict>") -> RotorFile:
     return RotorFile(rotor=rotor, speeds=speeds, reduction=reduction, controller=controller,
                      check=check, source=None if src == "<dict>" else Path(src),
                      name=top.get("name"), description=top.get("description"), materials=materials)
+
+
+def _dof_counts(n_nodes: int, discs, rows) -> list[tuple[str, int]]:
+    """(part, DOFs) of a model before its constraints remove any: 6 per shaft node,
+    and per flexible disc / blade row its harmonic DOFs per radial node (12 / 14)."""
+    from .elements import blade_row as _br
+    from .elements import disc as _disc
+
+    parts = [("the shaft", 6 * n_nodes)]
+    parts += [(f"[[discs]] #{i} (n_elements = {d.n_elements})",
+               _disc.N_NODE_DOFS * d.n_radial_nodes)
+              for i, d in enumerate(discs, 1) if isinstance(d, Disc)]
+    parts += [(f"[[blade_rows]] #{i} ({row.n_radial_nodes - 1} elements per blade)",
+               _br.N_NODE_DOFS * row.n_radial_nodes) for i, row in enumerate(rows, 1)]
+    return parts
+
+
+def estimate_dofs(rotor: Rotor) -> int:
+    """Number of DOFs of the rotor's model, from its parts alone (no assembly).
+
+    ``6`` per shaft node, ``12`` per radial node of each flexible disc and
+    ``14`` per radial node of each blade row, before constraints and the
+    clamped bores and roots are removed: an upper bound of ``Model.n_dofs``
+    (the shipped pump: 574 estimated, 470 assembled).
+
+    Parameters
+    ----------
+    rotor : Rotor
+
+    Returns
+    -------
+    int
+    """
+    return sum(n for _, n in _dof_counts(len(rotor.shaft) + 1, rotor.discs, rotor.blade_rows))
+
+
+def _check_size(r: _Reader, n_nodes: int, discs, rows) -> None:
+    parts = _dof_counts(n_nodes, discs, rows)
+    total = sum(n for _, n in parts)
+    if total > MAX_DOFS:
+        big = max(parts, key=lambda p: p[1])
+        raise r.error(None, f"the model would have about {total:,} DOFs ({big[0]}: {big[1]:,}), "
+                      f"more than the limit of {MAX_DOFS:,} (rotormodel.rotorfile.MAX_DOFS); "
+                      "use fewer elements")
+
+
+def _check_constrained_signals(r: _Reader, groups: dict) -> None:
+    """No actuator, sensor, force input or output on a DOF a constraint removes
+    (the model could not be assembled; said here with both entries named)."""
+    held = {}
+    for j, c in enumerate(groups["constraints"], 1):
+        for d in c.dofs:
+            held.setdefault((c.node, d), j)
+    for group, items in (("magnetic_bearings", groups["magnetic_bearings"]),
+                         ("force_inputs", groups["force_inputs"]), ("outputs", groups["outputs"])):
+        for i, item in enumerate(items, 1):
+            if group == "magnetic_bearings":
+                uses = [("node", item.node, a) for a in item.axes] + \
+                       [("sensor_node", item.sensor_node, a) for a in item.axes]
+            else:
+                uses = [("node", item.node, d) for d in item.dofs]
+            for key, node, dof in uses:
+                if (node, dof) in held:
+                    raise r.error(f"[[{group}]] #{i} ({item.name})",
+                                  f"{key} = {node}: acts on {dof}_{node}, which [[constraints]] "
+                                  f"#{held[(node, dof)]} removes; remove the constraint or move "
+                                  "the component")
 
 
 def _read_speeds(r: _Reader, t) -> np.ndarray:
@@ -636,6 +806,51 @@ def _check_pid_keys(r: _Reader, where: str, kw: dict) -> None:
                           "and derivative_cutoff_hz)")
 
 
+_SETTINGS_READERS = {"speeds": lambda r, t: _read_speeds(r, t),
+                     "reduction": lambda r, t: _read_reduction(r, t),
+                     "controller": lambda r, t: _read_controller(r, t),
+                     "check": lambda r, t: _read_check(r, t)}
+
+
+def check_settings(table: str, settings: Mapping, *, magnetic_bearings=None,
+                   source: str = "settings"):
+    """Check analysis settings given in Python against the rotor-file schema.
+
+    The same keys, types and ranges, and the same messages, as a
+    ``[speeds]``, ``[reduction]``, ``[controller]`` or ``[check]`` table of
+    a file (``controllers.settings.design`` checks its settings through this).
+
+    Parameters
+    ----------
+    table : {"speeds", "reduction", "controller", "check"}
+    settings : mapping
+        Plain values; tuples, numpy arrays and numpy scalars are accepted.
+    magnetic_bearings : sequence of MagneticBearing, optional
+        The rotor's, to check bearing and axis names; None skips that check.
+    source : str
+        What the messages name first.
+
+    Returns
+    -------
+    dict or ndarray
+        The settings as the reader returns them (speeds: an array [rad/s]).
+
+    Raises
+    ------
+    RotorFileError
+        A ``ValueError`` naming the table and the key.
+    """
+    if table not in _SETTINGS_READERS:
+        raise ValueError(f"check_settings: table = {table!r}: expected one of "
+                         f"{', '.join(_SETTINGS_READERS)}")
+    if not isinstance(settings, Mapping):
+        raise RotorFileError(f"{source}: [{table}] = {settings!r}: expected a table of settings")
+    plain = _plain_settings(settings)
+    r = _Reader(source, {table: plain})
+    r.magnetic_bearings = None if magnetic_bearings is None else tuple(magnetic_bearings)
+    return _SETTINGS_READERS[table](r, plain)
+
+
 def load_rotor_file(path: str | Path) -> RotorFile:
     """Read a rotor file.
 
@@ -659,10 +874,7 @@ def load_rotor_file(path: str | Path) -> RotorFile:
         (counted from 1) and the key.
     """
     path = Path(path)
-    try:
-        text = path.read_text(encoding="utf-8")
-    except FileNotFoundError:
-        raise RotorFileError(f"{path}: no such rotor file") from None
+    text = _read_text(path)
     try:
         doc = tomllib.loads(text)
     except tomllib.TOMLDecodeError as e:
@@ -671,6 +883,42 @@ def load_rotor_file(path: str | Path) -> RotorFile:
         raise RotorFileError(f"{path}{line}: TOML syntax error: {e}") from e
     rf = rotor_from_dict(doc, source=path)
     return dataclasses.replace(rf, source=path, header=_read_header(text))
+
+
+def _read_text(path: Path) -> str:
+    """The text of a rotor file, refused with a located message if it is no readable
+    UTF-8 text file of at most :data:`MAX_FILE_BYTES` (a folder, ``/dev/zero``,
+    a binary file)."""
+    import stat
+
+    try:
+        st = path.stat()
+    except FileNotFoundError:
+        raise RotorFileError(f"{path}: no such rotor file") from None
+    except OSError as e:
+        raise RotorFileError(f"{path}: cannot read the rotor file ({e.strerror})") from None
+    if stat.S_ISDIR(st.st_mode):
+        raise RotorFileError(f"{path}: is a folder, not a rotor file")
+    if not stat.S_ISREG(st.st_mode):
+        raise RotorFileError(f"{path}: not a regular file (a device or a pipe); give a TOML rotor file")
+    if st.st_size > MAX_FILE_BYTES:
+        raise RotorFileError(f"{path}: {st.st_size:,} bytes, more than the {MAX_FILE_BYTES:,} a "
+                             "rotor file may have (rotormodel.rotorfile.MAX_FILE_BYTES)")
+    try:
+        with open(path, "rb") as f:
+            data = f.read(MAX_FILE_BYTES + 1)
+    except OSError as e:
+        raise RotorFileError(f"{path}: cannot read the rotor file ({e.strerror})") from None
+    if len(data) > MAX_FILE_BYTES:  # grew while being read
+        raise RotorFileError(f"{path}: more than the {MAX_FILE_BYTES:,} bytes a rotor file may have")
+    try:
+        return data.decode("utf-8")
+    except UnicodeDecodeError as e:
+        line = data.count(b"\n", 0, e.start) + 1
+        col = e.start - (data.rfind(b"\n", 0, e.start) + 1) + 1
+        raise RotorFileError(f"{path}: not UTF-8 text: byte 0x{data[e.start]:02x} at "
+                             f"offset {e.start} (line {line}, column {col}); rotor files are UTF-8 "
+                             "TOML") from None
 
 
 def _read_header(text: str) -> str | None:

@@ -402,7 +402,7 @@ ERRORS = {
                          '"craig-bampton", "guyan"; did you mean "modal"?'),
     "reduction type": (sub("cutoff_hz = 2000.0", 'cutoff_hz = "2 kHz"'),
                        'rotor.toml: [reduction]: cutoff_hz = "2 kHz": expected a number in Hz'),
-    "speeds": (sub("n = 3", "n = 0"), "rotor.toml: [speeds]: n = 0: expected an integer >= 1"),
+    "speeds": (sub("n = 3", "n = 0"), "rotor.toml: [speeds]: n = 0: expected an integer 1 <= n <= 10000"),
     "shaft as a table": (sub("[[shaft]]", "[shaft]"),
                          'rotor.toml: shaft = { length = 0.6, outer_diameter = 0.04, material = "steel", '
                          "n_elements = 12 }: expected an array of tables [[shaft]]"),
