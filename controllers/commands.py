@@ -7,6 +7,7 @@ print and write files.
 from __future__ import annotations
 
 import json
+import math
 from pathlib import Path
 
 import numpy as np
@@ -16,20 +17,30 @@ DEFAULT_LQ = {"type": "lq"}
 
 
 def parse_speeds(text: str | None):
-    """``"0:4000:9"`` (start:stop:count) or ``"0,1000,2500"`` [rad/s]."""
+    """``"0:4000:9"`` (start:stop:count) or ``"0,1000,2500"`` [rad/s]: finite speeds within
+    the rotor files' range, at most ``rotormodel.rotorfile.MAX_SPEEDS`` of them."""
+    from rotormodel.rotorfile import MAX_SPEED, MAX_SPEEDS
+
     if text is None:
         return None
+    usage = "expected start:stop:count (0:4000:9) or a comma list of speeds in rad/s"
     try:
         if ":" in text:
             a, b, n = text.split(":")
-            n = int(n)
-            if n < 1:
-                raise ValueError
-            return np.linspace(float(a), float(b), n)
-        return np.array([float(x) for x in text.split(",")])
+            ends, n = [float(a), float(b)], int(n)
+        else:
+            ends, n = [float(x) for x in text.split(",")], None
     except ValueError:
-        raise ValueError(f"--speeds = {text!r}: expected start:stop:count (0:4000:9) or a comma "
-                         "list of speeds in rad/s") from None
+        raise ValueError(f"--speeds {text}: {usage}") from None
+    count = len(ends) if n is None else n
+    if not 1 <= count <= MAX_SPEEDS:
+        raise ValueError(f"--speeds {text}: {count:,} speeds; expected 1 to {MAX_SPEEDS:,} "
+                         "(rotormodel.rotorfile.MAX_SPEEDS)")
+    bad = [x for x in ends if not (math.isfinite(x) and abs(x) <= MAX_SPEED)]
+    if bad:
+        raise ValueError(f"--speeds {text}: {bad[0]!r}: expected finite speeds within "
+                         f"+-{MAX_SPEED:g} rad/s")
+    return np.array(ends) if n is None else np.linspace(ends[0], ends[1], n)
 
 
 def controller_settings(case, kind: str | None) -> dict:
@@ -92,17 +103,18 @@ def report_dict(report, zone, min_damping, passed, reasons) -> dict:
 
 def cmd_check(args) -> int:
     from rotormodel.cases import speeds_of
-    from rotormodel.cli import case_from_args, check_output_path
+    from rotormodel.cli import case_from_args, output_file
 
     from .stability import stability
 
     case = case_from_args(args)
-    plot = check_output_path(Path(args.plot), args.force) if args.plot else None
+    plot = output_file(args.plot, args.force, flag="--plot") if args.plot else None
     speeds = parse_speeds(args.speeds)
     speeds = speeds_of(case) if speeds is None else speeds
     zone = args.zone or case.check.get("zone", "B")
     min_damping = args.min_damping if args.min_damping is not None else \
         case.check.get("min_damping_ratio", 0.0)
+    controller_settings(case, args.controller)   # a missing or mismatched [controller]: now
     used, reduced, ctrl = build(case, args.controller, rigid=args.rigid_disc)
     if args.schedule:
         settings = controller_settings(used, args.controller)
@@ -135,12 +147,12 @@ def cmd_check(args) -> int:
 
 def cmd_simulate(args) -> int:
     from rotormodel.cases import speeds_of
-    from rotormodel.cli import case_from_args, check_output_path
+    from rotormodel.cli import case_from_args, output_file
 
     from .simulation import simulate
 
     case = case_from_args(args)
-    out = check_output_path(Path(args.out), args.force) if args.out else None
+    out = output_file(args.out, args.force) if args.out else None
     grid = speeds_of(case)
     _, reduced, ctrl = build(case, args.controller)
     if args.scenario == "run-up":
@@ -178,47 +190,60 @@ def cmd_simulate(args) -> int:
 
 def register(sub, add_case_arguments) -> None:
     """Add ``check`` and ``simulate`` to the ``rotormodel`` command line."""
+    from rotormodel.cli import EXIT_HELP, SPEED_ARG, float_arg
+
     sp = sub.add_parser(
         "check", help="closed-loop stability and ISO 14839-3 zones over the speed range",
         description="Closed-loop check of the rotor file's controller (or a default LQG) on the "
                     "reduced bladed model over the speed range: stability, minimum damping, "
-                    "sensitivity peaks and ISO 14839-3 zones, margins. Exit status 0 when the "
-                    "loop is stable, damped and every axis within --zone; 1 otherwise.")
+                    "sensitivity peaks and ISO 14839-3 zones, margins. Exit status: 0 the loop "
+                    "is stable, damped at least --min-damping and every axis within --zone; 1 "
+                    "it is not (the check failed); 2 bad input (a flag, the rotor file, --plot: "
+                    "nothing was checked).",
+        epilog=EXIT_HELP)
     add_case_arguments(sp)
     sp.add_argument("--controller", choices=("file", "pid", "lq"), default=None,
-                    help="controller: the rotor file's [controller] (default), or lq for an "
-                         "LQG designed on the reduced plant")
+                    help="file (default): the rotor file's [controller], PID or LQ; pid: the "
+                         "same, but insist that it is a PID (bad input if the file has none); "
+                         "lq: the file's [controller] if it is an LQ, else an LQG with default "
+                         "weights designed on the reduced plant")
     sp.add_argument("--speeds", help="speeds [rad/s]: start:stop:count or a comma list "
                                      "(default: the rotor file's)")
     sp.add_argument("--zone", choices=("A", "B", "C", "D"), default=None,
                     help="worst acceptable ISO 14839-3 zone (default: the file's [check], else B)")
-    sp.add_argument("--min-damping", type=float, default=None,
-                    help="smallest acceptable damping ratio (default: the file's, else 0)")
+    sp.add_argument("--min-damping", type=float_arg(ge=0.0, lt=1.0), default=None,
+                    help="smallest acceptable damping ratio, 0 <= zeta < 1 (default: the file's, "
+                         "else 0)")
     sp.add_argument("--schedule", action="store_true",
                     help="redesign the controller at each speed (gain scheduling; default: "
                          "designed once at the file's design_speed)")
     sp.add_argument("--rigid-disc", action="store_true",
                     help="check the rigid-disc model of the rotor instead (what a rigid design sees)")
-    sp.add_argument("--plot", help="PNG: minimum damping vs speed and |S| per axis")
+    sp.add_argument("--plot", help="image (PNG unless the name says otherwise): minimum damping "
+                                   "vs speed and |S| per axis")
     sp.add_argument("--force", action="store_true", help="overwrite --plot if it exists")
     sp.set_defaults(func=cmd_check)
 
     sp = sub.add_parser(
         "simulate", help="closed-loop time response (unbalance, run-up, step)",
         description="Closed-loop time response of the reduced plant and the controller: "
-                    "unbalance response at a speed, a run-up with unbalance, or a step force.")
+                    "unbalance response at a speed, a run-up with unbalance, or a step force.",
+        epilog=EXIT_HELP)
     add_case_arguments(sp)
     sp.add_argument("--scenario", choices=("unbalance", "run-up", "step"), default="unbalance")
     sp.add_argument("--controller", choices=("file", "pid", "lq"), default=None)
-    sp.add_argument("--speed", type=float, default=None,
+    sp.add_argument("--speed", type=SPEED_ARG, default=None,
                     help="speed [rad/s] (default: the top of the file's range)")
     sp.add_argument("--speeds", help="run-up start,end [rad/s] (default: the file's range)")
-    sp.add_argument("--t-end", type=float, default=0.05, help="duration [s] (default 0.05)")
-    sp.add_argument("--dt", type=float, default=None,
+    sp.add_argument("--t-end", type=float_arg(gt=0.0, unit="s"), default=0.05,
+                    help="duration [s] (default 0.05)")
+    sp.add_argument("--dt", type=float_arg(gt=0.0, unit="s"), default=None,
                     help="step [s] (default: the controller's sample time, else 2e-5)")
-    sp.add_argument("--unbalance", type=float, default=1e-5, help="U [kg m] (default 1e-5)")
-    sp.add_argument("--step-force", type=float, default=10.0, help="step force [N] (default 10)")
+    sp.add_argument("--unbalance", type=float_arg(ge=0.0, unit="kg m"), default=1e-5,
+                    help="U [kg m] (default 1e-5)")
+    sp.add_argument("--step-force", type=float_arg(unit="N"), default=10.0,
+                    help="step force [N] (default 10)")
     sp.add_argument("--step-input", default=None, help="force input of the step (default: first)")
-    sp.add_argument("--out", help="PNG of the response")
+    sp.add_argument("--out", help="image of the response (PNG unless the name says otherwise)")
     sp.add_argument("--force", action="store_true", help="overwrite --out if it exists")
     sp.set_defaults(func=cmd_simulate)

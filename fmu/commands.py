@@ -6,6 +6,54 @@ import json
 from datetime import datetime
 from pathlib import Path
 
+#: Sample time of an exported controller when --dt is not given [s].
+DEFAULT_DT = 5e-5
+
+
+def _export_options(args) -> tuple[str, ...]:
+    """The roles to export; options that contradict each other are bad input."""
+    what = ("plant", "controller") if args.what == "both" else (args.what,)
+    if args.fmi_version == "3.0" and args.kind != "native":
+        raise ValueError(f"--fmi-version 3.0 with --kind {args.kind}: pythonfmu writes FMI 2.0 only; "
+                         "use --kind native for FMI 3.0")
+    if "plant" not in what and args.speed is not None:
+        raise ValueError("--speed fixes the plant's speed, but --what controller exports no plant "
+                         "(the controller is designed at the rotor file's design_speed)")
+    if "controller" not in what:
+        for flag, value in (("--controller", args.controller), ("--dt", args.dt)):
+            if value is not None:
+                raise ValueError(f"{flag} sets the controller, but --what plant exports none")
+    return what
+
+
+def _targets(out: Path, stem: str, what, kind: str) -> list[tuple[str, str, Path]]:
+    """(role, kind, path) of every FMU the export writes."""
+    kinds = ("native", "pythonfmu") if kind == "both" else (kind,)
+    return [(role, k, out / f"{stem}_{role}{'' if k == 'native' else '_pythonfmu'}.fmu")
+            for role in what for k in kinds]
+
+
+def _check_out_folder(out: Path, targets, force: bool) -> None:
+    """Every target checked before anything is computed or written."""
+    import tempfile
+
+    if out.exists() and not out.is_dir():
+        raise ValueError(f"--out {out}: expected a folder, and a file of that name exists")
+    exist = [str(p) for _, _, p in targets if p.exists()]
+    if exist and not force:
+        raise FileExistsError(f"--out {out}: {', '.join(exist)} exist{'s' if len(exist) == 1 else ''}; "
+                              "use --force to overwrite")
+    folder = out
+    while not folder.exists():     # the nearest folder that exists must take the new one
+        folder = folder.parent
+    if not folder.is_dir():
+        raise ValueError(f"--out {out}: {folder} is not a folder")
+    try:
+        with tempfile.TemporaryFile(dir=folder):
+            pass
+    except OSError as e:
+        raise ValueError(f"--out {out}: cannot write in {folder} ({e.strerror})") from None
+
 
 def cmd_export(args) -> int:
     from controllers.commands import controller_settings
@@ -16,33 +64,41 @@ def cmd_export(args) -> int:
     from .native import export_native
     from .pythonfmu_export import export_pythonfmu
 
+    what = _export_options(args)
     case = case_from_args(args)
     out = Path(args.out)
-    if out.exists() and not out.is_dir():
-        raise ValueError(f"--out = {str(out)!r}: expected a folder")
-    what = ("plant", "controller") if args.what == "both" else (args.what,)
+    stem = (case.name or "rotor").replace(" ", "_")
+    targets = _targets(out, stem, what, args.kind)
+    _check_out_folder(out, targets, args.force)
+    fmi_version = args.fmi_version or "2.0"
     settings = None
     if "controller" in what:
         # checked before any work: a missing or mismatched [controller] is a clear error
-        settings = dict(controller_settings(case, args.controller), dt=args.dt)
-    out.mkdir(parents=True, exist_ok=True)
-    stem = (case.name or "rotor").replace(" ", "_")
-    written = []
+        settings = dict(controller_settings(case, args.controller),
+                        dt=args.dt if args.dt is not None else DEFAULT_DT)
     reduced = reduce_case(case)
     systems = {}
     if "plant" in what:
         systems["plant"] = reduced if args.speed is None else reduced.state_space(args.speed)
     if settings is not None:
         systems["controller"] = design(reduced, settings, rotor=case.rotor, name="controller")
-    for role, system in systems.items():
-        for kind in (("native", "pythonfmu") if args.kind == "both" else (args.kind,)):
-            path = out / f"{stem}_{role}{'' if kind == 'native' else '_pythonfmu'}.fmu"
+    created = [p for p in reversed((out, *out.parents)) if not p.exists()]
+    out.mkdir(parents=True, exist_ok=True)
+    written = []
+    try:
+        for role, kind, path in targets:
             if kind == "native":
-                p = export_native(system, path, fmi_version=args.fmi_version, overwrite=args.force,
+                p = export_native(systems[role], path, fmi_version=fmi_version, overwrite=args.force,
                                   speed=args.speed)
             else:
-                p = export_pythonfmu(system, path, overwrite=args.force, speed=args.speed)
+                p = export_pythonfmu(systems[role], path, overwrite=args.force, speed=args.speed)
             written.append(str(p))
+    except BaseException:
+        # a failed export leaves no empty folder behind (only those it created)
+        for folder in reversed(created):
+            if folder.is_dir() and not any(folder.iterdir()):
+                folder.rmdir()
+        raise
     if args.json:
         print(json.dumps({"files": written, "n_states_plant": reduced.n_states}, indent=2))
     else:
@@ -52,10 +108,16 @@ def cmd_export(args) -> int:
 
 
 def cmd_demo(args) -> int:
-    from .demo import run_demo
+    from .demo import INCOMPLETE, run_demo
 
     out = Path(args.out) if args.out else Path(f"rotormodel-demo-{datetime.now():%Y%m%d-%H%M%S}")
-    summary = run_demo(out, force=args.force, progress=not args.json, quick=args.quick)
+    try:
+        summary = run_demo(out, force=args.force, progress=not args.json, quick=args.quick)
+    except KeyboardInterrupt:
+        if (out / INCOMPLETE).exists():
+            raise KeyboardInterrupt(f"{out} is left incomplete (the file {INCOMPLETE}, no "
+                                    "report.md)") from None
+        raise
     if args.json:
         print(json.dumps(summary, indent=2, default=float))
     else:
@@ -67,20 +129,27 @@ def cmd_demo(args) -> int:
 
 def register(sub, add_case_arguments) -> None:
     """Add ``export-fmu`` and ``demo`` to the ``rotormodel`` command line."""
+    from rotormodel.cli import EXIT_HELP, SPEED_ARG, float_arg
+
     sp = sub.add_parser(
         "export-fmu", help="export the plant and/or the controller as FMUs",
         description="Export the reduced plant (LPV: spin speed as the input 'speed', unless "
                     "--speed fixes it) and/or the rotor file's controller (discrete, --dt) as FMI "
-                    "co-simulation FMUs: native C (no Python at run time) or pythonfmu.")
+                    "co-simulation FMUs: native C (no Python at run time) or pythonfmu. Every "
+                    "FMU's path is checked before anything is written; a failed export leaves "
+                    "no empty --out folder.",
+        epilog=EXIT_HELP)
     add_case_arguments(sp)
     sp.add_argument("--what", choices=("plant", "controller", "both"), default="both")
     sp.add_argument("--kind", choices=("native", "pythonfmu", "both"), default="native")
-    sp.add_argument("--fmi-version", choices=("2.0", "3.0"), default="2.0",
-                    help="FMI version of the native FMUs (pythonfmu: 2.0 only)")
-    sp.add_argument("--controller", choices=("file", "pid", "lq"), default=None)
-    sp.add_argument("--dt", type=float, default=5e-5,
-                    help="sample time of the exported controller [s] (default 5e-5)")
-    sp.add_argument("--speed", type=float, default=None,
+    sp.add_argument("--fmi-version", choices=("2.0", "3.0"), default=None,
+                    help="FMI version of the native FMUs (default 2.0; pythonfmu: 2.0 only, so "
+                         "3.0 needs --kind native)")
+    sp.add_argument("--controller", choices=("file", "pid", "lq"), default=None,
+                    help="the controller exported (see rotormodel check --help)")
+    sp.add_argument("--dt", type=float_arg(gt=0.0, unit="s"), default=None,
+                    help=f"sample time of the exported controller [s] (default {DEFAULT_DT:g})")
+    sp.add_argument("--speed", type=SPEED_ARG, default=None,
                     help="export the plant at this speed [rad/s] instead of the LPV plant")
     sp.add_argument("--out", default="fmus", help="output folder (default: fmus)")
     sp.add_argument("--force", action="store_true", help="overwrite FMUs that exist")
@@ -90,7 +159,9 @@ def register(sub, add_case_arguments) -> None:
         "demo", help="the end-to-end demo on the turbomolecular-pump example",
         description="Model, reduce, design PID and LQ controllers, check them over the speed "
                     "range on the bladed and the rigid-disc model, export FMUs, co-simulate, and "
-                    "write plots and a Markdown report to --out.")
+                    "write plots and a Markdown report to --out. An interrupted or failed run "
+                    "leaves the file INCOMPLETE there and no report.md.",
+        epilog=EXIT_HELP)
     sp.add_argument("--out", help="output folder (default: a new rotormodel-demo-<time> folder)")
     sp.add_argument("--force", action="store_true", help="write into an existing, non-empty folder")
     sp.add_argument("--quick", action="store_true", help="fewer speeds and shorter runs (tests)")

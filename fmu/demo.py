@@ -80,6 +80,10 @@ def _verdict_line(name, report, zone) -> str:
             f"| {worst} |")
 
 
+INCOMPLETE = "INCOMPLETE"
+"""Marker file of a demo folder whose run did not finish (interrupted or failed)."""
+
+
 def run_demo(out, *, force: bool = False, progress: bool = True, quick: bool = False) -> dict:
     """Run the demo into the folder ``out``; returns the summary.
 
@@ -112,8 +116,15 @@ def run_demo(out, *, force: bool = False, progress: bool = True, quick: bool = F
 
     out = Path(out)
     if out.exists() and (not out.is_dir() or any(out.iterdir())) and not force:
+        if (out / INCOMPLETE).exists():
+            raise FileExistsError(f"{out} holds an incomplete demo (interrupted or failed: the "
+                                  f"file {INCOMPLETE}); use --force to run it there again")
         raise FileExistsError(f"{out} exists and is not empty; use --force to write into it")
     out.mkdir(parents=True, exist_ok=True)
+    # removed when the report is complete: an interrupted or failed run stays marked
+    (out / INCOMPLETE).write_text("rotormodel demo: this run did not finish; its files are "
+                                  "partial and report.md is missing.\n")
+    (out / "report.md").unlink(missing_ok=True)    # a report of an earlier run (--force)
     clock = _Clock(progress)
     files: list[str] = []
 
@@ -349,11 +360,12 @@ def run_demo(out, *, force: bool = False, progress: bool = True, quick: bool = F
         "(the master's exchange delays the controller output by one step, modelled in the "
         "reference).", "", "![co-simulation](cosimulation.png)", "",
         f"Run time: {clock.total:.1f} s.", ""]
-    (out / "report.md").write_text("\n".join(lines))
     files.append("report.md")
     summary["elapsed_s"] = round(clock.total, 2)
     summary["files"] = files + ["summary.json"]
     (out / "summary.json").write_text(json.dumps(summary, indent=2, default=float))
+    (out / "report.md").write_text("\n".join(lines))
+    (out / INCOMPLETE).unlink()
     return summary
 
 

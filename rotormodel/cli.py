@@ -7,19 +7,44 @@ which register them through the entry-point group ``rotormodel.commands``
 so that ``rotormodel`` never imports them. Each entry point is a function
 ``register(subparsers, add_case_arguments)``.
 
-Exit status: 0 success, 1 a check failed (``check``), 2 bad input.
+Exit status (:data:`EXIT_CODES`): 0 success, 1 a check failed (``check``),
+2 bad input (a bad flag or rotor file, a file that exists, a folder that
+cannot be written: one line on stderr naming the flag, or the file, table,
+entry and key; with ``--json`` also ``{"error": ..., "exit_status": 2}`` on
+stdout), 3 an internal error (a bug: the traceback is printed), 130
+interrupted (Ctrl-C).
+
+Nothing a user owns is overwritten without ``--force``: an output file name
+is resolved first (the extension matplotlib or numpy would add), then
+checked, before any analysis runs.
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import math
+import os
 import sys
 from pathlib import Path
 
 import numpy as np
 
 from .cases import EXAMPLE_FILES, load_case, reduce_case, speeds_of
+from .rotorfile import MAX_DOFS, MAX_SPEED, MAX_SPEEDS
+
+EXIT_OK, EXIT_FAILED, EXIT_BAD_INPUT, EXIT_INTERNAL, EXIT_INTERRUPTED = 0, 1, 2, 3, 130
+EXIT_CODES = {EXIT_OK: "success (check: the loop passed)",
+              EXIT_FAILED: "check: the loop failed the criteria",
+              EXIT_BAD_INPUT: "bad input: a flag, a rotor file, an output path (one line on stderr)",
+              EXIT_INTERNAL: "internal error (a bug: the traceback is printed)",
+              EXIT_INTERRUPTED: "interrupted (Ctrl-C)"}
+"""Exit status of ``rotormodel`` and what it means."""
+
+EXIT_HELP = ("exit status: 0 success; 1 the check failed (check only); 2 bad input (a flag, the "
+             "rotor file, an output path: one line on stderr, JSON on stdout with --json); "
+             "3 internal error")
+"""The exit statuses in one line, for the ``--help`` of every subcommand."""
 
 DEFAULT_EXAMPLE = "turbomolecular-pump"
 
@@ -41,14 +66,133 @@ def case_from_args(args):
     return load_case(example=args.example or args.default_example)
 
 
-def check_output_path(path: Path, force: bool, what: str = "file") -> Path:
-    """Refuse to overwrite ``path`` unless ``force`` (nothing saved is lost unasked)."""
-    path = Path(path)
-    if path.exists() and not force:
-        if path.is_dir() and not any(path.iterdir()):
-            return path
-        raise FileExistsError(f"{path} exists; use --force to overwrite it")
-    return path
+def _range_text(gt=None, ge=None, lt=None, le=None) -> str:
+    parts = []
+    if gt is not None:
+        parts.append(f"> {gt:g}")
+    if ge is not None:
+        parts.append(f">= {ge:g}")
+    if lt is not None:
+        parts.append(f"< {lt:g}")
+    if le is not None:
+        parts.append(f"<= {le:g}")
+    return " and ".join(parts)
+
+
+def float_arg(*, gt=None, ge=None, lt=None, le=None, unit: str = ""):
+    """An argparse ``type``: a finite float in the given range (NaN is never a threshold)."""
+    rng = _range_text(gt, ge, lt, le)
+    u = f" [{unit}]" if unit else ""
+
+    def parse(text: str) -> float:
+        try:
+            v = float(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"{text!r}: expected a number{u}") from None
+        if not math.isfinite(v):
+            raise argparse.ArgumentTypeError(f"{text}: expected a finite number{u} (not nan or inf)")
+        if (gt is not None and not v > gt) or (ge is not None and not v >= ge) or \
+                (lt is not None and not v < lt) or (le is not None and not v <= le):
+            raise argparse.ArgumentTypeError(f"{text}: expected a number {rng}{u}")
+        return v
+
+    parse.__name__ = "number"
+    return parse
+
+
+def int_arg(*, ge=None, le=None):
+    """An argparse ``type``: an integer in the given range."""
+    rng = _range_text(ge=ge, le=le)
+
+    def parse(text: str) -> int:
+        try:
+            v = int(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"{text!r}: expected an integer") from None
+        if (ge is not None and v < ge) or (le is not None and v > le):
+            raise argparse.ArgumentTypeError(f"{text}: expected an integer {rng}")
+        return v
+
+    parse.__name__ = "integer"
+    return parse
+
+
+SPEED_ARG = float_arg(ge=-MAX_SPEED, le=MAX_SPEED, unit="rad/s")
+"""``--speed``: a finite spin speed within the rotor files' range [rad/s]."""
+
+
+def _plot_formats() -> set[str]:
+    from matplotlib.backend_bases import FigureCanvasBase
+
+    return set(FigureCanvasBase.get_supported_filetypes())
+
+
+def output_file(path, force: bool, *, flag: str = "--out", kind: str = "plot") -> Path:
+    """The file an output option will really write, checked before any work.
+
+    The name is resolved first: matplotlib adds ``.png`` to a plot name
+    without an extension and numpy adds ``.npz`` to a plant name that lacks
+    it. Then it is refused, with the flag named, if it is a folder, exists
+    (unless ``force``), or lies in a folder that is missing or cannot be
+    written.
+
+    Parameters
+    ----------
+    path : str or Path
+        As given on the command line.
+    force : bool
+        Overwrite an existing file.
+    flag : str
+        The option, for the messages.
+    kind : {"plot", "npz"}
+
+    Returns
+    -------
+    Path
+        The resolved file name.
+
+    Raises
+    ------
+    FileExistsError, ValueError
+    """
+    import tempfile
+
+    given = Path(path)
+    if given.is_dir():
+        raise ValueError(f"{flag} {given}: is a folder; give a file name")
+    if kind == "plot":
+        fmt = given.suffix.lower().lstrip(".")
+        if not fmt:
+            final = given.with_name(given.name + ".png")
+        elif fmt in _plot_formats():
+            final = given
+        else:
+            raise ValueError(f"{flag} {given}: matplotlib cannot write '.{fmt}' files (use one of "
+                             f"{', '.join(sorted(_plot_formats()))})")
+    elif kind == "npz":
+        final = given if given.name.endswith(".npz") else given.with_name(given.name + ".npz")
+    else:
+        raise ValueError(f"output_file: kind = {kind!r}: expected 'plot' or 'npz'")
+    if final.is_dir():
+        raise ValueError(f"{flag} {given}: {final} is a folder")
+    if final.exists() and not force:
+        raise FileExistsError(f"{flag} {given}: {final} exists; use --force to overwrite it")
+    folder = final.parent
+    if not folder.is_dir():
+        raise ValueError(f"{flag} {given}: folder {folder} does not exist")
+    try:   # can a file be created there? (os.access says yes to root on a read-only mount)
+        with tempfile.TemporaryFile(dir=folder):
+            pass
+    except OSError as e:
+        raise ValueError(f"{flag} {given}: cannot write in {folder} ({e.strerror})") from None
+    if final.exists() and not os.access(final, os.W_OK):
+        raise ValueError(f"{flag} {given}: {final} is not writable")
+    return final
+
+
+def check_output_path(path, force: bool, what: str = "plot", *, flag: str = "--out") -> Path:
+    """:func:`output_file` under its former name (``what``: the kind of file)."""
+    return output_file(path, force, flag=flag, kind="npz" if what == "npz" else "plot")
 
 
 def _modes_dict(res) -> dict:
@@ -92,14 +236,13 @@ def cmd_modes(args) -> int:
 
 def cmd_campbell(args) -> int:
     case = case_from_args(args)
-    if args.out:
-        out = check_output_path(Path(args.out), args.force)
+    out = output_file(args.out, args.force) if args.out else None
     model = _rotor_for_modes(case, args).assemble()
     top = args.speed_max if args.speed_max is not None else float(np.max(speeds_of(case)))
     speeds = np.linspace(0.0, top, args.n_speeds)
     camp = model.campbell(speeds, n_modes=args.n_modes, progress=not args.json)
     crit = camp.critical_speeds()
-    if args.out:
+    if out is not None:
         import matplotlib
 
         matplotlib.use("Agg")
@@ -112,6 +255,7 @@ def cmd_campbell(args) -> int:
             "whirl": list(camp.whirl), "family": list(camp.family),
             "critical_speeds": [{"branch": c.branch, "speed": c.speed, "speed_rpm": c.speed_rpm,
                                  "frequency_hz": c.frequency_hz, "whirl": c.whirl} for c in crit],
+            "file": str(out) if out is not None else None,
         }))
     else:
         for c in crit:
@@ -119,12 +263,14 @@ def cmd_campbell(args) -> int:
                   f"{c.frequency_hz:.2f} Hz, {c.whirl or c.family}")
         if not crit:
             print(f"no synchronous critical speed below {top:g} rad/s")
+        if out is not None:
+            print(f"diagram written to {out}")
     return 0
 
 
 def cmd_plant(args) -> int:
     case = case_from_args(args)
-    out = check_output_path(Path(args.out), args.force) if args.out else None
+    out = output_file(args.out, args.force, kind="npz") if args.out else None
     model = case.rotor.assemble()
     reduced = reduce_case(case, model)
     lpv = reduced.lpv()
@@ -158,45 +304,85 @@ def _plugins():
 
 
 def _amb_stiffness_argument(sp) -> None:
-    sp.add_argument("--amb-stiffness", type=float, default=None, metavar="K",
+    sp.add_argument("--amb-stiffness", type=float_arg(ge=0.0, unit="N/m"), default=None, metavar="K",
                     help="model each AMB axis as a spring of K [N/m] (default: the rotor file's "
                          "controller stiffness if it has one; 0: keep the uncontrolled AMBs, "
                          "negative springs)")
 
 
+class _Parser(argparse.ArgumentParser):
+    """argparse with bad-input errors as one line (and JSON with ``--json``), exit status 2."""
+
+    json_errors = False    # set by main() when --json is on the command line
+
+    def error(self, message: str):
+        report_error(self.prog, f"{message} (see {self.prog} --help)", as_json=self.json_errors)
+        sys.exit(EXIT_BAD_INPUT)
+
+
+def report_error(prog: str, message: str, *, as_json: bool, status: int = EXIT_BAD_INPUT) -> None:
+    """One line on stderr; with ``as_json`` also ``{"error", "exit_status"}`` on stdout."""
+    line = " ".join(str(message).split())     # one line, whatever the message held
+    print(f"{prog}: {line}", file=sys.stderr)
+    if as_json:
+        print(json.dumps({"error": line, "exit_status": status, "command": prog}))
+
+
+def _describe(exc: BaseException) -> str:
+    """The message of an error a user can fix, without Python's decoration."""
+    if isinstance(exc, MemoryError):
+        return (f"out of memory{f' ({exc})' if str(exc) else ''}: the model or the speed grid is "
+                "too large; use fewer elements or speeds")
+    if isinstance(exc, OSError) and exc.strerror and not isinstance(exc, FileExistsError) \
+            and exc.filename is not None:
+        return f"{exc.filename}: {exc.strerror}"
+    return str(exc) or type(exc).__name__
+
+
 def build_parser() -> argparse.ArgumentParser:
-    p = argparse.ArgumentParser(
+    from . import __version__
+
+    p = _Parser(
         prog="rotormodel",
         description="Finite-element models of bladed rotors on magnetic bearings: modes, Campbell "
-                    "diagrams, reduced plants, closed-loop checks, FMUs and the end-to-end demo.")
+                    "diagrams, reduced plants, closed-loop checks, FMUs and the end-to-end demo.",
+        epilog=EXIT_HELP)
+    p.add_argument("--version", action="version", version=f"rotormodel {__version__}")
     sub = p.add_subparsers(dest="command", required=True, metavar="COMMAND")
 
     sp = sub.add_parser("modes", help="damped modes at one speed",
-                        description="Damped modes of the full FE model at one speed.")
+                        description="Damped modes of the full FE model at one speed.",
+                        epilog=EXIT_HELP)
     add_case_arguments(sp)
-    sp.add_argument("--speed", type=float, default=0.0, help="spin speed [rad/s] (default 0)")
+    sp.add_argument("--speed", type=SPEED_ARG, default=0.0, help="spin speed [rad/s] (default 0)")
     _amb_stiffness_argument(sp)
-    sp.add_argument("--n-modes", type=int, default=10, help="number of modes (default 10)")
+    sp.add_argument("--n-modes", type=int_arg(ge=1, le=MAX_DOFS), default=10,
+                    help="number of modes (default 10)")
     sp.set_defaults(func=cmd_modes)
 
     sp = sub.add_parser("campbell", help="Campbell diagram and critical speeds",
-                        description="Campbell diagram (tracked modes) and synchronous critical speeds.")
+                        description="Campbell diagram (tracked modes) and synchronous critical speeds.",
+                        epilog=EXIT_HELP)
     add_case_arguments(sp)
-    sp.add_argument("--speed-max", type=float, default=None,
+    sp.add_argument("--speed-max", type=float_arg(gt=0.0, le=MAX_SPEED, unit="rad/s"), default=None,
                     help="highest speed [rad/s] (default: the rotor file's)")
-    sp.add_argument("--n-speeds", type=int, default=41, help="number of speeds (default 41)")
-    sp.add_argument("--n-modes", type=int, default=8, help="modes tracked (default 8)")
+    sp.add_argument("--n-speeds", type=int_arg(ge=2, le=MAX_SPEEDS), default=41,
+                    help="number of speeds (default 41)")
+    sp.add_argument("--n-modes", type=int_arg(ge=1, le=MAX_DOFS), default=8,
+                    help="modes tracked (default 8)")
     _amb_stiffness_argument(sp)
-    sp.add_argument("--out", help="PNG file for the diagram")
+    sp.add_argument("--out", help="image file for the diagram (PNG unless the name says .pdf, "
+                                  ".svg, ...; .png is added to a name without extension)")
     sp.add_argument("--force", action="store_true", help="overwrite --out if it exists")
     sp.set_defaults(func=cmd_campbell)
 
     sp = sub.add_parser("plant", help="reduce the model and write the plant",
                         description="Reduce the model with the rotor file's [reduction] settings, "
                                     "print the plant's size and signals, and write the LPV family "
-                                    "A(speed) = A0 + speed A1 + speed^2 A2, B, C as .npz.")
+                                    "A(speed) = A0 + speed A1 + speed^2 A2, B, C as .npz.",
+                        epilog=EXIT_HELP)
     add_case_arguments(sp)
-    sp.add_argument("--out", help=".npz file for the plant")
+    sp.add_argument("--out", help=".npz file for the plant (.npz is added to a name without it)")
     sp.add_argument("--force", action="store_true", help="overwrite --out if it exists")
     sp.set_defaults(func=cmd_plant)
 
@@ -211,17 +397,34 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: list[str] | None = None) -> int:
+    argv = sys.argv[1:] if argv is None else list(argv)
+    as_json = "--json" in argv
+    _Parser.json_errors = as_json
     parser = build_parser()
     args = parser.parse_args(argv)
+    prog = f"rotormodel {args.command}"
     from ._threads import single_threaded_blas
 
     try:
         # many small dense solves: one BLAS thread is several times faster here
         with single_threaded_blas():
             return args.func(args)
-    except (ValueError, FileExistsError, FileNotFoundError) as exc:
-        print(f"rotormodel {args.command}: {exc}", file=sys.stderr)
-        return 2
+    except KeyboardInterrupt as exc:
+        report_error(prog, f"interrupted{f': {exc}' if str(exc) else ''}", as_json=as_json,
+                     status=EXIT_INTERRUPTED)
+        return EXIT_INTERRUPTED
+    except (ValueError, OSError, MemoryError) as exc:
+        # bad input: RotorFileError, the library's ValueErrors, a file that exists or
+        # cannot be written, a model too large for memory
+        report_error(prog, _describe(exc), as_json=as_json)
+        return EXIT_BAD_INPUT
+    except Exception as exc:
+        import traceback
+
+        traceback.print_exc()
+        report_error(prog, f"internal error ({type(exc).__name__}: {exc}); please report it with "
+                     "the traceback above", as_json=as_json, status=EXIT_INTERNAL)
+        return EXIT_INTERNAL
 
 
 if __name__ == "__main__":
