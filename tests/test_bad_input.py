@@ -101,3 +101,33 @@ def test_unsupported_rotor_static_deflection_needs_supports():
     eb = 100.0 * L**3 / (48 * STEEL.E * e.second_moment)
     shear = 100.0 * L / (4 * e.shear_coefficient * STEEL.shear_modulus * e.area)
     assert q["y_2"] == pytest.approx(-(eb + shear), rel=1e-9)
+
+
+@pytest.mark.parametrize("name,kind", [("q", "npz"), ("q.dat", "npz"), ("q.npz", "npz"),
+                                       ("p", "plot"), ("p.pdf", "plot"), ("p.PNG", "plot")])
+def test_output_names_are_what_numpy_and_matplotlib_write(name, kind, tmp_path):
+    # reference: the file numpy.savez / Figure.savefig really create from the same name
+    from rotormodel.cli import output_file
+
+    resolved = output_file(tmp_path / name, force=False, kind=kind)
+    if kind == "npz":
+        np.savez(str(tmp_path / name), a=np.zeros(1))
+    else:
+        from matplotlib.figure import Figure
+
+        Figure().savefig(str(tmp_path / name))
+    assert [p.name for p in tmp_path.iterdir()] == [resolved.name]
+    with pytest.raises(FileExistsError, match=rf"{resolved.name} exists; use --force"):
+        output_file(tmp_path / name, force=False, kind=kind)
+    assert output_file(tmp_path / name, force=True, kind=kind) == resolved
+
+
+def test_output_names_refused(tmp_path):
+    from rotormodel.cli import output_file
+
+    with pytest.raises(ValueError, match=r"--plot .*: is a folder; give a file name"):
+        output_file(tmp_path, force=True, flag="--plot")
+    with pytest.raises(ValueError, match=r"folder .*nowhere does not exist"):
+        output_file(tmp_path / "nowhere" / "c.png", force=False)
+    with pytest.raises(ValueError, match=r"matplotlib cannot write '\.txt' files"):
+        output_file(tmp_path / "c.txt", force=False)

@@ -20,14 +20,18 @@ def test_modes_json():
 
 
 def test_campbell_writes_png_and_refuses_to_overwrite(tmp_path):
+    # `--out c` writes c.png (matplotlib's extension); a second run must not replace it
     out = tmp_path / "c.png"
     r = run("campbell", "--example", "two-disc", "--speed-max", "3000", "--n-speeds", "11",
-            "--n-modes", "4", "--out", str(out), "--json")
+            "--n-modes", "4", "--out", str(tmp_path / "c"), "--json")
     assert r.returncode == 0, r.stderr
     assert out.stat().st_size > 1000
-    assert "critical_speeds" in json.loads(r.stdout)
-    r = run("campbell", "--example", "two-disc", "--n-speeds", "11", "--out", str(out))
-    assert r.returncode == 2 and "exists" in r.stderr
+    d = json.loads(r.stdout)
+    assert "critical_speeds" in d and d["file"] == str(out)
+    before = out.read_bytes()
+    r = run("campbell", "--example", "two-disc", "--n-speeds", "11", "--out", str(tmp_path / "c"))
+    assert r.returncode == 2 and f"{out} exists" in r.stderr
+    assert out.read_bytes() == before
 
 
 def test_campbell_of_an_amb_rotor_uses_the_design_stiffness():
@@ -49,15 +53,17 @@ def test_every_subcommand_has_help():
 def test_plant_writes_the_lpv_family(tmp_path):
     import numpy as np
 
+    # `--out plant` writes plant.npz (numpy's extension), says so, and never replaces it unasked
     out = tmp_path / "plant.npz"
-    r = run("plant", "--example", "staggered", "--out", str(out), "--json")
+    r = run("plant", "--example", "staggered", "--out", str(tmp_path / "plant"), "--json")
     assert r.returncode == 0, r.stderr
     info = json.loads(r.stdout)
+    assert info["file"] == str(out)
     z = np.load(out)
     assert z["A0"].shape == (info["n_states"], info["n_states"])
     assert list(z["input_names"]) == info["inputs"] and "amb_z.i_z" in info["inputs"]
-    r = run("plant", "--example", "staggered", "--out", str(out))
-    assert r.returncode == 2 and "--force" in r.stderr
+    r = run("plant", "--example", "staggered", "--out", str(tmp_path / "plant"))
+    assert r.returncode == 2 and f"{out} exists; use --force" in r.stderr
 
 
 def test_check_exit_status_gates_a_pipeline(tmp_path):
@@ -97,4 +103,5 @@ def test_bad_rotor_file_is_a_pointed_error(tmp_path):
 def test_bad_argument_is_a_clear_error():
     r = run("modes", "--n-modes", "0")
     assert r.returncode == 2
-    assert "n_modes = 0" in r.stderr
+    assert r.stderr.strip() == ("rotormodel modes: argument --n-modes: 0: expected an integer "
+                                ">= 1 and <= 5000 (see rotormodel modes --help)")

@@ -521,3 +521,110 @@ def test_controller_loop_errors(tmp_path, loops, match):
     doc["controller"]["loops"] = loops
     with pytest.raises(ValueError, match=match):
         rotor_from_dict(doc, source="loops.toml")
+
+
+# -- faults: ranges, limits, what a file may not be ------------------------------
+
+RANGE_ERRORS = {
+    "cutoff nan": (sub("cutoff_hz = 2000.0", "cutoff_hz = nan"),
+                   "[reduction]: cutoff_hz = nan: expected a finite number in Hz (not nan or inf)"),
+    "cutoff zero": (sub("cutoff_hz = 2000.0", "cutoff_hz = 0"),
+                    "[reduction]: cutoff_hz = 0: expected 0 < cutoff_hz <= 100000 [Hz]"),
+    "cutoff negative": (sub("cutoff_hz = 2000.0", "cutoff_hz = -100"),
+                        "[reduction]: cutoff_hz = -100: expected 0 < cutoff_hz <= 100000 [Hz]"),
+    "cutoff huge": (sub("cutoff_hz = 2000.0", "cutoff_hz = 1e9"),
+                    "[reduction]: cutoff_hz = 1000000000.0: expected 0 < cutoff_hz <= 100000 [Hz]"),
+    "modal damping": (sub("cutoff_hz = 2000.0", "cutoff_hz = 2000.0\nmodal_damping = 2"),
+                      "[reduction]: modal_damping = 2: expected 0 <= modal_damping < 1"),
+    "max speed": (sub("cutoff_hz = 2000.0", "cutoff_hz = 2000.0\nmax_speed = -1"),
+                  "[reduction]: max_speed = -1: expected 0 < max_speed <= 100000 [rad/s]"),
+    "mode range factor": (sub("cutoff_hz = 2000.0", "cutoff_hz = 2000.0\nmode_range_factor = 0.5"),
+                          "[reduction]: mode_range_factor = 0.5: expected 1 <= mode_range_factor"),
+    "kp": (sub("stiffness = 1e6\ndamping_ratio = 0.3\nmass = 5.0", "kp = -1000\nkd = 1.0"),
+           "[controller]: kp = -1000: expected kp >= 0 [A/m]"),
+    "kd per bearing": (sub("stiffness = 1e6\ndamping_ratio = 0.3\nmass = 5.0",
+                           "kp = 1000\nkd = { amb_a = -1.0 }"),
+                       "[controller]: kd.amb_a = -1.0: expected kd >= 0 [A s/m]"),
+    "stiffness zero": (sub("stiffness = 1e6", "stiffness = 0.0"),
+                       "[controller]: stiffness = 0.0: expected stiffness > 0 [N/m]"),
+    "delay": (sub("derivative_cutoff_hz = 2000.0", "derivative_cutoff_hz = 2000.0\ndelay = -1e-4"),
+              "[controller]: delay = -0.0001: expected delay > 0 [s]"),
+    "design speed inf": (sub("derivative_cutoff_hz = 2000.0",
+                             "derivative_cutoff_hz = 2000.0\ndesign_speed = inf"),
+                         "[controller]: design_speed = inf: expected a finite number in rad/s"),
+    "lq weight": (sub('type = "pid"\nstiffness = 1e6\ndamping_ratio = 0.3\nmass = 5.0\n'
+                      'derivative_cutoff_hz = 2000.0', 'type = "lq"\nstate_weight = 0.0'),
+                  "[controller]: state_weight = 0.0: expected state_weight > 0 [1/m^2]"),
+    "min damping nan": (sub('zone = "B"', 'zone = "B"\nmin_damping_ratio = nan'),
+                        "[check]: min_damping_ratio = nan: expected a finite number"),
+    "speed values nan": (sub("min = 0.0\nmax = 1000.0\nn = 3", "values = [0.0, nan]"),
+                         "[speeds]: values[1] = nan: expected a finite number in rad/s"),
+    "speed count": (sub("n = 3", "n = 1000000000000"),
+                    "[speeds]: n = 1000000000000: expected an integer 1 <= n <= 10000"),
+    "density": (sub("rho = 2800.0", "rho = 1e300"),
+                "[materials.alu]: rho = 1e+300: expected rho <= 100000 [kg/m^3]"),
+    "element length": (sub("length = 0.6", "length = 1e300"),
+                       "[[shaft]] #1: length = 1e+300: expected length <= 1000 [m]"),
+    # by hand: 13 shaft nodes x 6 + disc 3 radial nodes x 12 + row 5001 x 14 + row 4 x 14
+    "blade elements": (sub("n_elements = 3\nnode = 6", "n_elements = 5000\nnode = 6"),
+                       "rotor.toml: the model would have about 70,184 DOFs ([[blade_rows]] #1 "
+                       "(5000 elements per blade): 70,014), more than the limit of 5,000"),
+    "amb on a constraint": (sub('dofs = ["rz"]', 'dofs = ["rz"]\n\n[[constraints]]\nnode = 12\n'
+                                'dofs = ["x"]'),
+                            "[[magnetic_bearings]] #1 (amb_a): node = 12: acts on x_12, which "
+                            "[[constraints]] #2 removes"),
+}
+
+
+@pytest.mark.parametrize("case", list(RANGE_ERRORS))
+def test_range_errors(case, tmp_path):
+    import time
+
+    text, message = RANGE_ERRORS[case]
+    t0 = time.process_time()
+    with pytest.raises(RotorFileError) as info:
+        load_rotor_file(write(tmp_path, text))
+    # refused while reading: CPU time, not wall time (the machine may be loaded)
+    assert time.process_time() - t0 < 1.0
+    assert message in str(info.value), str(info.value)
+
+
+def test_dof_estimate_is_the_assemblers_numbering():
+    # independent reference: the assembler's own numbering of every DOF before constraints
+    # and clamped bores/roots are removed (Model.all_dofs)
+    for name in list_example_files():
+        rf = load_rotor_file(example_file(name))
+        model = rf.rotor.assemble()
+        assert rotorfile.estimate_dofs(rf.rotor) == model.all_dofs.n_dofs, name
+        assert model.n_dofs <= rotorfile.estimate_dofs(rf.rotor) <= rotorfile.MAX_DOFS
+
+
+def test_files_that_are_not_rotor_files(tmp_path):
+    with pytest.raises(RotorFileError, match="is a folder, not a rotor file"):
+        load_rotor_file(tmp_path)
+    with pytest.raises(RotorFileError, match="/dev/zero: not a regular file"):
+        load_rotor_file("/dev/zero")
+    # the offset and line/column of the first byte that is not UTF-8, counted here by hand:
+    # 'schema_version = 1\n' is 19 bytes, 'name = "' 8 more
+    p = tmp_path / "latin1.toml"
+    p.write_bytes(b'schema_version = 1\nname = "\xe9"\n')
+    with pytest.raises(RotorFileError, match=r"latin1.toml: not UTF-8 text: byte 0xe9 at offset 27 "
+                                             r"\(line 2, column 9\)"):
+        load_rotor_file(p)
+
+
+def test_python_settings_meet_the_same_schema_and_words():
+    # controllers.settings.design checks its settings through rotorfile.check_settings: a
+    # dict and a file get the same message after the source
+    from controllers.settings import check_settings
+
+    bad = {"type": "pid", "kp": -1000.0, "kd": 1.0, "derivative_cutoff_hz": 2000.0}
+    with pytest.raises(ValueError) as py:
+        check_settings(bad)
+    with pytest.raises(RotorFileError) as file:
+        rotor_from_dict({**rotor_to_dict(load_rotor_file(example_file("staggered_rotor")).rotor),
+                         "controller": bad}, source="f.toml")
+    tail = "[controller]: kp = -1000.0: expected kp >= 0 [A/m]"
+    assert str(py.value).endswith(tail) and str(file.value) == f"f.toml: {tail}"
+    ok = check_settings({"type": "lq", "state_weight": np.float64(1e9), "dt": None})
+    assert ok == {"type": "lq", "state_weight": 1e9}
