@@ -18,10 +18,17 @@ Errors name the file, the table, the entry (counted from 1) and the key::
 
     rotor.toml: [[blade_rows]] #2: stagger = "30deg": expected a number in radians, ...
 
+Every value is checked once, when the file is read, against one schema
+table per TOML table (kind, unit, required, allowed range: ``_Key``); the
+limits :data:`MAX_DOFS` (model size, estimated before anything is built) and
+:data:`MAX_SPEEDS` bound what a file may ask for. ``docs/file_format.md``
+("Faults") lists the ranges.
+
 ``rotormodel`` does not depend on ``controllers``: controller settings are
 checked against fixed tables of names (kept equal to the signatures of
 ``controllers.pid`` / ``controllers.lq`` by a test); ``controllers.settings``
-builds the controller. The shipped files in ``rotormodel/data`` are written by
+checks settings given in Python through the same tables
+(:func:`check_settings`) and builds the controller. The shipped files in ``rotormodel/data`` are written by
 ``tools/make_rotor_files.py``.
 """
 

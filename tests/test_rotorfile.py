@@ -628,3 +628,19 @@ def test_python_settings_meet_the_same_schema_and_words():
     assert str(py.value).endswith(tail) and str(file.value) == f"f.toml: {tail}"
     ok = check_settings({"type": "lq", "state_weight": np.float64(1e9), "dt": None})
     assert ok == {"type": "lq", "state_weight": 1e9}
+
+
+def test_faults_section_lists_every_range():
+    # the docs' table against the schema it describes (the ranges live only in the schema)
+    from pathlib import Path
+
+    text = (Path(__file__).parents[1] / "docs" / "file_format.md").read_text()
+    faults = text[text.index("## Faults"):text.index("## Shipped files")]
+    tables = [rotorfile.MATERIAL_KEYS, rotorfile.SHAFT_KEYS, rotorfile.DISC_KEYS,
+              rotorfile.BLADE_ROW_KEYS, rotorfile.SEGMENT_KEYS, rotorfile.SPEEDS_KEYS,
+              rotorfile.REDUCTION_KEYS, rotorfile.CHECK_KEYS, rotorfile.PID_KEYS,
+              rotorfile.LQ_KEYS]
+    for keys in tables:
+        for key, spec in keys.items():
+            if spec.bounded:
+                assert f"`{rotorfile._range_words(key, spec)}`" in faults, key
