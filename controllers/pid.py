@@ -16,6 +16,10 @@ the ideal PD gives the characteristic polynomial
 ``k_i k_p > k_s`` (the bearing's negative stiffness is overcome). The names of
 the controller's inputs and outputs are those of the plant's sensor outputs and
 current inputs, so that the two connect by name (:func:`controllers.close_loop`).
+
+A digital controller (``dt``) runs the law (PID, roll-off, delay) on samples;
+its amplifier and sensor low-pass are analog and stay continuous, between the
+hold and the sampler (``controller.analog``, see :mod:`controllers.loop`).
 """
 
 from __future__ import annotations
@@ -143,8 +147,14 @@ def pid(plant, *, kp, ki=0.0, kd, derivative_cutoff_hz, amplifier_bandwidth_hz=N
         Loop delay ``T`` [s] (sampling, computation), as a Pade approximation
         of order ``pade_order`` (``control.pade``).
     dt : float, optional
-        Sampling time [s]: returns the discrete-time equivalent of the
-        continuous law by ``control.c2d(..., method=discretization)``.
+        Sampling time [s]: the control law (PID, roll-off, Pade delay) becomes
+        discrete by ``control.c2d(..., method=discretization)``; the amplifier
+        and the sensor low-pass stay continuous, on the plant side of the
+        hold and the sampler (the anti-aliasing filter acts before sampling),
+        carried as ``controller.analog`` (:class:`controllers.loop.AnalogEnds`),
+        which :func:`controllers.close_loop` joins to the plant before the
+        zero-order hold. The returned system (and an FMU exported from it) is
+        the discrete law only.
     delay_samples : int
         With ``dt``: an exact delay of this many samples, ``z^-k`` (the
         computation delay of a digital controller; one sample is typical, a
@@ -164,7 +174,9 @@ def pid(plant, *, kp, ki=0.0, kd, derivative_cutoff_hz, amplifier_bandwidth_hz=N
     -------
     control.StateSpace
         Inputs: the sensor outputs of the chosen axes [m]; outputs: their
-        current inputs [A] (same names as in the plant). Discrete if ``dt``.
+        current inputs [A] (same names as in the plant). Discrete if ``dt``,
+        then with the attribute ``analog`` (its continuous amplifier and
+        sensor blocks per signal).
     """
     import control
 
@@ -199,11 +211,12 @@ def pid(plant, *, kp, ki=0.0, kd, derivative_cutoff_hz, amplifier_bandwidth_hz=N
                     f"{b.k_i * gains['kp'][c]:.6g} N/m does not exceed k_s = {b.k_s:.6g} N/m, so "
                     "the controller cannot overcome the negative stiffness; see tune_pid")
 
-    filters = []
-    if w_a is not None:
-        filters.append(control.ss(-w_a, w_a, 1.0, 0.0))
-    if w_s is not None:
-        filters.append(control.ss(-w_s, w_s, 1.0, 0.0))
+    # A digital controller's amplifier and sensor electronics are analog: they act on the
+    # continuous side, after the hold and before the sampler, and are carried apart from
+    # the discrete law (controller.analog); a continuous controller holds them in series.
+    amplifier = None if w_a is None else control.ss(-w_a, w_a, 1.0, 0.0)
+    sensor = None if w_s is None else control.ss(-w_s, w_s, 1.0, 0.0)
+    filters = [f for f in (amplifier, sensor) if f is not None] if dt is None else []
     if w_r is not None:
         filters.append(control.ss(control.tf([w_r**2], [1.0, 2 * z_r * w_r, w_r**2])))
     if T is not None:
@@ -219,12 +232,17 @@ def pid(plant, *, kp, ki=0.0, kd, derivative_cutoff_hz, amplifier_bandwidth_hz=N
     sys = control.ss(A, B, C, D, inputs=[c.sensor for c in chans],
                      outputs=[c.current for c in chans], states=states, name=name)
     if dt is not None:
+        from .loop import AnalogEnds
+
         sys = control.c2d(sys, dt, method=discretization, name=name)
         if isinstance(delay_samples, bool) or not isinstance(delay_samples, (int, np.integer)) \
                 or delay_samples < 0:
             raise ValueError(f"{owner}.delay_samples = {delay_samples!r}: expected an integer >= 0")
         if delay_samples:
             sys = _delayed(sys, int(delay_samples), name)
+        sys.analog = AnalogEnds(
+            sensor={} if sensor is None else {c.sensor: sensor for c in chans},
+            actuator={} if amplifier is None else {c.current: amplifier for c in chans})
     elif delay_samples:
         raise ValueError(f"{owner}.delay_samples = {delay_samples!r}: needs dt (a discrete controller); "
                          "use delay= for a continuous one")

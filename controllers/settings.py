@@ -113,8 +113,14 @@ def join(controllers, *, name: str = "amb_controller"):
     if len(dts) > 1:
         raise ValueError(f"join: the controllers have different sample times {sorted(map(str, dts))}")
     both = control.append(*controllers)
-    return control.ss(both.A, both.B, both.C, both.D, controllers[0].dt, inputs=ins, outputs=outs,
-                      name=name)
+    out = control.ss(both.A, both.B, both.C, both.D, controllers[0].dt, inputs=ins, outputs=outs,
+                     name=name)
+    if out.dt:
+        # a sampled controller's analog ends travel with its law (controllers.loop)
+        from .loop import AnalogEnds
+
+        out.analog = AnalogEnds.joined(AnalogEnds.of(c) for c in controllers)
+    return out
 
 
 def auto_masses(rotor, bearing_names=None) -> dict:

@@ -21,7 +21,7 @@ import numpy as np
 
 from rotormodel._threads import one_blas_thread
 
-from .loop import close_loop
+from .loop import close_loop, sampled_plant
 
 ISO_14839_3_ZONES = (("A", 3.0), ("B", 4.0), ("C", 5.0), ("D", np.inf))
 """Zone and upper limit of the sensitivity peak ``|S|max`` [-] (ISO 14839-3:2006,
@@ -106,7 +106,13 @@ def loop_gains(plant, controller, frequencies_hz) -> dict[str, np.ndarray]:
     pin, pout = list(plant.input_labels), list(plant.output_labels)
     iu = [pin.index(s) for s in u]
     iy = [pout.index(s) for s in y]
-    P = _freqresp(plant, w)[:, iy][:, :, iu]          # y <- u
+    if controller.dt:
+        # a sampled loop: the law meets the plant as it sees it, hold, analog ends and
+        # residualized plant discretized by ZOH, at z = exp(j w dt) (the hold's phase
+        # w dt / 2 included), the loop whose eigenvalues close_loop gives
+        P = _freqresp(sampled_plant(plant, controller), w)
+    else:
+        P = _freqresp(plant, w)[:, iy][:, :, iu]      # y <- u
     K = _freqresp(controller, w)                      # u <- y
     G = K @ P                                         # u <- u
     m = len(u)
@@ -297,8 +303,12 @@ class StabilityReport:
         return axes
 
 
-def _labels(reduced, vectors: np.ndarray) -> list[str]:
-    """What each closed-loop mode moves: dominant component and family."""
+def _labels(reduced, vectors: np.ndarray, coordinates=None) -> list[str]:
+    """What each closed-loop mode moves: dominant component and family.
+
+    ``coordinates`` maps the loop's states to the reduced coordinates (carried
+    by :func:`close_loop`; default: the first ``n_coordinates`` states).
+    """
     from rotormodel.dofs import AXIAL_TORSIONAL, LATERAL
 
     model = reduced.model
@@ -309,7 +319,7 @@ def _labels(reduced, vectors: np.ndarray) -> list[str]:
     comps = list(dict.fromkeys(model.dofs.components))
     masks = {c: model.dofs.mask(component=c) for c in comps}
     for v in vectors.T:
-        q = v[:n]
+        q = v[:n] if coordinates is None else coordinates @ v
         if np.linalg.norm(q) < 1e-9 * max(np.linalg.norm(v), 1e-300):
             out.append("controller")
             continue
@@ -376,7 +386,7 @@ def stability(reduced, controller, speeds: Sequence[float], *,
         zeta = np.where(mag > 0, -s.real / np.where(mag > 0, mag, 1.0), 0.0)
         order = np.argsort(mag)
         s, V, zeta, mag = s[order], V[:, order], zeta[order], mag[order]
-        labels = _labels(reduced, V)
+        labels = _labels(reduced, V, getattr(loop, "coordinates", None))
         modes.append(ClosedLoopModes(float(w), s, np.maximum(s.imag, 0) / (2 * np.pi), zeta, tuple(labels)))
         in_band = np.flatnonzero(mag / (2 * np.pi) <= band)
         if in_band.size == 0:

@@ -130,19 +130,26 @@ class ReducedModel:
             self._cache["lpv"] = lpv_from_matrices(
                 self.M, self.C, self.G, self.K, self.K_w, self.M_ni, self.K_amb, self.B, self.C_out,
                 input_names=self.input_names, output_names=self.output_names,
-                coordinate_names=self.coordinate_names, K_c=self.K_c)
+                coordinate_names=self.coordinate_names, K_c=self.K_c,
+                quasi_static=self.kept.get("corrections", ()))
         return self._cache["lpv"]
 
-    def state_space(self, speed: float, *, name: str = "plant", inputs=None, outputs=None):
+    def state_space(self, speed: float, *, name: str = "plant", inputs=None, outputs=None,
+                    residualize: bool = False):
         """The plant at ``speed`` [rad/s] as a ``control.StateSpace``.
 
         Inputs are the AMB coil currents [A] and force inputs [N, N m],
         outputs the sensor and probe readings [m, rad], all named (see
         :func:`rotormodel.state_space.control_name` for the spelling);
-        ``inputs`` / ``outputs`` select a subset by name.
+        ``inputs`` / ``outputs`` select a subset by name. ``residualize``:
+        the correction coordinates (``kept["corrections"]``) condensed
+        quasi-statically, the form a sampled-data loop uses
+        (:mod:`rotormodel.state_space`); the full plant carries it as
+        ``.residualized``.
         """
         speed = check.finite("ReducedModel.state_space", "speed", speed, "rad/s")
-        return self.lpv().state_space(speed, name=name, inputs=inputs, outputs=outputs)
+        return self.lpv().state_space(speed, name=name, inputs=inputs, outputs=outputs,
+                                      residualize=bool(residualize))
 
     def eigenvalues(self, speed: float) -> np.ndarray:
         """Eigenvalues of the reduced plant at ``speed`` [rad/s] [1/s]."""
@@ -593,6 +600,7 @@ def _modal_basis(model, Ks, M, shift, cutoff_hz, max_modes, rigid_torsion, kept,
             names += [f"speed correction {k}" for k in range(E.shape[1])]
             kept["speed_corrections"] = E.shape[1]
             V = np.concatenate([V, E], axis=1)
+    corrections = np.arange(V.shape[1]) >= len(keep)
     if removed.shape[1]:
         # the static and speed corrections, solved with the shifted stiffness, carry a
         # little of the removed rigid motion (a near-zero, uncontrollable and
@@ -605,6 +613,9 @@ def _modal_basis(model, Ks, M, shift, cutoff_hz, max_modes, rigid_torsion, kept,
         ok = after > 1e-6 * before
         V = V[:, ok] * (before[ok] / after[ok])[None, :]
         names = [n for n, k in zip(names, ok) if k]
+        corrections = corrections[ok]
+    # static and spin corrections are not modes: a sampled-data loop condenses them
+    kept["corrections"] = corrections
     return V, names
 
 

@@ -8,6 +8,32 @@ States are ``x = [q; q']`` of the (reduced or full) coordinates ``q``; with
              = A0 + speed A1 + speed^2 A2
     B = [[0], [M^-1 B_u]],   C = [C_q, 0],   D = 0
 
+Residualized form (:meth:`LPVStateSpace.state_space` with ``residualize=True``):
+the coordinates listed in ``quasi_static`` (the static and spin correction
+vectors of a modal reduction) are not vibration modes of the rotor. With the
+kept modes they add ``2 n_f`` eigenvalues (``n_f`` correction coordinates)
+above every kept mode, at frequencies the full model does not have
+(7-370 kHz on the project's examples); a sampled-data loop would fold them
+below the Nyquist frequency. The residualized plant keeps the ``2 n_s``
+slowest eigenvalues exactly and replaces the ``2 n_f`` fastest by their
+static contribution (singular perturbation of the spectral split): with the
+real Schur form of ``A`` ordered by ``|s|`` and block-diagonalized (a
+Sylvester equation), ``x = Z [x_s; x_f]``::
+
+    x_s' = A_s x_s + B_s u,   x_f' = A_f x_f + B_f u  ->  x_f = -A_f^-1 B_f u
+    y = C_s x_s + (D - C_f A_f^-1 B_f) u
+
+so the plant is ``kept modes + static residual``. Its static (DC) gain is
+exactly the full plant's (the static correction vectors carry the residual
+flexibility that makes the low-frequency response right), and its
+eigenvalues are exactly the full plant's ``2 n_s`` slowest. What it drops is
+the dynamic part of the fast terms, an error growing like ``(f / f_fast)^2``
+(measured in ``docs/controllers.md``). A coordinate-wise (Guyan) condensation
+of the correction coordinates was measured worse: the spin corrections carry
+the gyroscopic shape change of the kept modes, which a static condensation
+drops (5.8 % frequency-response error at 360 Hz at 3000 rad/s on
+``controllers.examples.warning_case``, slow eigenvalues moved).
+
 python-control (0.10) reserves ``.`` in input and output names for
 ``"system.signal"`` references, so in python-control systems a signal
 ``"amb_a.i_x"`` is named ``"amb_a_i_x"`` (:func:`control_name`); the project's
@@ -17,6 +43,7 @@ own API, tables and FMU variables use the dotted form and accept both.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import partial
 
 import numpy as np
 import scipy.linalg as la
@@ -37,6 +64,10 @@ class LPVStateSpace:
         State matrices [1/s, 1, s] for speed in rad/s.
     B, C : ndarray
     input_names, output_names, state_names : tuple of str
+    quasi_static : tuple of int
+        Coordinates (indices into the first half of the states) that a
+        sampled-data loop treats quasi-statically (the correction vectors of a
+        modal reduction); empty: none.
     """
 
     A0: np.ndarray
@@ -47,6 +78,7 @@ class LPVStateSpace:
     input_names: tuple
     output_names: tuple
     state_names: tuple
+    quasi_static: tuple = ()
 
     def A(self, speed: float) -> np.ndarray:
         """State matrix at ``speed`` [rad/s]."""
@@ -77,26 +109,126 @@ class LPVStateSpace:
             out.append(lookup[n])
         return out
 
-    def state_space(self, speed: float, name: str | None = None, *, inputs=None, outputs=None):
+    def state_space(self, speed: float, name: str | None = None, *, inputs=None, outputs=None,
+                    residualize: bool = False):
         """``control.StateSpace`` at ``speed`` [rad/s] with named signals.
 
-        ``inputs`` / ``outputs`` select a subset of the signals by name.
+        ``inputs`` / ``outputs`` select a subset of the signals by name. With
+        ``residualize`` the ``2 n_f`` fastest eigenvalues (``n_f`` quasi-static
+        coordinates) are replaced by their static contribution (see the module
+        docstring): fewer states, the same DC gain, a feedthrough ``D``.
+
+        The returned system carries, as attributes the loop functions of
+        ``controllers`` read (carried structure, never recovered from names):
+
+        ``coordinates``
+            Matrix mapping the system's states to the coordinates ``q`` (for a
+            residualized system, the fast states' input share left out) [-].
+        ``residualized``
+            Without ``residualize`` and with ``quasi_static`` coordinates: a
+            function of no argument returning the residualized system at the
+            same speed (raises ``numpy.linalg.LinAlgError`` without a spectral
+            gap); ``None`` otherwise. A sampled-data loop uses it in place of
+            the full plant.
+        ``split_hz``
+            Residualized system only: ``|s| / 2 pi`` of the fastest kept and the
+            slowest residualized eigenvalue [Hz].
         """
         import control
 
         iu = list(range(len(self.input_names))) if inputs is None else self.select(inputs, "input")
         iy = list(range(len(self.output_names))) if outputs is None else self.select(outputs, "output")
         B, C = self.B[:, iu], self.C[iy, :]
+        A = self.A(speed)
+        ins = [control_name(self.input_names[i]) for i in iu]
+        outs = [control_name(self.output_names[i]) for i in iy]
+        n = A.shape[0] // 2
+        if residualize and self.quasi_static:
+            D = np.zeros((C.shape[0], B.shape[1]))
+            A, B, C, D, X, split = residualized_matrices(A, B, C, D, 2 * len(self.quasi_static))
+            states = [f"slow{k}" for k in range(A.shape[0])]
+            sys = control.ss(A, B, C, D, inputs=ins, outputs=outs, states=states, name=name)
+            sys.coordinates = X[:n]
+            sys.residualized = None
+            sys.split_hz = tuple(x / (2 * np.pi) for x in split)
+            return sys
         D = np.zeros((C.shape[0], B.shape[1]))
-        return control.ss(self.A(speed), B, C, D,
-                          inputs=[control_name(self.input_names[i]) for i in iu],
-                          outputs=[control_name(self.output_names[i]) for i in iy],
-                          states=list(self.state_names), name=name)
+        sys = control.ss(A, B, C, D, inputs=ins, outputs=outs, states=list(self.state_names), name=name)
+        sys.coordinates = np.hstack([np.eye(n), np.zeros((n, n))])
+        sys.residualized = None
+        if self.quasi_static:
+            # computed when a sampled-data loop asks for it (a Schur form per speed)
+            sys.residualized = partial(self.state_space, speed, name, inputs=inputs, outputs=outputs,
+                                       residualize=True)
+        return sys
+
+
+def residualized_matrices(A: np.ndarray, B: np.ndarray, C: np.ndarray, D: np.ndarray, n_fast: int):
+    """Residualize the ``n_fast`` fastest eigenvalues of ``(A, B, C, D)`` (static residual).
+
+    Parameters
+    ----------
+    A, B, C, D : ndarray
+        Continuous-time state space [1/s, ...].
+    n_fast : int
+        Number of eigenvalues (largest ``|s|``) to replace by their static
+        contribution, ``0 <= n_fast < n``.
+
+    Returns
+    -------
+    A_r, B_r, C_r, D_r : ndarray
+        The slow subsystem and the feedthrough with the fast static residual.
+    X : ndarray
+        ``x ~= X x_r`` (the fast states' input share left out), shape ``(n, n - n_fast)``.
+    split : tuple of float
+        ``(|s|`` of the fastest kept, ``|s|`` of the slowest residualized eigenvalue``)`` [rad/s].
+
+    Raises
+    ------
+    numpy.linalg.LinAlgError
+        If no gap separates the two sets (equal magnitudes at the split).
+
+    Notes
+    -----
+    See the module docstring. The Schur form is computed on the balanced
+    ``A`` (state scaling ``S``), whose displacement and velocity states differ
+    in size by the plant's frequencies.
+    """
+    A, B, C, D = (np.asarray(x, float) for x in (A, B, C, D))
+    n = A.shape[0]
+    k = n - int(n_fast)
+    if not 0 < k <= n:
+        raise ValueError(f"residualized_matrices: n_fast = {n_fast!r}: expected 0 <= n_fast < {n}")
+    if k == n:
+        return A, B, C, D, np.eye(n), (np.inf, np.inf)
+    _, (sc, _) = la.matrix_balance(A, permute=False, separate=True)
+    Ab = A * (1.0 / sc)[:, None] * sc[None, :]
+    mag = np.sort(np.abs(la.eigvals(Ab)))
+    if not mag[k] > mag[k - 1] * (1 + 1e-9):
+        raise la.LinAlgError(f"residualized_matrices: no gap between the {k} slow and {n - k} fast "
+                             f"eigenvalues (|s| = {mag[k - 1]:.6g} and {mag[k]:.6g} rad/s)")
+    thr = np.sqrt(mag[k - 1] * mag[k])
+    T, Z, sdim = la.schur(Ab, output="real", sort=lambda re, im: np.hypot(re, im) < thr)
+    if sdim != k:
+        raise la.LinAlgError(f"residualized_matrices: the ordered Schur form kept {sdim} eigenvalues, "
+                             f"expected {k}")
+    # block-diagonalize: [[I, Y], [0, I]] with T11 Y - Y T22 = -T12
+    Y = la.solve_sylvester(T[:k, :k], -T[k:, k:], -T[:k, k:])
+    Bz = Z.T @ (B / sc[:, None])
+    Cz = (C * sc[None, :]) @ Z
+    B_s, B_f = Bz[:k] - Y @ Bz[k:], Bz[k:]
+    C_s, C_f = Cz[:, :k], Cz[:, :k] @ Y + Cz[:, k:]
+    D_r = D - C_f @ la.solve(T[k:, k:], B_f)
+    return T[:k, :k], B_s, C_s, D_r, sc[:, None] * Z[:, :k], (float(mag[k - 1]), float(mag[k]))
 
 
 def lpv_from_matrices(M, C, G, K, K_w, M_ni, K_amb, B_u, C_q, *, input_names, output_names,
-                      coordinate_names, K_c=None) -> LPVStateSpace:
-    """Build the LPV state-space family from dense second-order matrices."""
+                      coordinate_names, K_c=None, quasi_static=()) -> LPVStateSpace:
+    """Build the LPV state-space family from dense second-order matrices.
+
+    ``quasi_static``: indices of the coordinates a sampled-data loop condenses
+    (see :class:`LPVStateSpace`).
+    """
     n = M.shape[0]
     Minv = la.inv(0.5 * (M + M.T))
     Z = np.zeros((n, n))
@@ -108,4 +240,6 @@ def lpv_from_matrices(M, C, G, K, K_w, M_ni, K_amb, B_u, C_q, *, input_names, ou
     Bs = np.vstack([np.zeros((n, B_u.shape[1])), Minv @ B_u])
     Cs = np.hstack([C_q, np.zeros((C_q.shape[0], n))])
     states = tuple(coordinate_names) + tuple(f"d({c})/dt" for c in coordinate_names)
-    return LPVStateSpace(A0, A1, A2, Bs, Cs, tuple(input_names), tuple(output_names), states)
+    fast = tuple(int(k) for k in np.flatnonzero(np.asarray(quasi_static, bool))) \
+        if np.asarray(quasi_static).dtype == bool else tuple(int(k) for k in quasi_static)
+    return LPVStateSpace(A0, A1, A2, Bs, Cs, tuple(input_names), tuple(output_names), states, fast)
