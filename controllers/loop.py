@@ -118,7 +118,7 @@ def close_loop(plant, controller, *, disturbances: bool = False, name: str = "cl
     _check_names(plant, controller)
     p_in, p_out = list(plant.input_labels), list(plant.output_labels)
     c_in, c_out = list(controller.input_labels), list(controller.output_labels)
-    joined, measured, coords = _sampled(plant, controller, residualize)
+    joined, measured, coords, _ = _sampled(plant, controller, residualize)
     pname, cname = plant.name or "plant", controller.name or "controller"
     if pname == cname:
         raise ValueError(f"close_loop: plant and controller have the same name {pname!r}")
@@ -187,7 +187,7 @@ def sampled_plant(plant, controller, *, residualize: bool = True):
     if not controller.dt:
         raise ValueError(f"sampled_plant: controller.dt = {controller.dt!r}: expected a discrete controller")
     _check_names(plant, controller)
-    joined, measured, _ = _sampled(plant, controller, residualize)
+    joined, measured, _, _ = _sampled(plant, controller, residualize)
     ins, outs = list(joined.input_labels), list(joined.output_labels)
     iu = [ins.index(u) for u in controller.output_labels]
     iy = [outs.index(measured[y]) for y in controller.input_labels]
@@ -212,11 +212,12 @@ def _check_names(plant, controller) -> None:
 def _sampled(plant, controller, residualize: bool = True):
     """The plant on the controller's time base, joined with the controller's analog ends.
 
-    Returns ``(system, measured, coordinates)``: the system (inputs: the plant
-    inputs; outputs: the plant outputs, then a filtered measurement per
+    Returns ``(system, measured, coordinates, base)``: the system (inputs: the
+    plant inputs; outputs: the plant outputs, then a filtered measurement per
     controller input with a sensor block), the name of the output each
-    controller input reads, and the map from the system's states to the plant
-    coordinates (``None`` if the plant carries none).
+    controller input reads, the map from the system's states to the plant
+    coordinates (``None`` if the plant carries none) and the continuous plant
+    used (residualized or not; its states come first in the system's).
     """
     import control
 
@@ -227,7 +228,7 @@ def _sampled(plant, controller, residualize: bool = True):
         if not ends.empty:
             raise ValueError("close_loop: the controller's analog ends need a continuous plant "
                              f"(plant.dt = {plant.dt!r})")
-        return plant, measured, coords
+        return plant, measured, coords, plant
     if plant.dt or controller.dt in (True, None):
         raise ValueError(f"close_loop: plant.dt = {plant.dt!r} and controller.dt = {controller.dt!r} differ")
     if residualize and callable(getattr(plant, "residualized", None)):
@@ -287,7 +288,7 @@ def _sampled(plant, controller, residualize: bool = True):
                             name=plant.name)
     if coords is not None:
         coords = np.hstack([coords, np.zeros((coords.shape[0], na + ns + n_h))])
-    return joined, measured, coords
+    return joined, measured, coords, plant
 
 
 def _siso(block, kind: str, signal: str):

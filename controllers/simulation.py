@@ -10,9 +10,10 @@ Three scenarios (:func:`simulate`):
 - ``"step"``: a step force ``step_force`` [N] at ``t = 0`` on one input.
 
 Time stepping is exact zero-order hold of the closed loop on a fixed step
-``dt`` (the controller's sample time for a discrete controller, whose plant
-is then discretized by zero-order hold, the sampled-data loop of a digital
-controller). During a run-up the plant is re-discretized whenever the speed
+``dt`` (the controller's sample time for a discrete controller: the loop of
+:func:`controllers.close_loop`, the residualized plant and the controller's
+analog ends discretized by zero-order hold, the sampled-data loop of a
+digital controller). During a run-up the plant is re-discretized whenever the speed
 has moved by more than ``speed_resolution`` [rad/s] since the last
 discretization (default: 1/200 of the range); the inputs are held over each
 step at their value at its start.
@@ -102,7 +103,8 @@ def _zoh(A, B, h):
 def simulate(reduced, controller, scenario: str = "unbalance", *, speed: float | None = None,
              speeds=None, t_end: float = 0.1, dt: float | None = None, unbalance: float = 1e-5,
              site: str | None = None, step_force: float = 10.0, step_input: str | None = None,
-             speed_resolution: float | None = None, progress: bool = False) -> TimeResponse:
+             speed_resolution: float | None = None, progress: bool = False,
+             residualize: bool = True) -> TimeResponse:
     """Closed-loop time response of ``reduced`` under ``controller``.
 
     Parameters
@@ -127,6 +129,10 @@ def simulate(reduced, controller, scenario: str = "unbalance", *, speed: float |
         ``"unbalance"``).
     step_force : float
         [N], for ``"step"``, on ``step_input`` (default: the first force input).
+    residualize : bool
+        Discrete controller: the plant's residualized form, as in
+        :func:`controllers.close_loop` (default); ``False`` keeps the full
+        reduced plant (what a plant FMU of the reduced model integrates).
     """
     from tqdm import tqdm
 
@@ -231,6 +237,15 @@ def simulate(reduced, controller, scenario: str = "unbalance", *, speed: float |
         B = np.vstack([Bf, np.zeros((n_c, len(free)))])
         return _zoh(A, B, dt)
 
+    if discrete:
+        return _simulate_sampled(lpv, controller, time, W, F, ic, free, speed_resolution, inputs,
+                                 outputs, progress, bool(residualize), TimeResponse, dict(
+                                     scenario=scenario, info={
+                                         "dt": dt, "discrete_controller": True,
+                                         "unbalance": unbalance if scenario != "step" else None,
+                                         "site": site,
+                                         "step_force": step_force if scenario == "step" else None,
+                                         "step_input": step_input if scenario == "step" else None}))
     x = np.zeros(n_p + n_c)
     X = np.empty((n_steps + 1, n_p + n_c))
     X[0] = x
@@ -256,3 +271,75 @@ def simulate(reduced, controller, scenario: str = "unbalance", *, speed: float |
         info={"dt": dt, "discrete_controller": discrete, "unbalance": unbalance if scenario != "step"
               else None, "site": site, "step_force": step_force if scenario == "step" else None,
               "step_input": step_input if scenario == "step" else None})
+
+
+def _simulate_sampled(lpv, controller, time, W, F, ic, free, speed_resolution, inputs, outputs,
+                      progress, residualize, result, extra):
+    """The sampled-data loop as it runs: the loop of :func:`controllers.close_loop`.
+
+    At each speed the plant is the reduced plant's residualized form joined
+    with the controller's analog ends (``controller.analog``) and discretized
+    by ZOH (:func:`controllers.loop.sampled_plant`); the outputs and currents
+    are sampled at ``t_k`` before the new command. When the speed moves, the
+    residualized states are carried over through the full states ``[q; q']``
+    (least squares on the new basis); the analog, hold and controller states
+    are kept.
+    """
+    from tqdm import tqdm
+
+    from .loop import _sampled
+
+    Ac, Bc, Cc, Dc = (np.asarray(x, float) for x in (controller.A, controller.B, controller.C,
+                                                    controller.D))
+    c_in = list(controller.input_labels)
+
+    def stepper(w):
+        plant = lpv.state_space(w)
+        J, measured, _, base = _sampled(plant, controller, residualize)
+        Aj, Bj, Cj, Dj = (np.asarray(x, float) for x in (J.A, J.B, J.C, J.D))
+        outs = list(J.output_labels)
+        rows = [outs.index(measured[y]) for y in c_in]
+        Cm, Dmf = Cj[rows], Dj[rows][:, free]
+        Bu, Bf = Bj[:, ic], Bj[:, free]
+        n_j = Aj.shape[0]
+        # u = Cc xc + Dc (Cm xj + Dmf f); the hold states take care of D from u to m
+        Cux = np.hstack([Dc @ Cm, Cc])
+        Duf = Dc @ Dmf
+        A = np.block([[Aj + Bu @ Dc @ Cm, Bu @ Cc], [Bc @ Cm, Ac]])
+        B = np.vstack([Bf + Bu @ Duf, Bc @ Dmf])
+        ny = len(outputs)
+        Cyx = np.hstack([Cj[:ny], np.zeros((ny, Ac.shape[0]))]) + Dj[:ny][:, ic] @ Cux
+        Dyf = Dj[:ny][:, free] + Dj[:ny][:, ic] @ Duf
+        E = getattr(base, "expansion", None)
+        n_b = base.nstates
+        return A, B, Cyx, Dyf, Cux, Duf, E, n_b, n_j
+
+    n = W.size
+    w_disc = W[0]
+    A, B, Cyx, Dyf, Cux, Duf, E, n_b, n_j = stepper(w_disc)
+    x = np.zeros(A.shape[0])
+    Y = np.empty((n, len(outputs)))
+    I = np.empty((n, len(ic)))
+    bar = tqdm(total=n - 1, desc=f"simulate {extra['scenario']}", disable=not progress, leave=False)
+    for k in range(n):
+        if abs(W[k] - w_disc) > speed_resolution:
+            w_disc = W[k]
+            A2, B2, Cyx, Dyf, Cux, Duf, E2, n_b2, n_j2 = stepper(w_disc)
+            if A2.shape != A.shape:
+                raise RuntimeError("simulate: the sampled plant changed its size with speed")
+            if E is not None and E2 is not None:
+                full = E @ x[:n_b]
+                x = x.copy()
+                x[:n_b] = np.linalg.lstsq(E2, full, rcond=None)[0]
+            A, B, E = A2, B2, E2
+        Y[k] = Cyx @ x + Dyf @ F[k, free]
+        I[k] = Cux @ x + Duf @ F[k, free]
+        if k + 1 < n:
+            x = A @ x + B @ F[k, free]
+            bar.update(1)
+    bar.close()
+    return result(
+        time=time, speed=W,
+        outputs={outputs[i]: Y[:, i] for i in range(len(outputs))},
+        currents={inputs[ic[j]]: I[:, j] for j in range(len(ic))},
+        forces={inputs[i]: F[:, i] for i in free if np.any(F[:, i])}, **extra)

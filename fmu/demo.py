@@ -228,8 +228,9 @@ def run_demo(out, *, force: bool = False, progress: bool = True, quick: bool = F
     cos = cosimulate(*cos_pair, t_end=t_cos, step=DT,
                      inputs={"plant.speed": 0.0, "plant.unbalance.f_x": 10.0}, progress=False)
     # the same loop in the library: the master's exchange delays the controller by one step
+    # the plant FMU integrates the full reduced plant: the reference does too
     ref = ct.simulate(reduced, _delayed(pid_d, control), "step", speed=0.0, t_end=t_cos,
-                      step_force=10.0, step_input="unbalance.f_x")
+                      step_force=10.0, step_input="unbalance.f_x", residualize=False)
     y_cos = cos["plant.amb_a.x"]
     y_ref = ref.outputs["amb_a.x"]
     n = min(len(y_cos), len(y_ref))

@@ -130,6 +130,9 @@ class LPVStateSpace:
             same speed (raises ``numpy.linalg.LinAlgError`` without a spectral
             gap); ``None`` otherwise. A sampled-data loop uses it in place of
             the full plant.
+        ``expansion``
+            Residualized system only: the full states ``[q; q']`` from its
+            states (the fast states' input share left out) [-].
         ``split_hz``
             Residualized system only: ``|s| / 2 pi`` of the fastest kept and the
             slowest residualized eigenvalue [Hz].
@@ -149,6 +152,7 @@ class LPVStateSpace:
             states = [f"slow{k}" for k in range(A.shape[0])]
             sys = control.ss(A, B, C, D, inputs=ins, outputs=outs, states=states, name=name)
             sys.coordinates = X[:n]
+            sys.expansion = X
             sys.residualized = None
             sys.split_hz = tuple(x / (2 * np.pi) for x in split)
             return sys

@@ -59,7 +59,9 @@ def loop(tmp_path_factory):
 
 
 def reference(plant, controller, x0, N, U=None):
-    cl = ct.close_loop(plant, jacobi_controller(controller))
+    # the plant FMU integrates the full reduced plant (speed is its input): compare with
+    # the sampled loop of that plant, not of its residualized form
+    cl = ct.close_loop(plant, jacobi_controller(controller), residualize=False)
     X0 = np.concatenate([x0, np.zeros(controller.nstates), plant.C @ x0])
     U = np.zeros((cl.ninputs, N)) if U is None else U
     res = control.forced_response(cl, T=np.arange(N) * controller.dt, U=U, X0=X0)
