@@ -9,7 +9,9 @@ outputs (``amb_a_x`` [m]) and whose outputs are its current inputs
   gains from a target stiffness and damping ratio.
 - :func:`lq`: LQR state feedback with a Kalman estimator (LQG), optional
   integral action.
-- :func:`close_loop`, :func:`closed_loop_poles`: the closed loop.
+- :func:`close_loop`, :func:`closed_loop_poles`: the closed loop; for a
+  discrete controller the sampled-data loop (:func:`sampled_plant`: hold,
+  analog ends :class:`AnalogEnds`, residualized plant, sampler).
 - :func:`stability`: closed-loop modes over the speed range, labelled by what
   moves, and per axis the sensitivity peak, its ISO 14839-3 zone and the gain
   and phase margins (:func:`sensitivity`); :func:`stability_map` sweeps a
@@ -21,7 +23,7 @@ outputs (``amb_a_x`` [m]) and whose outputs are its current inputs
 This package depends on ``rotormodel`` and never the other way round.
 """
 
-from .loop import close_loop, closed_loop_poles
+from .loop import AnalogEnds, close_loop, closed_loop_poles, sampled_plant
 from .lq import lq
 from .pid import PIDGains, pid, tune_pid
 from .settings import design
@@ -29,6 +31,6 @@ from .simulation import TimeResponse, simulate
 from .stability import (ISO_14839_3_ZONES, AxisSensitivity, StabilityMap, StabilityReport, iso_zone,
                         loop_gains, sensitivity, stability, stability_map)
 
-__all__ = ["ISO_14839_3_ZONES", "AxisSensitivity", "PIDGains", "StabilityMap", "StabilityReport",
-           "TimeResponse", "close_loop", "design", "simulate", "closed_loop_poles", "iso_zone", "loop_gains", "lq", "pid", "sensitivity",
-           "stability", "stability_map", "tune_pid"]
+__all__ = ["AnalogEnds", "ISO_14839_3_ZONES", "AxisSensitivity", "PIDGains", "StabilityMap", "StabilityReport",
+           "TimeResponse", "close_loop", "design", "simulate", "closed_loop_poles", "iso_zone", "loop_gains", "lq", "pid", "sampled_plant",
+           "sensitivity", "stability", "stability_map", "tune_pid"]
