@@ -338,7 +338,8 @@ def run_demo(out, *, force: bool = False, progress: bool = True, quick: bool = F
         "- `fmus/pump_plant.fmu`: the reduced bladed plant, native C, FMI 2.0 co-simulation, spin "
         "speed as the input `speed` [rad/s]; inputs AMB currents and the unbalance force, outputs "
         "the sensor readings.",
-        "- `fmus/pump_pid.fmu`: the PID, discrete at 20 kHz, native C, FMI 2.0.",
+        "- `fmus/pump_pid.fmu`: the PID's control law, discrete at 20 kHz, native C, FMI 2.0 "
+        "(its analog amplifier and sensor low-pass are not in it).",
         "- `fmus/pump_plant_pythonfmu.fmu`: the same plant built with pythonfmu (the host process "
         "needs a Python with numpy).", "",
         *([] if compiled else ["No C compiler was found: the native FMUs hold their sources only "

@@ -150,7 +150,8 @@ def test_residualized_plant_keeps_dc_gain_and_slow_eigenvalues():
         np.testing.assert_array_less(d[r, c] / np.abs(slow[r]), 1e-9)
         # frequency response up to the cutoff: the dynamics of the residualized fast
         # eigenvalues (the lowest near 6.8 kHz) are what is lost, measured 4.8 % at the
-        # cutoff (2.5 kHz) and 0.2 % at half of it at rest (docs/controllers.md)
+        # cutoff (2.5 kHz) and 0.19 % at half of it, at rest and at 3000 rad/s
+        # (docs/controllers.md)
         f = np.geomspace(1.0, red.cutoff_hz, 60)
         err = []
         for fk in f:
@@ -160,7 +161,7 @@ def test_residualized_plant_keeps_dc_gain_and_slow_eigenvalues():
             err.append(np.abs(H - Hr).max() / np.abs(H).max())
         err = np.array(err)
         assert err.max() < 0.06
-        assert err[f <= 0.5 * red.cutoff_hz].max() < (0.005 if speed == 0.0 else 0.04)
+        assert err[f <= 0.5 * red.cutoff_hz].max() < 0.005
 
 
 @pytest.mark.parametrize("dt", [5e-5, 2.5e-5])
