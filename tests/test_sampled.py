@@ -257,3 +257,17 @@ def test_discrete_simulation_runs_the_checked_loop(stiff_rotor):
     scale = np.abs(y).max()
     assert scale > 0
     np.testing.assert_allclose(res.outputs["amb_a.x"], y, rtol=0, atol=1e-9 * scale)
+
+
+def test_bad_input_names_the_parameter():
+    m = 2.0
+    P = control.ss([[0.0, 1.0], [KS / m, 0.0]], [[0.0], [KI / m]], [[1.0, 0.0]], 0.0,
+                   inputs=["amb_a_i_x"], outputs=["amb_a_x"], name="plant")
+    Cc = ct.pid(P, kp=5e3, kd=10.0, derivative_cutoff_hz=2e3)
+    with pytest.raises(ValueError, match=r"sampled_plant: controller.dt = 0"):
+        ct.sampled_plant(P, Cc)
+    Cd = ct.pid(P, kp=5e3, kd=10.0, derivative_cutoff_hz=2e3, amplifier_bandwidth_hz=3e3, dt=DT)
+    with pytest.raises(ValueError, match=r"analog ends need a continuous plant \(plant.dt = 5e-05\)"):
+        ct.close_loop(control.c2d(P, DT, "zoh"), Cd)
+    with pytest.raises(ValueError, match=r"n_fast = 4: expected 0 <= n_fast < 2"):
+        rm.state_space.residualized_matrices(P.A, P.B, P.C, P.D, 4)
