@@ -46,7 +46,7 @@ import numpy as np
 from rotormodel._threads import one_blas_thread
 from rotormodel.speed_range import check_speed_range
 
-from .loop import close_loop
+from .loop import close_loop, sampled_plant
 
 ISO_14839_3_ZONES = (("A", 3.0), ("B", 4.0), ("C", 5.0), ("D", np.inf))
 """Zone and upper limit of the sensitivity peak ``|S|max`` [-] (ISO 14839-3:2006,
@@ -212,7 +212,13 @@ def loop_gains(plant, controller, frequencies_hz, *, at: str = "output") -> dict
     pin, pout = list(plant.input_labels), list(plant.output_labels)
     iu = [pin.index(s) for s in u]
     iy = [pout.index(s) for s in y]
-    P = _freqresp(plant, w)[:, iy][:, :, iu]          # y <- u
+    if controller.dt:
+        # a sampled loop: the law meets the plant as it sees it, hold, analog ends and
+        # residualized plant discretized by ZOH, at z = exp(j w dt) (the hold's phase
+        # w dt / 2 included), the loop whose eigenvalues close_loop gives
+        P = _freqresp(sampled_plant(plant, controller), w)
+    else:
+        P = _freqresp(plant, w)[:, iy][:, :, iu]      # y <- u
     K = _freqresp(controller, w)                      # u <- y
     out = {}
     if at in ("output", "both"):
@@ -838,8 +844,12 @@ class StabilityReport:
         return axes
 
 
-def _labels(reduced, vectors: np.ndarray) -> list[str]:
-    """What each closed-loop mode moves: dominant component and family."""
+def _labels(reduced, vectors: np.ndarray, coordinates=None) -> list[str]:
+    """What each closed-loop mode moves: dominant component and family.
+
+    ``coordinates`` maps the loop's states to the reduced coordinates (carried
+    by :func:`close_loop`; default: the first ``n_coordinates`` states).
+    """
     from rotormodel.dofs import AXIAL_TORSIONAL, LATERAL
 
     model = reduced.model
@@ -850,7 +860,7 @@ def _labels(reduced, vectors: np.ndarray) -> list[str]:
     comps = list(dict.fromkeys(model.dofs.components))
     masks = {c: model.dofs.mask(component=c) for c in comps}
     for v in vectors.T:
-        q = v[:n]
+        q = v[:n] if coordinates is None else coordinates @ v
         if np.linalg.norm(q) < 1e-9 * max(np.linalg.norm(v), 1e-300):
             out.append("controller")
             continue
@@ -996,7 +1006,9 @@ def stability(reduced, controller, speeds: Sequence[float], *,
     def closed(w):
         plant = reduced.state_space(float(w))
         loop = close_loop(plant, get(plant, float(w)))
-        return np.asarray(loop.A, float), loop.dt
+        # the map from the loop's states to the reduced coordinates (a sampled loop's
+        # plant states are not the coordinates themselves): carried by close_loop
+        return np.asarray(loop.A, float), loop.dt, getattr(loop, "coordinates", None)
 
     def to_s(lam, dt):
         s = np.log(lam.astype(complex)) / dt if dt else lam.astype(complex)
@@ -1015,26 +1027,26 @@ def stability(reduced, controller, speeds: Sequence[float], *,
 
     modes, points = [], {}
     for w in speeds:
-        A, dt = closed(w)
+        A, dt, coords = closed(w)
         lam, V = la.eig(A)
         s, keep = to_s(lam, dt)
         s, V = s[keep], V[:, keep]
         zeta = damping(s)
         order = np.argsort(np.abs(s))
         s, V, zeta = s[order], V[:, order], zeta[order]
-        labels = _labels(reduced, V)
+        labels = _labels(reduced, V, coords)
         modes.append(ClosedLoopModes(float(w), s, np.maximum(s.imag, 0) / (2 * np.pi), zeta, tuple(labels)))
         k = _deciding(s, zeta, band)
         points[float(w)] = point(w, s, zeta, k, labels[k])
 
     def evaluate(w):
-        A, dt = closed(w)
+        A, dt, coords = closed(w)
         s, keep = to_s(la.eigvals(A), dt)
         s = s[keep]
         zeta = damping(s)
         k = _deciding(s, zeta, band)
         lam_k = np.exp(s[k] * dt) if dt else s[k]
-        label = _labels(reduced, _eigenvector(A, lam_k)[:, None])[0]
+        label = _labels(reduced, _eigenvector(A, lam_k)[:, None], coords)[0]
         return point(w, s, zeta, k, label)
 
     added, capped, failed = 0, False, {}

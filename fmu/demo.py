@@ -248,8 +248,9 @@ def run_demo(out, *, force: bool = False, progress: bool = True, quick: bool = F
     cos = cosimulate(*cos_pair, t_end=t_cos, step=DT,
                      inputs={"plant.speed": 0.0, "plant.unbalance.f_x": 10.0}, progress=False)
     # the same loop in the library: the master's exchange delays the controller by one step
+    # the plant FMU integrates the full reduced plant: the reference does too
     ref = ct.simulate(reduced, _delayed(pid_d, control), "step", speed=0.0, t_end=t_cos,
-                      step_force=10.0, step_input="unbalance.f_x")
+                      step_force=10.0, step_input="unbalance.f_x", residualize=False)
     y_cos = cos["plant.amb_a.x"]
     y_ref = ref.outputs["amb_a.x"]
     n = min(len(y_cos), len(y_ref))
@@ -358,7 +359,8 @@ def run_demo(out, *, force: bool = False, progress: bool = True, quick: bool = F
         "- `fmus/pump_plant.fmu`: the reduced bladed plant, native C, FMI 2.0 co-simulation, spin "
         "speed as the input `speed` [rad/s]; inputs AMB currents and the unbalance force, outputs "
         "the sensor readings.",
-        "- `fmus/pump_pid.fmu`: the PID, discrete at 20 kHz, native C, FMI 2.0.",
+        "- `fmus/pump_pid.fmu`: the PID's control law, discrete at 20 kHz, native C, FMI 2.0 "
+        "(its analog amplifier and sensor low-pass are not in it).",
         "- `fmus/pump_plant_pythonfmu.fmu`: the same plant built with pythonfmu (the host process "
         "needs a Python with numpy).", "",
         *([] if compiled else ["No C compiler was found: the native FMUs hold their sources only "
