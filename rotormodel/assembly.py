@@ -5,7 +5,6 @@ from __future__ import annotations
 from collections import defaultdict
 
 import numpy as np
-import scipy.sparse as sp
 
 MATRIX_NAMES = ("M", "C", "G", "K", "K_w", "M_ni", "K_c")
 
@@ -33,7 +32,9 @@ class CooCollector:
         self._cols[name].append(np.tile(dofs, (1, n)).ravel())
         self._vals[name].append(mats.ravel())
 
-    def matrix(self, name: str, n_dofs: int) -> sp.csr_array:
+    def matrix(self, name: str, n_dofs: int) -> "scipy.sparse.csr_array":
+        import scipy.sparse as sp   # here: building a Rotor does not load scipy
+
         if not self._vals[name]:
             return sp.csr_array((n_dofs, n_dofs))
         rows = np.concatenate(self._rows[name])

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import numpy as np
-import scipy.linalg as la
 
 
 def rotating_frame_operators(S, S_th, cq, sq, rq, n_hub: int):
@@ -117,6 +116,8 @@ def gyroscopic_frequencies(M, D, K, n_modes=None):
     carrying soft blades). Otherwise (an unstable or
     neutral ``K``) a general dense eigen-solve of the pencil is used.
     """
+    import scipy.linalg as la   # here: building a Rotor does not load scipy
+
     n = M.shape[0]
     skew = np.abs(D + D.T).max(initial=0.0) <= 1e-13 * max(np.abs(D).max(initial=0.0), 1e-300)
     try:
