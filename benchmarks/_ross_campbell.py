@@ -51,6 +51,13 @@ def main() -> None:
     t_import = time.perf_counter() - t0
     speeds = np.asarray(job["speeds"], float)
     n_modes = int(job["n_modes"])
+    # ROSS compiles its mode-shape routines with numba on the first modal
+    # analysis of a process (tens of seconds): a one-off cost like an import,
+    # paid here on a separate rotor object and reported on its own. The timed
+    # rotor is a new object, since ROSS memoizes run_modal per speed on it.
+    t0 = time.perf_counter()
+    build(job["rotor"]).run_modal(speed=float(speeds[0]), num_modes=2 * (n_modes + 2))
+    t_first_modal = time.perf_counter() - t0
     t0 = time.perf_counter()
     rotor = build(job["rotor"])
     t_build = time.perf_counter() - t0
@@ -72,7 +79,7 @@ def main() -> None:
 
     out = {"ross_version": ross.__version__, "numpy_version": np.__version__,
                "python": sys.version.split()[0], "n_dofs": int(rotor.ndof),
-               "t_import": t_import, "t_build": t_build, "t_campbell": t_campbell,
+               "t_import": t_import, "t_first_modal": t_first_modal, "t_build": t_build, "t_campbell": t_campbell,
                "n_timed_speeds": int(timed.size), "n_speeds": int(speeds.size),
                "eigenvalues": compare}
     # ROSS's dependencies print notices on standard output at import: the result

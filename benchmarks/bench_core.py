@@ -284,6 +284,8 @@ def import_times(repeat: int = 7) -> dict:
         "wall_pass": min(wall("pass") for _ in range(repeat)),
         "wall_import": min(wall("import rotormodel") for _ in range(repeat)),
         "wall_numpy": min(wall("import numpy") for _ in range(repeat)),
+        # every public name, i.e. every module the package used to import eagerly
+        "wall_star": min(wall("from rotormodel import *") for _ in range(repeat)),
         "wall_first_modes": min(wall(first_use) for _ in range(3)),
     }
 
@@ -326,8 +328,8 @@ def main(argv=None) -> None:
     report["import"] = imp
     print(f"import rotormodel: {imp['importtime']:.4f} s (-X importtime, best of 7); fresh "
           f"interpreter {imp['wall_import']:.3f} s wall (bare 'pass' {imp['wall_pass']:.3f} s, "
-          f"'import numpy' {imp['wall_numpy']:.3f} s); import + assemble + first modes at 30 "
-          f"elements {imp['wall_first_modes']:.3f} s wall")
+          f"'import numpy' {imp['wall_numpy']:.3f} s, 'from rotormodel import *' {imp['wall_star']:.3f} s); "
+          f"import + assemble + first modes at 30 elements {imp['wall_first_modes']:.3f} s wall")
 
     ross_ok = False
     if a.ross_python:
@@ -369,7 +371,8 @@ def main(argv=None) -> None:
                 timed = ("" if ross["n_timed_speeds"] == n_speeds else
                          f", {ross['n_timed_speeds']} speeds timed and scaled to {n_speeds}")
                 print(f"    vs ROSS {ross['ross_version']} (torsion free in both; {ross['n_dofs']} DOFs): "
-                      f"ROSS run_campbell {ross['t_campbell']:.2f} s{timed}, rotormodel "
+                      f"ROSS run_campbell {ross['t_campbell']:.2f} s{timed} (after its one-off numba "
+                      f"compilation, {ross['t_first_modal']:.1f} s in the first run_modal), rotormodel "
                       f"{ours['t_campbell']:.3f} s ({ours['n_modes']} branches, {ours['rigid_branches']} "
                       f"rigid) -> {ratio:.0f}x; eigenvalues at {SPEEDS[0]:g} and {SPEEDS[1]:g} rad/s "
                       f"agree to {agree:.1e} relative")
