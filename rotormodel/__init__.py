@@ -7,9 +7,9 @@ and the :class:`Model` that ``Rotor.assemble()`` returns, whose analyses
 (``modes``, ``campbell``) return result objects that plot themselves.
 
 Each name is imported from its module on first use (PEP 562 module
-``__getattr__``), so ``import rotormodel`` loads neither numpy nor scipy: a
-script that only reads a rotor file or builds parameter objects does not pay
-for the eigen-solvers, and ``rotormodel --help`` answers at once.
+``__getattr__``), so ``import rotormodel`` loads neither numpy nor scipy:
+building parameter objects and a :class:`Rotor` loads numpy only, and scipy
+comes with the first assembly or analysis.
 ``from rotormodel import X`` and ``rotormodel.X`` behave as before.
 """
 
