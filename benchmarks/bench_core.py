@@ -42,6 +42,9 @@ HERE = Path(__file__).resolve().parent
 THREAD_VARIABLES = ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS")
 SPEEDS = (0.0, 3000.0, 51)          # rad/s: first, last, count
 N_MODES = 8
+# the project's performance goals: elements -> (sweep time [s], ratio to ROSS, peak memory [MiB])
+GOALS = {30: (0.1, 50.0, None), 300: (0.6, 1000.0, 300.0)}
+IMPORT_GOAL = 0.3      # s, `import rotormodel`
 ROSS_HINT = ("python3.13 -m venv venv-ross && venv-ross/bin/pip install ross-rotordynamics; "
              "then: python benchmarks/bench_core.py --ross-python venv-ross/bin/python")
 
@@ -300,7 +303,8 @@ def main(argv=None) -> None:
     p.add_argument("--check-speeds", default="0,1500,3000",
                    help="speeds [rad/s] of the dense accuracy check ('' for none; done in the first "
                         "thread setting only)")
-    p.add_argument("--ross-python", help="interpreter with ross-rotordynamics installed")
+    p.add_argument("--ross-python", help="interpreter with ross-rotordynamics installed (default: "
+                   "this one, if ross imports here)")
     p.add_argument("--ross-speeds", default="51,3",
                    help="speeds timed in ROSS per element count, the time scaled to 51 (default 51,3: "
                         "all at 30 elements, 3 at 300, where ROSS takes minutes)")
@@ -332,6 +336,11 @@ def main(argv=None) -> None:
           f"import + assemble + first modes at 30 elements {imp['wall_first_modes']:.3f} s wall")
 
     ross_ok = False
+    if a.ross_python is None:
+        import importlib.util
+
+        if importlib.util.find_spec("ross") is not None:     # ROSS in this interpreter
+            a.ross_python = sys.executable
     if a.ross_python:
         probe = subprocess.run([a.ross_python, "-c", "import ross; print(ross.__version__)"],
                                capture_output=True, text=True)
@@ -339,7 +348,7 @@ def main(argv=None) -> None:
         print(f"ROSS: {probe.stdout.strip().splitlines()[-1] if ross_ok else 'not importable'} "
               f"({a.ross_python})")
     if not ross_ok:
-        print(f"ROSS not run (no --ross-python with ross importable); to compare: {ROSS_HINT}")
+        print(f"ROSS not run (not importable here, and no --ross-python); to compare: {ROSS_HINT}")
 
     n_speeds = SPEEDS[2]
     report["runs"] = []
@@ -377,6 +386,22 @@ def main(argv=None) -> None:
                       f"rigid) -> {ratio:.0f}x; eigenvalues at {SPEEDS[0]:g} and {SPEEDS[1]:g} rad/s "
                       f"agree to {agree:.1e} relative")
             report["runs"].append(row)
+    print(f"goals: import {imp['importtime']:.4f} s <= {IMPORT_GOAL} s "
+          f"{'met' if imp['importtime'] <= IMPORT_GOAL else 'NOT met'}")
+    for row in report["runs"]:
+        r = row["rotormodel"]
+        goal = GOALS.get(r["n_elements"])
+        if goal is None:
+            continue
+        t_goal, ratio_goal, mem_goal = goal
+        parts = [f"time {r['t_campbell']:.3f} s <= {t_goal} s {'met' if r['t_campbell'] <= t_goal else 'NOT met'}"]
+        if "ratio" in row:
+            parts.append(f"ROSS ratio {row['ratio']:.0f}x >= {ratio_goal:.0f}x "
+                         f"{'met' if row['ratio'] >= ratio_goal else 'NOT met'}")
+        if mem_goal is not None:
+            parts.append(f"peak {r['rss_peak_mib']:.0f} MiB < {mem_goal:.0f} MiB "
+                         f"{'met' if r['rss_peak_mib'] < mem_goal else 'NOT met'}")
+        print(f"goals, {r['n_elements']} elements, threads {row['threads']}: " + "; ".join(parts))
     if a.json:
         Path(a.json).write_text(json.dumps(report, indent=1))
 
