@@ -229,7 +229,11 @@ BEARING_KEYS = {"node": _req("node"), "kxx": _req("float", "N/m"), "kyy": _req("
 CONSTRAINT_KEYS = {"node": _req("node"), "dofs": _req("strings")}
 MAGNETIC_BEARING_KEYS = {"name": _req("str"), "node": _req("node"), "sensor_node": _opt("node"),
                          "axes": _opt("strings"), "k_i": _req("float", "N/A"),
-                         "k_s": _opt("float", "N/m")}
+                         "k_s": _opt("float", "N/m"), "bias_current": _opt("float", "A"),
+                         "air_gap": _opt("float", "m"), "turns": _opt("float"),
+                         "saturation_flux_density": _opt("float", "T"),
+                         "i_max": _opt("float", "A"), "f_max": _opt("float", "N"),
+                         "c_min": _opt("float", "m"), "touchdown_clearance": _opt("float", "m")}
 FORCE_INPUT_KEYS = {"name": _req("str"), "node": _req("node"), "dofs": _opt("strings")}
 OUTPUT_KEYS = {"name": _req("str"), "node": _req("node"), "dofs": _opt("strings")}
 ROTATING_DAMPING_KEYS = {"stiffness_coefficient": _opt("float", "s")}

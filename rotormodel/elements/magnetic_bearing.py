@@ -22,6 +22,9 @@ MU_0 = 1.25663706212e-6
 RADIAL_AXES = ("x", "y")
 AXIAL_AXES = ("z",)
 _NAME = re.compile(r"^[A-Za-z][A-Za-z0-9_]*$")
+_OPTIONAL_POSITIVE = (("bias_current", "A"), ("air_gap", "m"), ("turns", ""),
+                      ("saturation_flux_density", "T"), ("i_max", "A"), ("f_max", "N"),
+                      ("c_min", "m"), ("touchdown_clearance", "m"))
 
 
 def _name(owner: str, value) -> str:
@@ -56,6 +59,31 @@ class MagneticBearing:
         Force-current factor [N/A], > 0.
     k_s : float
         Force-displacement factor [N/m], >= 0 (destabilizing).
+    bias_current : float, optional
+        Bias current ``i_0`` of each magnet pair [A], > 0.
+    air_gap : float, optional
+        Nominal air gap ``g_0`` between rotor and pole faces [m], > 0.
+        With ``k_i`` and ``k_s`` the pair's force law
+        ``f = k ((i_0 + i)^2 / (g_0 - x)^2 - (i_0 - i)^2 / (g_0 + x)^2)`` is
+        fixed by either of ``bias_current`` and ``air_gap``
+        (``k_s g_0 = k_i i_0``, see :func:`from_geometry`); given both, they
+        must satisfy that relation to 1e-9 relative.
+    turns : float, optional
+        Coil turns per electromagnet [-] (needed for the flux density).
+    saturation_flux_density : float, optional
+        Flux density at which the magnet iron saturates ``B_sat`` [T].
+    i_max : float, optional
+        Rated (largest) control current [A], > 0.
+    f_max : float, optional
+        Load capacity [N], > 0: the force of one magnet at ``B_sat`` with the
+        opposite one off, ``B_sat^2 A cos(alpha) / mu_0`` (set by
+        :func:`from_geometry` when it is given ``saturation_flux_density``).
+    c_min : float, optional
+        Minimum radial clearance of the machine at this bearing [m], > 0
+        (the reference of ISO 14839-2's displacement limits).
+    touchdown_clearance : float, optional
+        Radial clearance of the touchdown (backup) bearing [m], > 0 and
+        below ``air_gap``: the rotor lands on it before it reaches the poles.
     """
 
     name: str
@@ -64,6 +92,14 @@ class MagneticBearing:
     axes: tuple = RADIAL_AXES
     k_i: float = 0.0
     k_s: float = 0.0
+    bias_current: float | None = None
+    air_gap: float | None = None
+    turns: float | None = None
+    saturation_flux_density: float | None = None
+    i_max: float | None = None
+    f_max: float | None = None
+    c_min: float | None = None
+    touchdown_clearance: float | None = None
 
     def __post_init__(self) -> None:
         o = "MagneticBearing"
@@ -74,11 +110,33 @@ class MagneticBearing:
         object.__setattr__(self, "axes", _axes(o, self.axes))
         object.__setattr__(self, "k_i", check.positive(o, "k_i", self.k_i, "N/A"))
         object.__setattr__(self, "k_s", check.non_negative(o, "k_s", self.k_s, "N/m"))
+        for key, unit in _OPTIONAL_POSITIVE:
+            value = getattr(self, key)
+            if value is not None:
+                object.__setattr__(self, key, check.positive(o, key, value, unit))
+        if self.bias_current is not None and self.air_gap is not None:
+            # the pair law has k_s g_0 = k_i i_0 (from_geometry); other numbers
+            # belong to no magnet pair
+            lhs, rhs = self.k_s * self.air_gap, self.k_i * self.bias_current
+            if not abs(lhs - rhs) <= 1e-9 * max(abs(lhs), abs(rhs)):
+                raise ValueError(
+                    f"{o}.bias_current = {self.bias_current!r} A and air_gap = {self.air_gap!r} m "
+                    f"with k_i = {self.k_i!r} N/A, k_s = {self.k_s!r} N/m: a differential magnet "
+                    "pair has k_s * air_gap = k_i * bias_current; give one of the two, or "
+                    "numbers that satisfy it")
+        if (self.touchdown_clearance is not None and self.air_gap is not None
+                and not self.touchdown_clearance < self.air_gap):
+            raise ValueError(f"{o}.touchdown_clearance = {self.touchdown_clearance!r} m: must be "
+                             f"below air_gap = {self.air_gap!r} m (the rotor lands before it "
+                             "touches the poles)")
 
     @classmethod
     def from_geometry(cls, name: str, node: int, *, air_gap: float, bias_current: float,
                       turns: int, pole_area: float, pole_angle: float = math.pi / 8,
-                      axes=RADIAL_AXES, sensor_node: int | None = None) -> "MagneticBearing":
+                      axes=RADIAL_AXES, sensor_node: int | None = None,
+                      saturation_flux_density: float | None = None, i_max: float | None = None,
+                      c_min: float | None = None,
+                      touchdown_clearance: float | None = None) -> "MagneticBearing":
         """Linearized factors of a differentially driven bearing.
 
         Each axis has two opposed horseshoe electromagnets of ``turns`` coil
@@ -103,6 +161,18 @@ class MagneticBearing:
         pole_angle : float
             Angle between a pole and the bearing axis [rad]; 0 for a thrust
             bearing. Default pi/8 (eight-pole radial bearing).
+        saturation_flux_density : float, optional
+            ``B_sat`` of the iron [T]; gives the load capacity
+            ``f_max = B_sat^2 pole_area cos(pole_angle) / mu_0`` (one magnet
+            saturated, Schweitzer and Maslen 2009, sec. 2.5; the flux density
+            in the gap is ``B = mu_0 turns i / (2 s)``, two gaps in series).
+        i_max, c_min, touchdown_clearance : float, optional
+            Carried to the bearing (see the class).
+
+        The geometry travels with the bearing (``bias_current``, ``air_gap``,
+        ``turns``, ``saturation_flux_density``), so that the nonlinear
+        actuator (:class:`controllers.actuators.Actuator`) has the same
+        force law whose slopes are ``k_i`` and ``k_s``.
         """
         o = "MagneticBearing.from_geometry"
         s0 = check.positive(o, "air_gap", air_gap, "m")
@@ -113,8 +183,15 @@ class MagneticBearing:
         if not 0.0 <= alpha < math.pi / 2:
             raise ValueError(f"{o}.pole_angle = {pole_angle!r}: must lie in [0, pi/2) [rad]")
         k = MU_0 * n**2 * a * math.cos(alpha) / 4.0
+        f_max = None
+        if saturation_flux_density is not None:
+            b_sat = check.positive(o, "saturation_flux_density", saturation_flux_density, "T")
+            f_max = b_sat**2 * a * math.cos(alpha) / MU_0
         return cls(name=name, node=node, sensor_node=sensor_node, axes=axes,
-                   k_i=4 * k * i0 / s0**2, k_s=4 * k * i0**2 / s0**3)
+                   k_i=4 * k * i0 / s0**2, k_s=4 * k * i0**2 / s0**3, bias_current=i0,
+                   air_gap=s0, turns=float(n), saturation_flux_density=saturation_flux_density,
+                   i_max=i_max, f_max=f_max, c_min=c_min,
+                   touchdown_clearance=touchdown_clearance)
 
     @property
     def input_names(self) -> tuple[str, ...]:
