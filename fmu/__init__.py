@@ -4,6 +4,8 @@
   run time), compiled here, with its ``sources/`` for other platforms.
 - :func:`export_pythonfmu`: an FMI 2.0 co-simulation FMU built with pythonfmu
   (the host process needs a Python with numpy).
+- :func:`export_actuator`: the native FMU of one magnetic bearing's nonlinear
+  actuator and touchdown bearing (:mod:`fmu.actuator`).
 - :func:`cosimulate`: a fixed-step master for a plant FMU and a controller
   FMU, through fmpy or the Open Simulation Platform's libcosim (libcosimpy).
 
@@ -16,8 +18,9 @@ exact zero-order-hold stepping.
 Depends on ``rotormodel`` and ``controllers``; neither depends on it.
 """
 
+from .actuator import export_actuator
 from .cosim import CosimResult, cosimulate
 from .native import export_native
 from .pythonfmu_export import export_pythonfmu
 
-__all__ = ["CosimResult", "cosimulate", "export_native", "export_pythonfmu"]
+__all__ = ["CosimResult", "cosimulate", "export_actuator", "export_native", "export_pythonfmu"]
