@@ -18,11 +18,15 @@ outputs (``amb_a_x`` [m]) and whose outputs are its current inputs
   design parameter against speed.
 - :func:`design`: a controller from plain settings (a rotor file's
   ``[controller]`` table); :func:`simulate`: closed-loop time responses
-  (unbalance, run-up, step disturbance).
+  (unbalance, run-up, step disturbance); :func:`simulate_nonlinear`: the same
+  loop with the nonlinear actuators and touchdown bearings of
+  :mod:`controllers.actuators` (current-limited step, large unbalance, drop,
+  lift-off).
 
 This package depends on ``rotormodel`` and never the other way round.
 """
 
+from .actuators import Actuator, simulate_nonlinear
 from .loop import AnalogEnds, close_loop, closed_loop_poles, sampled_plant
 from .lq import lq
 from .pid import PIDGains, pid, tune_pid
@@ -31,6 +35,6 @@ from .simulation import TimeResponse, simulate
 from .stability import (ISO_14839_3_ZONES, AxisSensitivity, StabilityMap, StabilityReport, iso_zone,
                         loop_gains, sensitivity, stability, stability_map)
 
-__all__ = ["AnalogEnds", "ISO_14839_3_ZONES", "AxisSensitivity", "PIDGains", "StabilityMap", "StabilityReport",
+__all__ = ["Actuator", "simulate_nonlinear", "AnalogEnds", "ISO_14839_3_ZONES", "AxisSensitivity", "PIDGains", "StabilityMap", "StabilityReport",
            "TimeResponse", "close_loop", "design", "simulate", "closed_loop_poles", "iso_zone", "loop_gains", "lq", "pid", "sampled_plant",
            "sensitivity", "stability", "stability_map", "tune_pid"]

@@ -35,6 +35,9 @@ _UNITS = {
     "m_x": "N.m", "m_y": "N.m", "m_z": "N.m",
     "x": "m", "y": "m", "z": "m",
     "rx": "rad", "ry": "rad", "rz": "rad",
+    # actuator-node motion of a plant with force inputs (ReducedModel.force_input_lpv)
+    "actuator_x": "m", "actuator_y": "m", "actuator_z": "m",
+    "actuator_v_x": "m/s", "actuator_v_y": "m/s", "actuator_v_z": "m/s",
 }
 _SUFFIX = re.compile(r"^(.+?)[._](i_[xyz]|f_[xyz]|m_[xyz]|r[xyz]|[xyz])$")
 
@@ -245,7 +248,8 @@ def _unbalance_sites(input_names) -> tuple:
 
 
 def export_data(system, *, speed: float | None = None, max_speed: float | None = None,
-                extrapolate_speed: bool = False, owner: str = "fmu") -> ExportData:
+                extrapolate_speed: bool = False, owner: str = "fmu",
+                force_inputs: bool = False) -> ExportData:
     """Convert a system to :class:`ExportData`.
 
     Parameters
@@ -266,6 +270,11 @@ def export_data(system, *, speed: float | None = None, max_speed: float | None =
         for (``reduced.kept["max_speed"]``): no limit, or ``max_speed`` if
         given. Off by default: the reduction basis is only checked up to that
         speed, so the FMU refuses faster speeds.
+    force_inputs : bool
+        Reduced model only: the plant with bearing forces as inputs and the
+        actuator-node motion as extra outputs
+        (:meth:`rotormodel.reduction.ReducedModel.force_input_lpv`), for the
+        actuator FMUs of :func:`fmu.export_actuator`.
 
     Raises
     ------
@@ -286,8 +295,11 @@ def export_data(system, *, speed: float | None = None, max_speed: float | None =
     if max_speed is not None and not (np.isfinite(float(max_speed)) and float(max_speed) > 0):
         raise bad("max_speed", max_speed, "expected a positive finite number [rad/s]")
 
+    if force_inputs and not isinstance(system, ReducedModel):
+        raise bad("force_inputs", True, "only a reduced model has a force-input form; got a "
+                  f"{type(system).__name__}")
     if isinstance(system, ReducedModel):
-        lpv = system.lpv()
+        lpv = system.force_input_lpv() if force_inputs else system.lpv()
         A0, A1, A2, B, C = (np.array(a, dtype=float) for a in (lpv.A0, lpv.A1, lpv.A2, lpv.B, lpv.C))
         D = np.zeros((C.shape[0], B.shape[1]))
         inputs = tuple(lpv.input_names)

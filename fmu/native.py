@@ -67,6 +67,7 @@ _UNIT_DEFINITIONS = {
     "N": {"kg": 1, "m": 1, "s": -2},
     "N.m": {"kg": 1, "m": 2, "s": -2},
     "m": {"m": 1},
+    "m/s": {"m": 1, "s": -1},
     "rad": {"rad": 1},
     "rad/s": {"rad": 1, "s": -1},
     "kg.m": {"kg": 1, "m": 1},
@@ -489,7 +490,8 @@ def _compile(compiler: str, sources_dir: Path, c_files, out: Path, flags) -> Non
 def export_native(system, path, *, fmi_version: str = "2.0", speed: float | None = None,
                   max_speed: float | None = None, extrapolate_speed: bool = False,
                   step_size: float | None = None, model_name: str | None = None,
-                  compile: bool = True, overwrite: bool = False) -> Path:
+                  compile: bool = True, overwrite: bool = False,
+                  force_inputs: bool = False) -> Path:
     """Write a native (C) co-simulation FMU of a linear system.
 
     Parameters
@@ -530,6 +532,13 @@ def export_native(system, path, *, fmi_version: str = "2.0", speed: float | None
         the FMU has sources only and a ``UserWarning`` says so.
     overwrite : bool
         Replace an existing ``path``; by default an existing file is an error.
+    force_inputs : bool
+        Reduced model only: export the plant with the bearing forces
+        ``"<amb>.f_<axis>"`` [N] as inputs in place of the currents, without
+        the bearings' ``-k_s``, and with the actuator-node outputs
+        ``"<amb>.actuator_<axis>"`` [m], ``"<amb>.actuator_v_<axis>"`` [m/s]
+        (:meth:`rotormodel.reduction.ReducedModel.force_input_lpv`): the
+        plant for the actuator FMUs of :func:`fmu.export_actuator`.
 
     Returns
     -------
@@ -570,7 +579,8 @@ def export_native(system, path, *, fmi_version: str = "2.0", speed: float | None
     if path.is_dir():
         raise ValueError(f"{_OWNER}: {str(path)!r} is a directory, expected an .fmu file path")
     data = export_data(system, speed=speed, max_speed=max_speed,
-                       extrapolate_speed=extrapolate_speed, owner=_OWNER)
+                       extrapolate_speed=extrapolate_speed, owner=_OWNER,
+                       force_inputs=force_inputs)
     if step_size is None:
         step_size = default_step_size(data)
     elif not (np.isfinite(float(step_size)) and float(step_size) > 0.0):

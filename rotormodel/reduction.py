@@ -134,8 +134,24 @@ class ReducedModel:
                 quasi_static=self.kept.get("corrections", ()))
         return self._cache["lpv"]
 
+    def force_input_lpv(self) -> LPVStateSpace:
+        """The plant with bearing forces as inputs (cached): the linear force law left out.
+
+        Each magnetic bearing's current inputs ``"<amb>.i_<axis>"`` [A] become
+        force inputs ``"<amb>.f_<axis>"`` [N] at its actuator node, its
+        negative stiffness ``-k_s`` (``K_amb``) is dropped, and the outputs
+        gain the displacement ``"<amb>.actuator_<axis>"`` [m] and velocity
+        ``"<amb>.actuator_v_<axis>"`` [m/s] of the actuator node (the sensors
+        keep their own nodes). Closing it with ``f = k_i i + k_s x_actuator``
+        gives :meth:`lpv` again; a nonlinear actuator
+        (:mod:`controllers.actuators`) supplies the force instead.
+        """
+        if "force_lpv" not in self._cache:
+            self._cache["force_lpv"] = _force_input_lpv(self)
+        return self._cache["force_lpv"]
+
     def state_space(self, speed: float, *, name: str = "plant", inputs=None, outputs=None,
-                    residualize: bool = False):
+                    residualize: bool = False, force_inputs: bool = False):
         """The plant at ``speed`` [rad/s] as a ``control.StateSpace``.
 
         Inputs are the AMB coil currents [A] and force inputs [N, N m],
@@ -145,10 +161,12 @@ class ReducedModel:
         the correction coordinates (``kept["corrections"]``) condensed
         quasi-statically, the form a sampled-data loop uses
         (:mod:`rotormodel.state_space`); the full plant carries it as
-        ``.residualized``.
+        ``.residualized``. ``force_inputs``: the plant of
+        :meth:`force_input_lpv` (bearing forces in, actuator-node motion out).
         """
         speed = check.finite("ReducedModel.state_space", "speed", speed, "rad/s")
-        return self.lpv().state_space(speed, name=name, inputs=inputs, outputs=outputs,
+        family = self.force_input_lpv() if force_inputs else self.lpv()
+        return family.state_space(speed, name=name, inputs=inputs, outputs=outputs,
                                       residualize=bool(residualize))
 
     def eigenvalues(self, speed: float) -> np.ndarray:
@@ -200,6 +218,45 @@ class ReducedModel:
 
 
 # ---------------------------------------------------------------------------
+
+
+def _force_input_lpv(red: "ReducedModel") -> LPVStateSpace:
+    """See :meth:`ReducedModel.force_input_lpv`."""
+    import dataclasses
+
+    model = red.model
+    if model is None or getattr(model, "rotor", None) is None:
+        raise ValueError("ReducedModel.force_input_lpv: the reduced model has no full model "
+                         "(model=None): the actuator nodes are not known")
+    V = red.basis
+    B = np.array(red.B, float)
+    names = list(red.input_names)
+    rows, out_names = [], []
+    for amb in model.rotor.magnetic_bearings:
+        for axis, iname in zip(amb.axes, amb.input_names):
+            row = V[model.dofs.index(f"{axis}_{amb.node}")]
+            j = names.index(iname)
+            fname = f"{amb.name}.f_{axis}"
+            if fname in names:
+                raise ValueError(f"ReducedModel.force_input_lpv: the force input {fname!r} of "
+                                 f"magnetic bearing {amb.name!r} clashes with an input of the "
+                                 "plant; rename the ForceInput")
+            B[:, j] = row          # V^T e: a unit force at the actuator DOF
+            names[j] = fname
+            rows.append(row)
+            out_names.append(f"{amb.name}.actuator_{axis}")
+    rows = np.array(rows, float).reshape(len(rows), V.shape[1])
+    lpv = lpv_from_matrices(
+        red.M, red.C, red.G, red.K, red.K_w, red.M_ni, np.zeros_like(red.K_amb), B,
+        np.vstack([red.C_out, rows]), input_names=names,
+        output_names=tuple(red.output_names) + tuple(out_names),
+        coordinate_names=red.coordinate_names, K_c=red.K_c,
+        quasi_static=red.kept.get("corrections", ()))
+    n = V.shape[1]
+    vel = np.hstack([np.zeros_like(rows), rows])
+    vel_names = tuple(s.replace(".actuator_", ".actuator_v_") for s in out_names)
+    return dataclasses.replace(lpv, C=np.vstack([lpv.C, vel]).reshape(-1, 2 * n),
+                               output_names=lpv.output_names + vel_names)
 
 
 def _io_dofs(model) -> np.ndarray:
