@@ -168,7 +168,7 @@ def test_plant_with_force_inputs_exports(tmp_path):
                      magnetic_bearings=[rm.MagneticBearing("amb_a", 1, k_i=100.0, k_s=2e5),
                                         rm.MagneticBearing("amb_b", 3, k_i=100.0, k_s=2e5)])
     reduced = rm.reduce(rotor.assemble(), cutoff_hz=2000.0, max_speed=1000.0)
-    p = fmu.export_native(reduced, tmp_path / "plant_f.fmu", force_inputs=True)
+    p = fmu.export_native(reduced, tmp_path / "plant_f.fmu", force_inputs=True, compile=False)
     md = fmpy.read_model_description(str(p))
     units = {v.name: (v.causality, v.unit) for v in md.modelVariables}
     assert units["amb_a.f_x"] == ("input", "N")
