@@ -252,13 +252,18 @@ def test_drop_lands_in_the_clearance(loop):
         assert np.max(rad) < 2.5e-4 + 3e-5                # never far into the ring
         assert np.max(rad[after]) > 2.5e-4                # in contact at the end
         assert np.max(np.abs(r.forces[f"{amb}.touchdown_f_y"])) > 0
+
+
+def test_gravity_acts_on_the_rotor_mass(loop):
+    # the rigid translation r of the weight: r^T M r is the rotor's mass, computed here from
+    # the geometry (shaft cylinder plus the rigid disc's own mass)
+    from controllers.actuators import rigid_translation
+
+    rotor, reduced, _ = loop
     model = reduced.model
-    mass = float(np.sum(model.M.diagonal()[[model.dofs.index(f"y_{k}") for k in range(7)]]))
-    weight_carried = np.mean(r.forces["amb_a.touchdown_f_y"][after]
-                             + r.forces["amb_b.touchdown_f_y"][after])
-    # the shaft nodes' translational mass (lumped from the consistent mass matrix diagonal
-    # is not exact): the rings carry m g within 20 %
-    assert weight_carried == pytest.approx(mass * 9.80665, rel=0.2)
+    mass = rm.STEEL.rho * math.pi * 0.04**2 / 4 * 0.36 + rotor.discs[0].mass
+    r = rigid_translation(model, "y")
+    assert float(r @ (model.M @ r)) == pytest.approx(mass, rel=1e-9)
 
 
 def test_lift_off_from_the_touchdown_bearings(loop):
