@@ -20,46 +20,184 @@ weight it would carry statically), and gives a thrust bearing the whole mass.
 
 from __future__ import annotations
 
-import inspect
+from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
+
+from rotormodel.rotorfile import SettingsTable, TableReader, register_settings_table, show, suggest
+from rotormodel.rotorfile import check_settings as _check_table
+from rotormodel.schema import SPEED, derive, spec
 
 from .lq import lq
 from .pid import pid, tune_pid
 
-_TUNING = ("stiffness", "damping_ratio", "mass")
-_COMMON = ("type", "design_speed")
-_LOOPS = ("loops",)
+# ---------------------------------------------------------------------------
+# the schema of [controller]: the keys of each type are the fields below, with
+# units and ranges in their metadata (rotormodel.schema.spec); tests keep the
+# fields equal to the keyword arguments of pid / tune_pid / lq
+
+_POS = {"gt": 0.0}
+_NONNEG = {"ge": 0.0}
+
+
+@dataclass(frozen=True)
+class PIDTable:
+    """Keys of a ``[controller]`` table with ``type = "pid"``: the keyword arguments of
+    :func:`controllers.pid`, the tuning targets of :func:`controllers.tune_pid`
+    (instead of ``kp`` and ``kd``), ``design_speed`` and ``loops``."""
+
+    type: str = field(metadata=spec("str"))
+    kp: Any = field(default=None, metadata=spec("gain", "A/m", **_NONNEG))
+    ki: Any = field(default=None, metadata=spec("gain", "A/(m s)", **_NONNEG))
+    kd: Any = field(default=None, metadata=spec("gain", "A s/m", **_NONNEG))
+    derivative_cutoff_hz: float | None = field(default=None, metadata=spec("float", "Hz", **_POS))
+    amplifier_bandwidth_hz: float | None = field(default=None, metadata=spec("float", "Hz", **_POS))
+    sensor_cutoff_hz: float | None = field(default=None, metadata=spec("float", "Hz", **_POS))
+    rolloff_hz: float | None = field(default=None, metadata=spec("float", "Hz", **_POS))
+    rolloff_damping: float | None = field(default=None, metadata=spec("float", **_POS))
+    delay: float | None = field(default=None, metadata=spec("float", "s", **_POS,
+                                                            why="leave delay out for none"))
+    pade_order: int | None = field(default=None, metadata=spec("int", ge=1, le=20))
+    dt: float | None = field(default=None, metadata=spec("float", "s", **_POS))
+    delay_samples: int | None = field(default=None, metadata=spec("int", ge=0, le=1000))
+    discretization: str | None = field(default=None, metadata=spec("str"))
+    axes: tuple | None = field(default=None, metadata=spec("strings"))
+    name: str | None = field(default=None, metadata=spec("str"))
+    # tuning targets of tune_pid, instead of kp and kd
+    stiffness: Any = field(default=None, metadata=spec("gain", "N/m", **_POS))
+    damping_ratio: Any = field(default=None, metadata=spec("gain", **_POS))
+    mass: Any = field(default=None, metadata=spec("mass", "kg", **_POS))
+    # speed of the plant the controller is designed on
+    design_speed: float | None = field(default=None, metadata=spec("float", "rad/s", **SPEED))
+    # one PID per group of axes, each with its own axes; the keys above are their defaults
+    loops: list | None = field(default=None, metadata=spec("tables", items=lambda: loop_keys()))
+
+
+@dataclass(frozen=True)
+class LQTable:
+    """Keys of a ``[controller]`` table with ``type = "lq"``: the keyword arguments of
+    :func:`controllers.lq` and ``design_speed``."""
+
+    type: str = field(metadata=spec("str"))
+    Q: Any = field(default=None, metadata=spec("matrix"))
+    R: Any = field(default=None, metadata=spec("matrix", "1/A^2"))
+    state_weight: float | None = field(default=None, metadata=spec("float", "1/m^2", **_POS))
+    control_weight: float | None = field(default=None, metadata=spec("float", "1/A^2", **_POS))
+    integral_action: bool | None = field(default=None, metadata=spec("bool"))
+    integral_weight: float | None = field(default=None, metadata=spec("float", "1/(m^2 s^2)", **_POS))
+    process_noise: float | None = field(default=None, metadata=spec("float", "A^2 s", **_POS))
+    measurement_noise: float | None = field(default=None, metadata=spec("float", "m^2 s", **_POS))
+    dt: float | None = field(default=None, metadata=spec("float", "s", **_POS))
+    discretization: str | None = field(default=None, metadata=spec("str"))
+    name: str | None = field(default=None, metadata=spec("str"))
+    design_speed: float | None = field(default=None, metadata=spec("float", "rad/s", **SPEED))
+
+
+TYPES = {"pid": PIDTable, "lq": LQTable}
+"""``[controller] type = ...`` -> the dataclass whose fields are its keys."""
+
+TUNE_TARGETS = ("stiffness", "damping_ratio", "mass")
+"""The tuning targets of :func:`tune_pid` a PID may give instead of ``kp`` and ``kd``."""
+
+_WHOLE_CONTROLLER = ("type", "loops", "design_speed", "name")   # not per loop
+
+
+def loop_keys() -> dict:
+    """Keys of a ``[[controller.loops]]`` entry: those of a PID that are not the whole controller's."""
+    return derive(PIDTable, drop=_WHOLE_CONTROLLER)
+
+
+def controller_keys(settings) -> dict:
+    """Keys of a ``[controller]`` table of the settings' ``type`` (a PID's when none)."""
+    return derive(LQTable if settings.get("type") == "lq" else PIDTable)
 
 
 def allowed_keys(kind: str) -> tuple[str, ...]:
     """Keys a ``[controller]`` table of ``type = kind`` may hold."""
-    if kind == "pid":
-        params = [p for p in inspect.signature(pid).parameters if p not in ("plant", "name", "ambs")]
-        return tuple(_COMMON) + tuple(params) + _TUNING + _LOOPS
-    if kind == "lq":
-        params = [p for p in inspect.signature(lq).parameters if p not in ("plant", "name", "Q", "R")]
-        return tuple(_COMMON) + tuple(params)
-    raise ValueError(f"controller type = {kind!r}: expected 'pid' or 'lq'")
+    if kind not in TYPES:
+        raise ValueError(f"controller type = {kind!r}: expected 'pid' or 'lq'")
+    return tuple(derive(TYPES[kind]))
+
+
+def read_controller(r: TableReader, t) -> dict:
+    """Check a ``[controller]`` table through the rotor-file reader; return its values."""
+    where = "[controller]"
+    if not isinstance(t, dict):
+        raise r.error(None, f"controller = {show(t)}: expected a table [controller]")
+    if "type" not in t:
+        raise r.error(where, 'missing required key "type" ("pid" or "lq")')
+    typ = t["type"]
+    if not isinstance(typ, str) or typ not in TYPES:
+        raise r.key_error(where, "type", typ, 'expected "pid" (controllers.pid) or "lq" '
+                          f"(controllers.lq){suggest(str(typ), TYPES)}")
+    kw = r.table(where, t, derive(TYPES[typ]))
+    if kw.get("discretization", "tustin") not in ("tustin", "zoh"):
+        raise r.key_error(where, "discretization", kw["discretization"], 'expected "tustin" or "zoh"')
+    for a in kw.get("axes", ()):
+        r.amb_key(where, "axes", a)
+    if typ == "pid" and "loops" in kw:
+        loops, seen, keys = [], {}, loop_keys()
+        for j, lt in enumerate(kw["loops"], 1):
+            lw = f"[[controller.loops]] #{j}"
+            loop = r.table(lw, lt, keys)
+            if "axes" not in loop:
+                raise r.error(lw, 'missing required key "axes" (the bearings or axes of this loop, '
+                              'e.g. ["amb_z"])')
+            for a in loop["axes"]:
+                r.amb_key(lw, "axes", a)
+                if a in seen:
+                    raise r.key_error(lw, "axes", loop["axes"], f"{a!r} is already in "
+                                      f"[[controller.loops]] #{seen[a]}")
+                seen[a] = j
+            _check_pid_keys(r, lw, {**{k: v for k, v in kw.items() if k != "loops"}, **loop})
+            loops.append(loop)
+        kw["loops"] = loops
+    elif typ == "pid":
+        _check_pid_keys(r, where, kw)
+    return kw
+
+
+def _check_pid_keys(r: TableReader, where: str, kw: dict) -> None:
+    """Gains or tuning targets (not both), and the derivative filter, of one PID."""
+    targets = [k for k in TUNE_TARGETS if k in kw]
+    gains = [k for k in ("kp", "kd") if k in kw]
+    if targets and gains:
+        raise r.error(where, f"{', '.join(gains)} and {', '.join(targets)}: give the gains kp "
+                      "and kd (controllers.pid) or the tuning targets stiffness, damping_ratio "
+                      "and mass (controllers.tune_pid), not both")
+    need = ("stiffness", "damping_ratio") if targets else ("kp", "kd")
+    need += ("derivative_cutoff_hz",)
+    for key in need:
+        if key not in kw:
+            raise r.error(where, f'missing required key "{key}" (give kp, kd or the tuning '
+                          "targets stiffness, damping_ratio (and mass, default \"auto\"); "
+                          "and derivative_cutoff_hz)")
+
+
+CONTROLLER_TABLE = SettingsTable("controller", read_controller, controller_keys,
+                                 variants=({"type": "pid"}, {"type": "lq"}))
+"""The ``[controller]`` table, registered with the rotor-file reader when this module is imported."""
+
+register_settings_table(CONTROLLER_TABLE)
 
 
 def check_settings(settings: dict, owner: str = "controller settings", *,
                    magnetic_bearings=None) -> dict:
     """Settings checked against the rotor-file schema; the values as the file reader returns them.
 
-    One schema for a ``[controller]`` table read from a file and for settings
-    given in Python (:func:`rotormodel.rotorfile.check_settings`): the same
-    keys, types, ranges and messages. ``magnetic_bearings`` (the rotor's)
-    also checks the bearing and axis names of per-bearing tables and ``axes``.
+    One schema and one check for a ``[controller]`` table read from a file and
+    for settings given in Python: both go through :func:`read_controller`
+    (by :func:`rotormodel.rotorfile.check_settings`), with the same keys,
+    types, ranges and messages. ``magnetic_bearings`` (the rotor's) also
+    checks the bearing and axis names of per-bearing tables and ``axes``.
 
     Raises
     ------
     ValueError
         (a ``rotormodel.rotorfile.RotorFileError``) naming ``owner``, the table and the key.
     """
-    from rotormodel.rotorfile import check_settings as schema_check
-
-    return dict(schema_check("controller", settings, magnetic_bearings=magnetic_bearings,
+    return dict(_check_table("controller", settings, magnetic_bearings=magnetic_bearings,
                              source=owner))
 
 

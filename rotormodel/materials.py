@@ -2,9 +2,10 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 from . import _validate as check
+from .schema import MAX_MODULUS, MAX_DENSITY, spec
 
 
 @dataclass(frozen=True)
@@ -23,10 +24,10 @@ class Material:
         Shear modulus [Pa]. Default ``E / (2 (1 + nu))``.
     """
 
-    E: float
-    rho: float
-    nu: float = 0.3
-    G: float | None = None
+    E: float = field(metadata=spec("float", "Pa", le=MAX_MODULUS))
+    rho: float = field(metadata=spec("float", "kg/m^3", le=MAX_DENSITY))
+    nu: float = field(default=0.3, metadata=spec("float"))
+    G: float | None = field(default=None, metadata=spec("float", "Pa", le=MAX_MODULUS))
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "E", check.positive("Material", "E", self.E, "Pa"))

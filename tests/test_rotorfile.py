@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 import rotormodel as rm
-from rotormodel import examples, rotorfile
+from rotormodel import examples, rotorfile, schema
 from rotormodel.rotorfile import (RotorFile, RotorFileError, example_file, list_example_files,
                                   load_rotor_file, rotor_from_dict, rotor_to_dict,
                                   save_rotor_file)
@@ -162,42 +162,161 @@ def test_save_validates_settings(tmp_path):
     assert not (tmp_path / "r.toml").exists()
 
 
-# -- the schema mirrors the API ---------------------------------------------
+# -- the schema is the dataclasses ------------------------------------------
 
 
-@pytest.mark.parametrize("cls, keys, extra", [
-    (rm.Material, rotorfile.MATERIAL_KEYS, set()),
-    (rm.ShaftElement, rotorfile.SHAFT_KEYS, {"n_elements"}),
-    (rm.RigidDisc, rotorfile.RIGID_DISC_KEYS, {"type"}),
-    (rm.Disc, rotorfile.DISC_KEYS, {"type"}),
-    (rm.BladeRow, rotorfile.BLADE_ROW_KEYS, set()),
-    (rm.BladeSegment, rotorfile.SEGMENT_KEYS, set()),
-    (rm.Bearing, rotorfile.BEARING_KEYS, set()),
-    (rm.Constraint, rotorfile.CONSTRAINT_KEYS, set()),
-    (rm.MagneticBearing, rotorfile.MAGNETIC_BEARING_KEYS, set()),
-    (rm.ForceInput, rotorfile.FORCE_INPUT_KEYS, set()),
-    (rm.DisplacementOutput, rotorfile.OUTPUT_KEYS, set()),
-    (rm.RotatingDamping, rotorfile.ROTATING_DAMPING_KEYS, set()),
+@pytest.mark.parametrize("cls, table, extra", [
+    (rm.Material, "[materials.<name>]", set()),
+    (rm.ShaftElement, "[[shaft]]", {"n_elements"}),
+    (rm.RigidDisc, '[[discs]] type = "rigid"', {"type"}),
+    (rm.Disc, '[[discs]] type = "flexible"', {"type"}),
+    (rm.BladeRow, "[[blade_rows]]", set()),
+    (rm.BladeSegment, "[[blade_rows.segments]]", set()),
+    (rm.Bearing, "[[bearings]]", set()),
+    (rm.Constraint, "[[constraints]]", set()),
+    (rm.MagneticBearing, "[[magnetic_bearings]]", set()),
+    (rm.ForceInput, "[[force_inputs]]", set()),
+    (rm.DisplacementOutput, "[[outputs]]", set()),
+    (rm.RotatingDamping, "[rotating_damping]", set()),
 ], ids=lambda x: getattr(x, "__name__", None))
-def test_keys_are_the_dataclass_fields(cls, keys, extra):
-    assert set(keys) == {f.name for f in dataclasses.fields(cls)} | extra
+def test_table_keys_are_the_dataclass_fields(cls, table, extra):
+    keys = rotorfile.schema_tables()[table]
+    fields = {f.name: f for f in dataclasses.fields(cls)}
+    assert set(keys) == set(fields) | extra
+    for name, f in fields.items():
+        meta = f.metadata[schema.METADATA]
+        # the key is the field's metadata; only "required" is resolved from the default
+        assert dataclasses.replace(keys[name], required=meta.required) == meta, name
+        no_default = f.default is dataclasses.MISSING and f.default_factory is dataclasses.MISSING
+        assert keys[name].required == (no_default if meta.required is None else meta.required), name
 
 
 def test_rotor_fields_are_tables():
+    assert set(rotorfile.ROTOR_GROUPS) | {"rotating_damping"} == \
+        {f.name for f in dataclasses.fields(rm.Rotor)}
     assert set(rotorfile.TOP_KEYS) >= {f.name for f in dataclasses.fields(rm.Rotor)}
+
+
+def test_derive_reads_the_metadata_of_any_dataclass():
+    # a throwaway dataclass: its keys, units, bounds and required flags come from its
+    # fields alone, through the derivation every table uses
+    @dataclasses.dataclass(frozen=True)
+    class Widget:
+        reach: float = dataclasses.field(metadata=schema.spec("float", "furlong", gt=0.5, le=7.0))
+        colour: str = dataclasses.field(default="red", metadata=schema.spec("str"))
+        spokes: int = dataclasses.field(default=3, metadata=schema.spec("int", required=True))
+
+    keys = schema.derive(Widget)
+    assert list(keys) == ["reach", "colour", "spokes"]
+    assert keys["reach"] == schema.Key("float", "furlong", True, gt=0.5, le=7.0)
+    assert (keys["colour"].required, keys["spokes"].required) == (False, True)
+    assert list(schema.derive(Widget, extra={"tag": schema.Key("str")}, first=("tag",))) == \
+        ["tag", "reach", "colour", "spokes"]
+    r = rotorfile.TableReader("w.toml", {})
+    with pytest.raises(RotorFileError, match=re.escape(
+            "w.toml: [[widgets]] #1: reach = 9.5: expected 0.5 < reach <= 7 [furlong]")):
+        r.table("[[widgets]] #1", {"reach": 9.5}, keys)
+    with pytest.raises(RotorFileError, match=re.escape('missing required key "reach" [furlong]')):
+        r.table("[[widgets]] #1", {"spokes": 4}, keys)
+    assert r.table("[[widgets]] #1", {"reach": 2, "spokes": 4}, keys) == {"reach": 2.0, "spokes": 4}
+
+    @dataclasses.dataclass(frozen=True)
+    class Bare:
+        size: float = 1.0
+
+    with pytest.raises(TypeError, match=r"Bare.size has no rotor-file metadata"):
+        schema.derive(Bare)
+
+
+@dataclasses.dataclass(frozen=True)
+class PreloadedBearing(rm.Bearing):
+    """A Bearing with one more field: only its metadata makes it a key of [[bearings]]."""
+
+    preload: float = dataclasses.field(default=0.0, metadata=schema.spec("float", "N", le=50.0))
+
+
+def test_a_new_field_with_metadata_is_a_key(tmp_path, monkeypatch):
+    # the reader and the writer take the keys of [[bearings]] from the dataclass of the
+    # table: a field added there is read, range-checked and written with no other change
+    from rotormodel.rotorfile import tables
+
+    monkeypatch.setitem(tables.SIMPLE_GROUPS, "bearings", PreloadedBearing)
+    text = BASE.replace("kyy = 1e7\n", "kyy = 1e7\npreload = 12\n", 1)
+    rf = load_rotor_file(write(tmp_path, text))
+    assert rf.rotor.bearings[0] == PreloadedBearing(0, 1e7, 1e7, preload=12.0)
+    out = save_rotor_file(rf, tmp_path / "again.toml")
+    assert "\npreload = 12.0\n" in out.read_text()
+    assert load_rotor_file(out).rotor.bearings == rf.rotor.bearings
+    with pytest.raises(RotorFileError, match=re.escape(
+            "[[bearings]] #1: preload = 60: expected preload <= 50 [N]")):
+        load_rotor_file(write(tmp_path, text.replace("preload = 12", "preload = 60"), "bad.toml"))
+
+
+def test_range_messages_are_the_metadata(tmp_path, monkeypatch):
+    # change a field's metadata (unit and bound): the file's message changes with it
+    field = next(f for f in dataclasses.fields(rm.Bearing) if f.name == "kzz")
+    monkeypatch.setattr(field, "metadata", {schema.METADATA: schema.Key("float", "kN/mm", le=3.0)})
+    text = BASE.replace("kyy = 1e7\n", "kyy = 1e7\nkzz = 4.0\n", 1)
+    with pytest.raises(RotorFileError, match=re.escape(
+            "[[bearings]] #1: kzz = 4.0: expected kzz <= 3 [kN/mm]")):
+        load_rotor_file(write(tmp_path, text))
 
 
 def test_settings_keys_are_the_signatures():
     import controllers
+    from controllers.settings import TUNE_TARGETS, LQTable, PIDTable, loop_keys
 
     def params(f, drop):
         return set(inspect.signature(f).parameters) - set(drop)
 
-    assert set(rotorfile.REDUCTION_KEYS) == params(rm.reduce, {"model"})
-    assert set(rotorfile.PID_KEYS) - {"type", "design_speed", "loops", *rotorfile.TUNE_TARGETS} == \
+    tables = rotorfile.schema_tables()
+    assert set(tables["[reduction]"]) == params(rm.reduce, {"model"})
+    pid_keys = {f.name for f in dataclasses.fields(PIDTable)}
+    assert pid_keys - {"type", "design_speed", "loops", *TUNE_TARGETS} == \
         params(controllers.pid, {"plant", "ambs"})
-    assert set(rotorfile.LQ_KEYS) - {"type", "design_speed"} == params(controllers.lq, {"plant"})
-    assert set(rotorfile.TUNE_TARGETS) <= params(controllers.tune_pid, ())
+    assert {f.name for f in dataclasses.fields(LQTable)} - {"type", "design_speed"} == \
+        params(controllers.lq, {"plant"})
+    assert set(TUNE_TARGETS) <= params(controllers.tune_pid, ())
+    assert set(tables['[controller] type = "pid"']) == pid_keys
+    assert set(loop_keys()) == pid_keys - {"type", "loops", "design_speed", "name"}
+
+
+def test_rotormodel_never_imports_controllers():
+    # the [controller] table is registered by controllers, never imported by rotormodel
+    import ast
+    from pathlib import Path
+
+    root = Path(rm.__file__).parent
+    for path in root.rglob("*.py"):
+        for node in ast.walk(ast.parse(path.read_text())):
+            names = [a.name for a in node.names] if isinstance(node, ast.Import) else \
+                [node.module or ""] if isinstance(node, ast.ImportFrom) and not node.level else []
+            assert not any(n.split(".")[0] in ("controllers", "fmu") for n in names), path
+
+
+def test_controller_table_found_through_the_entry_points():
+    # a fresh interpreter that never imported controllers reads a [controller] table: the
+    # reader loads the rotormodel.commands entry points, and controllers registers its table
+    import subprocess
+    import sys
+
+    code = ("import sys\nfrom rotormodel.rotorfile import load_rotor_file, example_file\n"
+            "before = 'controllers' in sys.modules\n"
+            "rf = load_rotor_file(example_file('staggered_rotor'))\n"
+            "print(before, 'controllers.settings' in sys.modules, rf.controller['type'])")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert out.stdout.split() == ["False", "True", "pid"]
+
+
+def test_unregistered_settings_table(monkeypatch):
+    from rotormodel.rotorfile import tables
+
+    monkeypatch.delitem(tables._SETTINGS, "controller")
+    monkeypatch.setattr(tables, "_load_extensions", lambda name: None)
+    doc = rotor_to_dict(examples.two_disc_rotor())
+    with pytest.raises(RotorFileError, match=re.escape(
+            "x.toml: [controller]: no installed package reads [controller] tables")):
+        rotor_from_dict({**doc, "controller": {"type": "pid"}}, source="x.toml")
 
 
 # -- errors -----------------------------------------------------------------
@@ -631,16 +750,14 @@ def test_python_settings_meet_the_same_schema_and_words():
 
 
 def test_faults_section_lists_every_range():
-    # the docs' table against the schema it describes (the ranges live only in the schema)
+    # the docs' table against the schema it describes (the ranges live only in the metadata)
     from pathlib import Path
+
+    import controllers  # noqa: F401 - registers [controller]
 
     text = (Path(__file__).parents[1] / "docs" / "file_format.md").read_text()
     faults = text[text.index("## Faults"):text.index("## Shipped files")]
-    tables = [rotorfile.MATERIAL_KEYS, rotorfile.SHAFT_KEYS, rotorfile.DISC_KEYS,
-              rotorfile.BLADE_ROW_KEYS, rotorfile.SEGMENT_KEYS, rotorfile.SPEEDS_KEYS,
-              rotorfile.REDUCTION_KEYS, rotorfile.CHECK_KEYS, rotorfile.PID_KEYS,
-              rotorfile.LQ_KEYS]
-    for keys in tables:
+    for table, keys in rotorfile.schema_tables().items():
         for key, spec in keys.items():
             if spec.bounded:
-                assert f"`{rotorfile._range_words(key, spec)}`" in faults, key
+                assert f"`{spec.range_words(key)}`" in faults, (table, key)

@@ -62,7 +62,7 @@ from __future__ import annotations
 
 import math
 import warnings
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Sequence
 
 import numpy as np
@@ -71,6 +71,7 @@ from .. import _validate as check
 from ..dofs import AXIAL_TORSIONAL, LATERAL
 from ..materials import Material
 from ..quadrature import gauss01
+from ..schema import LENGTH, spec
 from ._harmonic import gyroscopic_frequencies, rotating_frame_operators, scatter_elements
 from .disc import Disc
 
@@ -167,13 +168,13 @@ class BladeSegment:
         Number of radial finite elements of the segment, >= 1.
     """
 
-    length: float
-    area: float | tuple[float, float]
-    i2: float | tuple[float, float]
-    i3: float | tuple[float, float]
-    stagger: float | tuple[float, float]
-    material: Material
-    n_elements: int
+    length: float = field(metadata=spec("float", "m", **LENGTH))
+    area: float | tuple[float, float] = field(metadata=spec("profile", "m^2"))
+    i2: float | tuple[float, float] = field(metadata=spec("profile", "m^4"))
+    i3: float | tuple[float, float] = field(metadata=spec("profile", "m^4"))
+    stagger: float | tuple[float, float] = field(metadata=spec("profile", "rad"))
+    material: Material = field(metadata=spec("material"))
+    n_elements: int = field(metadata=spec("int", ge=1))
 
     def __post_init__(self) -> None:
         _validate_section(self, "BladeSegment")
@@ -251,19 +252,20 @@ class BladeRow:
         Name used in DOF labels (default chosen by the rotor).
     """
 
-    n_blades: int
-    root_radius: float
-    tip_radius: float | None = None
-    area: float | tuple[float, float] | None = None
-    i2: float | tuple[float, float] | None = None
-    i3: float | tuple[float, float] | None = None
-    stagger: float | tuple[float, float] = 0.0
-    material: Material | None = None
-    n_elements: int | None = None
-    node: int | None = None
-    disc: Disc | None = None
-    segments: Sequence[BladeSegment] | None = None
-    name: str | None = None
+    n_blades: int = field(metadata=spec("int"))
+    root_radius: float = field(metadata=spec("float", "m", **LENGTH))
+    tip_radius: float | None = field(default=None, metadata=spec("float", "m", **LENGTH))
+    area: float | tuple[float, float] | None = field(default=None, metadata=spec("profile", "m^2"))
+    i2: float | tuple[float, float] | None = field(default=None, metadata=spec("profile", "m^4"))
+    i3: float | tuple[float, float] | None = field(default=None, metadata=spec("profile", "m^4"))
+    stagger: float | tuple[float, float] = field(default=0.0, metadata=spec("profile", "rad"))
+    material: Material | None = field(default=None, metadata=spec("material"))
+    n_elements: int | None = field(default=None, metadata=spec("int", ge=1))
+    node: int | None = field(default=None, metadata=spec("node"))
+    disc: Disc | None = field(default=None, metadata=spec("disc"))
+    segments: Sequence[BladeSegment] | None = field(default=None,
+                                                    metadata=spec("tables", items=BladeSegment))
+    name: str | None = field(default=None, metadata=spec("str"))
 
     def __post_init__(self) -> None:
         o = "BladeRow"

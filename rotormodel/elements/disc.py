@@ -63,7 +63,7 @@ deflections): the rigid-disc equivalent has ``Jt = Jp / 2``.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -71,6 +71,7 @@ from .. import _validate as check
 from ..dofs import AXIAL_TORSIONAL, LATERAL
 from ..materials import Material
 from ..quadrature import gauss01
+from ..schema import LENGTH, spec
 from ._harmonic import gyroscopic_frequencies, rotating_frame_operators, scatter_elements  # noqa: F401
 
 HUB_DOFS = ("x", "y", "z", "rx", "ry", "rz")
@@ -164,13 +165,13 @@ class Disc:
         Name used in DOF labels (default chosen by the rotor).
     """
 
-    node: int
-    inner_radius: float
-    outer_radius: float
-    thickness: float | tuple[float, float]
-    material: Material
-    n_elements: int
-    name: str | None = None
+    node: int = field(metadata=spec("node"))
+    inner_radius: float = field(metadata=spec("float", "m", **LENGTH))
+    outer_radius: float = field(metadata=spec("float", "m", **LENGTH))
+    thickness: float | tuple[float, float] = field(metadata=spec("profile", "m", **LENGTH))
+    material: Material = field(metadata=spec("material"))
+    n_elements: int = field(metadata=spec("int", ge=1))
+    name: str | None = field(default=None, metadata=spec("str"))
 
     def __post_init__(self) -> None:
         o = "Disc"

@@ -12,9 +12,10 @@ from __future__ import annotations
 
 import math
 import re
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 from .. import _validate as check
+from ..schema import spec
 
 MU_0 = 1.25663706212e-6
 """Vacuum permeability [H/m] (CODATA 2018)."""
@@ -58,12 +59,13 @@ class MagneticBearing:
         Force-displacement factor [N/m], >= 0 (destabilizing).
     """
 
-    name: str
-    node: int
-    sensor_node: int | None = None
-    axes: tuple = RADIAL_AXES
-    k_i: float = 0.0
-    k_s: float = 0.0
+    name: str = field(metadata=spec("str"))
+    node: int = field(metadata=spec("node"))
+    sensor_node: int | None = field(default=None, metadata=spec("node"))
+    axes: tuple = field(default=RADIAL_AXES, metadata=spec("strings"))
+    # a file must give k_i (the default 0 only keeps the field order of the signature)
+    k_i: float = field(default=0.0, metadata=spec("float", "N/A", required=True))
+    k_s: float = field(default=0.0, metadata=spec("float", "N/m"))
 
     def __post_init__(self) -> None:
         o = "MagneticBearing"
@@ -145,9 +147,9 @@ class ForceInput:
         Any of ``x, y, z, rx, ry, rz``. Default ``("x", "y")``.
     """
 
-    name: str
-    node: int
-    dofs: tuple = ("x", "y")
+    name: str = field(metadata=spec("str"))
+    node: int = field(metadata=spec("node"))
+    dofs: tuple = field(default=("x", "y"), metadata=spec("strings"))
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "name", _name("ForceInput", self.name))
@@ -166,9 +168,9 @@ class DisplacementOutput:
     Signal names ``"<name>.<dof>"`` [m or rad].
     """
 
-    name: str
-    node: int
-    dofs: tuple = ("x", "y")
+    name: str = field(metadata=spec("str"))
+    node: int = field(metadata=spec("node"))
+    dofs: tuple = field(default=("x", "y"), metadata=spec("strings"))
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "name", _name("DisplacementOutput", self.name))

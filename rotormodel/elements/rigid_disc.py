@@ -2,12 +2,13 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
 from .. import _validate as check
 from ..materials import Material
+from ..schema import spec
 
 
 @dataclass(frozen=True)
@@ -26,10 +27,10 @@ class RigidDisc:
         Moment of inertia about a diameter through the centre of mass [kg m^2].
     """
 
-    node: int
-    mass: float
-    polar_inertia: float
-    transverse_inertia: float
+    node: int = field(metadata=spec("node"))
+    mass: float = field(metadata=spec("float", "kg"))
+    polar_inertia: float = field(metadata=spec("float", "kg m^2"))
+    transverse_inertia: float = field(metadata=spec("float", "kg m^2"))
 
     def __post_init__(self) -> None:
         o = "RigidDisc"

@@ -15,7 +15,7 @@ rotation about +X turns +Z towards -Y, so the textbook pair is ``(y, -rx)``.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Sequence
 
 import numpy as np
@@ -23,6 +23,7 @@ import numpy as np
 from .. import _validate as check
 from ..materials import Material
 from ..quadrature import gauss01
+from ..schema import LENGTH, spec
 
 N_NODE_DOFS = 6
 NODE_DOFS = ("x", "y", "z", "rx", "ry", "rz")
@@ -44,10 +45,10 @@ class ShaftElement:
         Bore diameter [m], ``0 <= inner_diameter < outer_diameter``. Default 0.
     """
 
-    length: float
-    outer_diameter: float
-    material: Material
-    inner_diameter: float = 0.0
+    length: float = field(metadata=spec("float", "m", **LENGTH))
+    outer_diameter: float = field(metadata=spec("float", "m", **LENGTH))
+    material: Material = field(metadata=spec("material"))
+    inner_diameter: float = field(default=0.0, metadata=spec("float", "m", **LENGTH))
 
     def __post_init__(self) -> None:
         o = "ShaftElement"

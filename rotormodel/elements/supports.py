@@ -2,11 +2,12 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
 from .. import _validate as check
+from ..schema import spec
 from .shaft import NODE_DOFS
 
 
@@ -31,15 +32,15 @@ class Bearing:
         Viscous damping [N s/m].
     """
 
-    node: int
-    kxx: float
-    kyy: float
-    kzz: float = 0.0
-    kxy: float = 0.0
-    kyx: float = 0.0
-    cxx: float = 0.0
-    cyy: float = 0.0
-    czz: float = 0.0
+    node: int = field(metadata=spec("node"))
+    kxx: float = field(metadata=spec("float", "N/m"))
+    kyy: float = field(metadata=spec("float", "N/m"))
+    kzz: float = field(default=0.0, metadata=spec("float", "N/m"))
+    kxy: float = field(default=0.0, metadata=spec("float", "N/m"))
+    kyx: float = field(default=0.0, metadata=spec("float", "N/m"))
+    cxx: float = field(default=0.0, metadata=spec("float", "N s/m"))
+    cyy: float = field(default=0.0, metadata=spec("float", "N s/m"))
+    czz: float = field(default=0.0, metadata=spec("float", "N s/m"))
 
     def __post_init__(self) -> None:
         o = "Bearing"
@@ -71,8 +72,8 @@ class Constraint:
         Any of ``"x", "y", "z", "rx", "ry", "rz"``.
     """
 
-    node: int
-    dofs: tuple[str, ...]
+    node: int = field(metadata=spec("node"))
+    dofs: tuple[str, ...] = field(metadata=spec("strings"))
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "node", check.node_index("Constraint", self.node))
@@ -104,7 +105,7 @@ class RotatingDamping:
         ``beta`` [s], >= 0.
     """
 
-    stiffness_coefficient: float = 0.0
+    stiffness_coefficient: float = field(default=0.0, metadata=spec("float", "s"))
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "stiffness_coefficient", check.non_negative(
