@@ -472,6 +472,11 @@ ERRORS = {
     "unknown disc type": (sub('type = "rigid"', 'type = "rigit"'),
                           'rotor.toml: [[discs]] #1: type = "rigit": expected "rigid" (RigidDisc) or '
                           '"flexible" (Disc); did you mean "rigid"?'),
+    "disc type not a string": (sub('type = "rigid"', "type = [1, 2]"),
+                               'rotor.toml: [[discs]] #1: type = [1, 2]: expected "rigid" (RigidDisc) '
+                               'or "flexible" (Disc)'),
+    "controller type not a string": (sub('type = "pid"', "type = { a = 1 }"),
+                                     "rotor.toml: [controller]: type = { a = 1 }: expected \"pid\""),
     "node out of range": (sub("[[bearings]]\nnode = 0", "[[bearings]]\nnode = 40"),
                           "rotor.toml: [[bearings]] #1: node = 40: the shaft has nodes 0..12"),
     "sensor node out of range": (sub("sensor_node = 11", "sensor_node = 13"),

@@ -107,10 +107,7 @@ class TableReader:
         """Check the keys of ``table`` against ``keys``; return converted values in schema order."""
         if not isinstance(table, dict):
             raise self.error(None, f"{where} = {show(table)}: expected a table")
-        for key in table:
-            if key not in keys:
-                raise self.error(where, f'unknown key "{key}"{suggest(key, keys)} (allowed: '
-                                 f"{', '.join(keys)})")
+        self.known(where, table, keys)
         out = {}
         for key, spec in keys.items():
             if key not in table:
@@ -120,6 +117,13 @@ class TableReader:
                 continue
             out[key] = self.value(where, key, table[key], spec)
         return out
+
+    def known(self, where: str | None, table: Mapping, allowed, what: str = "key") -> None:
+        """Every key of ``table`` must be one of ``allowed`` (said with the closest)."""
+        for key in table:
+            if key not in allowed:
+                raise self.error(where, f'unknown {what} "{key}"{suggest(key, allowed)} (allowed: '
+                                 f"{', '.join(allowed)})")
 
     def choice(self, where: str, key: str, value: Any, options) -> None:
         """``value`` must be one of ``options`` (said with the closest)."""

@@ -47,10 +47,7 @@ def rotor_from_dict(doc: Mapping, source: str | Path = "<dict>") -> RotorFile:
     r = TableReader(src, doc)
     if not isinstance(doc, Mapping):
         raise r.error(None, f"expected a table of tables, got {type(doc).__name__}")
-    for key in doc:
-        if key not in TOP_KEYS:
-            raise r.error(None, f'unknown top-level key or table "{key}"{suggest(key, TOP_KEYS)} '
-                          f"(allowed: {', '.join(TOP_KEYS)})")
+    r.known(None, doc, TOP_KEYS, what="top-level key or table")
     if "schema_version" not in doc:
         raise r.error(None, f"schema_version is missing: put schema_version = {SCHEMA_VERSION} "
                       "at the top of the file")
