@@ -16,6 +16,13 @@ loops are designed one by one and joined into one controller block.
 ``mass = "auto"`` splits the rotor's mass between two radial bearings by the
 lever rule about the centre of mass (each bearing carries the share of the
 weight it would carry statically), and gives a thrust bearing the whole mass.
+
+The schema of the table is this module's: the fields of :class:`PIDTable`
+and :class:`LQTable` are its keys, with units and ranges in their metadata
+(``rotormodel.schema.spec``). Importing the module registers the table with
+the rotor-file reader (:data:`CONTROLLER_TABLE`); :func:`read_controller`
+checks it, once, whether it comes from a file or from Python
+(:func:`check_settings`), through the reader's checks and words.
 """
 
 from __future__ import annotations
