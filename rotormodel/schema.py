@@ -44,6 +44,7 @@ can declare its fields with it.
 from __future__ import annotations
 
 import dataclasses
+import functools
 from dataclasses import dataclass
 from typing import Any, Callable, Mapping
 
@@ -207,9 +208,15 @@ def derive(cls: type, *, extra: Mapping[str, Key] | None = None, drop=(), first=
     TypeError
         If ``cls`` is no dataclass or a field has no rotor-file metadata.
     """
+    return dict(_derive(cls, tuple((extra or {}).items()), frozenset(drop), tuple(first)))
+
+
+@functools.lru_cache(maxsize=None)
+def _derive(cls: type, extra: tuple, drop: frozenset, first: tuple) -> dict[str, Key]:
+    # memoized: the reader and the writer derive a table per entry (fields and their
+    # metadata are fixed once a dataclass is made)
     if not dataclasses.is_dataclass(cls):
         raise TypeError(f"derive: {cls!r} is no dataclass")
-    drop = set(drop)
     keys: dict[str, Key] = {}
     for f in dataclasses.fields(cls):
         if f.name in drop:
@@ -222,7 +229,7 @@ def derive(cls: type, *, extra: Mapping[str, Key] | None = None, drop=(), first=
             key = dataclasses.replace(key, required=f.default is dataclasses.MISSING
                                       and f.default_factory is dataclasses.MISSING)
         keys[f.name] = key
-    for name, key in (extra or {}).items():
+    for name, key in extra:
         keys[name] = key if key.required is not None else dataclasses.replace(key, required=False)
     front = list(first)
     missing = [k for k in front if k not in keys]

@@ -252,14 +252,27 @@ def test_a_new_field_with_metadata_is_a_key(tmp_path, monkeypatch):
         load_rotor_file(write(tmp_path, text.replace("preload = 12", "preload = 60"), "bad.toml"))
 
 
+@dataclasses.dataclass(frozen=True)
+class MetricBearing(rm.Bearing):
+    """A Bearing whose kzz says another unit and range in its metadata."""
+
+    kzz: float = dataclasses.field(default=0.0, metadata=schema.spec("float", "kN/mm", le=3.0))
+
+
 def test_range_messages_are_the_metadata(tmp_path, monkeypatch):
-    # change a field's metadata (unit and bound): the file's message changes with it
-    field = next(f for f in dataclasses.fields(rm.Bearing) if f.name == "kzz")
-    monkeypatch.setattr(field, "metadata", {schema.METADATA: schema.Key("float", "kN/mm", le=3.0)})
+    # the unit and range a message says are those of the field's metadata
+    from rotormodel.rotorfile import tables
+
+    monkeypatch.setitem(tables.SIMPLE_GROUPS, "bearings", MetricBearing)
     text = BASE.replace("kyy = 1e7\n", "kyy = 1e7\nkzz = 4.0\n", 1)
     with pytest.raises(RotorFileError, match=re.escape(
             "[[bearings]] #1: kzz = 4.0: expected kzz <= 3 [kN/mm]")):
         load_rotor_file(write(tmp_path, text))
+    # and the shipped metadata of the same field: N/m, no range
+    monkeypatch.setitem(tables.SIMPLE_GROUPS, "bearings", rm.Bearing)
+    with pytest.raises(RotorFileError, match=re.escape(
+            '[[bearings]] #1: kzz = "4": expected a number in N/m')):
+        load_rotor_file(write(tmp_path, text.replace("kzz = 4.0", 'kzz = "4"')))
 
 
 def test_settings_keys_are_the_signatures():
