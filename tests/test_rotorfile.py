@@ -159,6 +159,10 @@ def test_save_validates_settings(tmp_path):
     with pytest.raises(ValueError, match=r'\[controller\]: unknown key "kpp"; did you mean "kp"'):
         save_rotor_file(examples.two_disc_rotor(), tmp_path / "r.toml",
                         controller={"type": "pid", "kpp": 1.0})
+    # an unknown key of a loop is written too, and refused when read back
+    with pytest.raises(ValueError, match=r'\[\[controller.loops\]\] #1: unknown key "rolloff"'):
+        save_rotor_file(examples.two_disc_rotor(), tmp_path / "r.toml", controller={
+            "type": "pid", "kp": 1.0, "kd": 1.0, "loops": [{"axes": ["x"], "rolloff": 1.0}]})
     assert not (tmp_path / "r.toml").exists()
 
 
