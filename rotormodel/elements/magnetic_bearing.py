@@ -12,9 +12,10 @@ from __future__ import annotations
 
 import math
 import re
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 from .. import _validate as check
+from ..schema import spec
 
 MU_0 = 1.25663706212e-6
 """Vacuum permeability [H/m] (CODATA 2018)."""
@@ -86,20 +87,22 @@ class MagneticBearing:
         below ``air_gap``: the rotor lands on it before it reaches the poles.
     """
 
-    name: str
-    node: int
-    sensor_node: int | None = None
-    axes: tuple = RADIAL_AXES
-    k_i: float = 0.0
-    k_s: float = 0.0
-    bias_current: float | None = None
-    air_gap: float | None = None
-    turns: float | None = None
-    saturation_flux_density: float | None = None
-    i_max: float | None = None
-    f_max: float | None = None
-    c_min: float | None = None
-    touchdown_clearance: float | None = None
+    name: str = field(metadata=spec("str"))
+    node: int = field(metadata=spec("node"))
+    sensor_node: int | None = field(default=None, metadata=spec("node"))
+    axes: tuple = field(default=RADIAL_AXES, metadata=spec("strings"))
+    # a file must give k_i (the default 0 only keeps the field order of the signature)
+    k_i: float = field(default=0.0, metadata=spec("float", "N/A", required=True))
+    k_s: float = field(default=0.0, metadata=spec("float", "N/m"))
+    # the actuator's geometry and limits (optional: a linear plant needs none of them)
+    bias_current: float | None = field(default=None, metadata=spec("float", "A", gt=0.0))
+    air_gap: float | None = field(default=None, metadata=spec("float", "m", gt=0.0))
+    turns: float | None = field(default=None, metadata=spec("float", gt=0.0))
+    saturation_flux_density: float | None = field(default=None, metadata=spec("float", "T", gt=0.0))
+    i_max: float | None = field(default=None, metadata=spec("float", "A", gt=0.0))
+    f_max: float | None = field(default=None, metadata=spec("float", "N", gt=0.0))
+    c_min: float | None = field(default=None, metadata=spec("float", "m", gt=0.0))
+    touchdown_clearance: float | None = field(default=None, metadata=spec("float", "m", gt=0.0))
 
     def __post_init__(self) -> None:
         o = "MagneticBearing"
@@ -222,9 +225,9 @@ class ForceInput:
         Any of ``x, y, z, rx, ry, rz``. Default ``("x", "y")``.
     """
 
-    name: str
-    node: int
-    dofs: tuple = ("x", "y")
+    name: str = field(metadata=spec("str"))
+    node: int = field(metadata=spec("node"))
+    dofs: tuple = field(default=("x", "y"), metadata=spec("strings"))
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "name", _name("ForceInput", self.name))
@@ -243,9 +246,9 @@ class DisplacementOutput:
     Signal names ``"<name>.<dof>"`` [m or rad].
     """
 
-    name: str
-    node: int
-    dofs: tuple = ("x", "y")
+    name: str = field(metadata=spec("str"))
+    node: int = field(metadata=spec("node"))
+    dofs: tuple = field(default=("x", "y"), metadata=spec("strings"))
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "name", _name("DisplacementOutput", self.name))
