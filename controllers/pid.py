@@ -9,6 +9,7 @@ coil-current command ``i`` [A] of the same axis (Schweitzer and Maslen,
            * 1 / (1 + s / omega_s)          (sensor low-pass, optional)
            * omega_r^2 / (s^2 + 2 zeta_r omega_r s + omega_r^2)   (roll-off, optional)
            * pade(T, n)(s) x(s)             (loop delay, optional)
+           * N_1(s) ... N_k(s)              (notch filters, optional, controllers.filters)
 
 Negative feedback: on a rigid mass ``m`` on one axis, ``m x'' = k_s x + k_i i``,
 the ideal PD gives the characteristic polynomial
@@ -29,7 +30,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from rotormodel import control_name
+
 from ._channels import Channel, bearings, block_diagonal, channels, per_channel
+from .filters import as_notches, notch_cascade
 
 
 @dataclass(frozen=True)
@@ -115,7 +119,7 @@ def tune_pid(plant_or_ambs, mass, stiffness, damping_ratio, *, ki=0.0, axes=None
 def pid(plant, *, kp, ki=0.0, kd, derivative_cutoff_hz, amplifier_bandwidth_hz=None,
         sensor_cutoff_hz=None, rolloff_hz=None, rolloff_damping: float = 0.7,
         delay=None, pade_order: int = 2, dt=None, delay_samples: int = 0,
-        discretization: str = "tustin", axes=None, ambs=None, name: str = "pid"):
+        discretization: str = "tustin", axes=None, ambs=None, notches=None, name: str = "pid"):
     """Decentralized PID controller for the AMB axes of ``plant``.
 
     Parameters
@@ -167,6 +171,13 @@ def pid(plant, *, kp, ki=0.0, kd, derivative_cutoff_hz, amplifier_bandwidth_hz=N
     ambs : ReducedModel, Model, Rotor or MagneticBearing(s), optional
         Where ``k_i``, ``k_s`` come from; if given, each axis must have
         ``k_i kp > k_s`` (``ValueError`` otherwise).
+    notches : list, or dict of list, optional
+        Notch filters in series with the law of every chosen axis
+        (:class:`controllers.filters.Notch`, or dicts ``{"frequency_hz",
+        "depth_db", "width_hz"}``); a dict gives them per bearing or axis
+        (keys as for ``kp``; axis keys first, an axis without a key gets
+        none). With ``dt`` each notch is the Tustin image pre-warped at its
+        centre (exact centre and depth), whatever ``discretization``.
     name : str
         Name of the returned system.
 
@@ -221,11 +232,14 @@ def pid(plant, *, kp, ki=0.0, kd, derivative_cutoff_hz, amplifier_bandwidth_hz=N
         filters.append(control.ss(control.tf([w_r**2], [1.0, 2 * z_r * w_r, w_r**2])))
     if T is not None:
         filters.append(control.ss(control.tf(*control.pade(T, int(pade_order)))))
+    per_axis = _notches_per_channel(owner, notches, chans, every)
     blocks = []
     for c in chans:
         law = _pid_state_space(gains["kp"][c], gains["ki"][c], gains["kd"][c], w_d)
         for f in filters:
             law = control.series(law, f)
+        if dt is None and per_axis[c]:
+            law = control.series(law, notch_cascade(per_axis[c]))
         blocks.append(_balanced(law))
     A, B, C, D = block_diagonal(blocks)
     states = [f"{c.sensor}_{name}{k}" for c, b in zip(chans, blocks) for k in range(b.nstates)]
@@ -235,6 +249,8 @@ def pid(plant, *, kp, ki=0.0, kd, derivative_cutoff_hz, amplifier_bandwidth_hz=N
         from .loop import AnalogEnds
 
         sys = control.c2d(sys, dt, method=discretization, name=name)
+        if any(per_axis.values()):
+            sys = _with_discrete_notches(sys, chans, per_axis, dt, name)
         if isinstance(delay_samples, bool) or not isinstance(delay_samples, (int, np.integer)) \
                 or delay_samples < 0:
             raise ValueError(f"{owner}.delay_samples = {delay_samples!r}: expected an integer >= 0")
@@ -247,6 +263,48 @@ def pid(plant, *, kp, ki=0.0, kd, derivative_cutoff_hz, amplifier_bandwidth_hz=N
         raise ValueError(f"{owner}.delay_samples = {delay_samples!r}: needs dt (a discrete controller); "
                          "use delay= for a continuous one")
     return sys
+
+
+def _notches_per_channel(owner: str, notches, chans, every) -> dict:
+    """Notches of each chosen channel (a list for all, or a dict per bearing or axis)."""
+    from ._channels import matches
+
+    if not isinstance(notches, dict):
+        items = as_notches(owner, notches)
+        return {c: items for c in chans}
+    for key in notches:
+        if not any(matches(c, key) for c in every):
+            raise ValueError(f"{owner}.notches: key {key!r} matches no AMB channel; channels are "
+                             f"{[c.label for c in every]}")
+    out = {}
+    for c in chans:
+        axis_keys = [k for k in notches if control_name(str(k)) in (c.sensor, c.current)]
+        amb_keys = [k for k in notches if control_name(str(k)) == c.amb]
+        keys = axis_keys or amb_keys
+        out[c] = as_notches(f"{owner}.notches[{keys[0]!r}]", notches[keys[0]]) if keys else ()
+    return out
+
+
+def _with_discrete_notches(sys, chans, per_axis, dt: float, name: str):
+    """The discrete law followed on each output by its pre-warped notch cascade."""
+    import control
+
+    blocks = []
+    for c in chans:
+        casc = notch_cascade(per_axis[c], dt=dt) if per_axis[c] else None
+        blocks.append(casc if casc is not None else control.ss([], [], [], [[1.0]], dt))
+    A, B, C, D = block_diagonal(blocks)
+    states = [f"{c.sensor}_notch{k}" for c, b in zip(chans, blocks) for k in range(b.nstates)]
+    filt = control.ss(A, B, C, D, dt, inputs=list(sys.output_labels), outputs=list(sys.output_labels),
+                      states=states)
+    n1, n2 = sys.nstates, filt.nstates
+    Am = np.block([[sys.A, np.zeros((n1, n2))], [filt.B @ sys.C, filt.A]])
+    Bm = np.vstack([sys.B, filt.B @ sys.D])
+    Cm = np.hstack([filt.D @ sys.C, filt.C])
+    Dm = filt.D @ sys.D
+    return control.ss(Am, Bm, Cm, Dm, dt, inputs=list(sys.input_labels),
+                      outputs=list(sys.output_labels),
+                      states=list(sys.state_labels) + states, name=name)
 
 
 def _delayed(sys, k: int, name: str):

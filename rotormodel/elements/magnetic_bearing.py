@@ -56,6 +56,17 @@ class MagneticBearing:
         Force-current factor [N/A], > 0.
     k_s : float
         Force-displacement factor [N/m], >= 0 (destabilizing).
+    c_min : float, optional
+        Minimum radial (or axial) clearance between rotor and stator at this
+        bearing [m], > 0: the reference of the ISO 14839-2 vibration zones
+        (usually the touchdown-bearing clearance, smaller than the air gap).
+        Default: ``touchdown_clearance`` if given, else unknown.
+    touchdown_clearance : float, optional
+        Clearance of the touchdown (backup) bearing [m], > 0.
+    i_max : float, optional
+        Rated (largest) control current [A], > 0.
+    f_max : float, optional
+        Load capacity [N], > 0 (the largest force the bearing can apply).
     """
 
     name: str
@@ -64,6 +75,10 @@ class MagneticBearing:
     axes: tuple = RADIAL_AXES
     k_i: float = 0.0
     k_s: float = 0.0
+    c_min: float | None = None
+    touchdown_clearance: float | None = None
+    i_max: float | None = None
+    f_max: float | None = None
 
     def __post_init__(self) -> None:
         o = "MagneticBearing"
@@ -74,11 +89,23 @@ class MagneticBearing:
         object.__setattr__(self, "axes", _axes(o, self.axes))
         object.__setattr__(self, "k_i", check.positive(o, "k_i", self.k_i, "N/A"))
         object.__setattr__(self, "k_s", check.non_negative(o, "k_s", self.k_s, "N/m"))
+        for key, unit in (("c_min", "m"), ("touchdown_clearance", "m"), ("i_max", "A"), ("f_max", "N")):
+            if getattr(self, key) is not None:
+                object.__setattr__(self, key, check.positive(o, key, getattr(self, key), unit))
+
+    @property
+    def clearance(self) -> float | None:
+        """The ISO 14839-2 reference clearance ``c_min`` [m]: ``c_min``, else the
+        touchdown clearance, else ``None`` (unknown)."""
+        return self.c_min if self.c_min is not None else self.touchdown_clearance
 
     @classmethod
     def from_geometry(cls, name: str, node: int, *, air_gap: float, bias_current: float,
                       turns: int, pole_area: float, pole_angle: float = math.pi / 8,
-                      axes=RADIAL_AXES, sensor_node: int | None = None) -> "MagneticBearing":
+                      axes=RADIAL_AXES, sensor_node: int | None = None,
+                      saturation_flux_density: float | None = None,
+                      c_min: float | None = None,
+                      touchdown_clearance: float | None = None) -> "MagneticBearing":
         """Linearized factors of a differentially driven bearing.
 
         Each axis has two opposed horseshoe electromagnets of ``turns`` coil
@@ -103,6 +130,17 @@ class MagneticBearing:
         pole_angle : float
             Angle between a pole and the bearing axis [rad]; 0 for a thrust
             bearing. Default pi/8 (eight-pole radial bearing).
+        saturation_flux_density : float, optional
+            ``B_sat`` of the iron [T]. With it the rated current and the load
+            capacity follow: the gap flux density of one magnet is
+            ``B = mu_0 turns (i_0 + i) / (2 s_0)`` (two gaps in series), so it
+            saturates at ``i_max = 2 s_0 B_sat / (mu_0 turns) - i_0``; the
+            largest force is one magnet at saturation and the opposite one
+            off, ``f_max = B_sat^2 pole_area cos(pole_angle) / mu_0`` (two
+            poles of ``B^2 A / (2 mu_0)`` each, projected on the axis;
+            Schweitzer and Maslen 2009, sec. 4.2).
+        c_min, touchdown_clearance : float, optional
+            Passed on [m].
         """
         o = "MagneticBearing.from_geometry"
         s0 = check.positive(o, "air_gap", air_gap, "m")
@@ -113,8 +151,18 @@ class MagneticBearing:
         if not 0.0 <= alpha < math.pi / 2:
             raise ValueError(f"{o}.pole_angle = {pole_angle!r}: must lie in [0, pi/2) [rad]")
         k = MU_0 * n**2 * a * math.cos(alpha) / 4.0
+        i_max = f_max = None
+        if saturation_flux_density is not None:
+            b_sat = check.positive(o, "saturation_flux_density", saturation_flux_density, "T")
+            i_max = 2 * s0 * b_sat / (MU_0 * n) - i0
+            if i_max <= 0:
+                raise ValueError(f"{o}.bias_current = {bias_current!r}: the bias alone saturates the "
+                                 f"iron (B = {MU_0 * n * i0 / (2 * s0):.4g} T >= saturation_flux_density "
+                                 f"= {b_sat!r} T)")
+            f_max = b_sat**2 * a * math.cos(alpha) / MU_0
         return cls(name=name, node=node, sensor_node=sensor_node, axes=axes,
-                   k_i=4 * k * i0 / s0**2, k_s=4 * k * i0**2 / s0**3)
+                   k_i=4 * k * i0 / s0**2, k_s=4 * k * i0**2 / s0**3, c_min=c_min,
+                   touchdown_clearance=touchdown_clearance, i_max=i_max, f_max=f_max)
 
     @property
     def input_names(self) -> tuple[str, ...]:

@@ -1,0 +1,387 @@
+"""Notch filters and the generalized (synchronous) notch of AMB controllers.
+
+Notch
+-----
+A second-order notch at ``omega_n = 2 pi frequency_hz``::
+
+    N(s) = (s^2 + 2 zeta_z omega_n s + omega_n^2) / (s^2 + 2 zeta_p omega_n s + omega_n^2)
+
+has unit gain far from ``omega_n`` and the gain ``d = zeta_z / zeta_p`` at it
+(the depth ``depth_db = -20 log10 d``). With ``r = (omega_n^2 - omega^2) /
+(2 omega_n omega)``, ``|N|^2 = (r^2 + zeta_z^2) / (r^2 + zeta_p^2)``; the gain
+is ``1/sqrt(2)`` (-3 dB) where ``r^2 = zeta_p^2 (1 - 2 d^2)``, so the two -3 dB
+frequencies are ``width_hz = 2 zeta_p f_n sqrt(1 - 2 d^2)`` apart, exactly (the
+roots of ``omega^2 +- 2 a omega - omega_n^2 = 0`` differ by ``2 a``). That is
+the width used here, which needs a depth above 3.01 dB. An infinite depth
+(``math.inf``) is the exact notch ``zeta_z = 0``.
+
+A digital notch is the bilinear (Tustin) image pre-warped at ``omega_n``
+(``s = (omega_n / tan(omega_n T / 2)) (z - 1)/(z + 1)``): its centre and depth
+are exactly those of the continuous notch, its width slightly narrower.
+
+Generalized notch (synchronous rejection)
+-----------------------------------------
+Herzog, Buhler, Gahler and Larsonneur, "Unbalance compensation using
+generalized notch filters in the multivariable feedback of magnetic bearings",
+IEEE Trans. Control Syst. Technol. 4(5), 1996: the synchronous part ``w`` of
+each sensor signal is estimated by a resonator at the spin speed ``Omega`` and
+subtracted before the controller, ``e = y - w``, with::
+
+    xi' = [[0, Omega], [-Omega, 0]] xi + eps [cos phi, -sin phi]^T e,   w = xi_1
+
+so that ``w / e = F(s) = eps (s cos phi - Omega sin phi) / (s^2 + Omega^2)``
+and the filter ``e / y = 1 / (1 + F) = (s^2 + Omega^2) / (s^2 + eps cos phi s
++ Omega^2 - eps Omega sin phi)`` has its zeros at ``+-i Omega`` for every
+``eps`` and ``phi``: the controller does not see (and does not react to) the
+synchronous runout, so the bearing lets the rotor turn about its axis of
+inertia (current down, displacement up). ``eps`` [rad/s] sets the speed of
+adaptation (about the notch width), ``phi`` the direction in which the
+filter's poles leave ``+-i Omega``: Herzog et al. choose it from the closed
+loop at ``Omega`` to keep it stable; near a critical speed a fixed phase can
+destabilize the loop, which :func:`controllers.stability` on the
+speed-scheduled controller shows. At rest the notch would remove the static
+feedback the bearing needs against its negative stiffness: it is switched on
+above ``min_speed`` only.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+
+def _number(owner: str, name: str, value, unit: str, *, gt=None, ge=None, inf=False) -> float:
+    try:
+        v = float(value)
+    except (TypeError, ValueError):
+        raise ValueError(f"{owner}.{name} = {value!r}: expected a number [{unit}]") from None
+    if math.isnan(v) or (math.isinf(v) and not inf):
+        raise ValueError(f"{owner}.{name} = {value!r}: expected a finite number [{unit}]")
+    if gt is not None and not v > gt:
+        raise ValueError(f"{owner}.{name} = {value!r}: must be > {gt:g} [{unit}]")
+    if ge is not None and not v >= ge:
+        raise ValueError(f"{owner}.{name} = {value!r}: must be >= {ge:g} [{unit}]")
+    return v
+
+
+#: Smallest depth a -3 dB width can be given for [dB]: a notch must reach -3 dB.
+MIN_DEPTH_DB = 10 * math.log10(2.0)
+
+
+@dataclass(frozen=True)
+class Notch:
+    """A notch filter (see the module docstring for the definitions).
+
+    Attributes
+    ----------
+    frequency_hz : float
+        Centre frequency ``f_n`` [Hz], > 0.
+    depth_db : float
+        Attenuation at the centre [dB], > 3.01 (``math.inf``: an exact zero).
+    width_hz : float
+        Distance between the two -3 dB frequencies [Hz], > 0.
+    """
+
+    frequency_hz: float
+    depth_db: float
+    width_hz: float
+
+    def __post_init__(self) -> None:
+        o = "notch"
+        object.__setattr__(self, "frequency_hz", _number(o, "frequency_hz", self.frequency_hz, "Hz", gt=0.0))
+        d = _number(o, "depth_db", self.depth_db, "dB", inf=True)
+        if not d > MIN_DEPTH_DB:
+            raise ValueError(f"{o}.depth_db = {self.depth_db!r}: must exceed {MIN_DEPTH_DB:.4f} dB "
+                             "(the width is measured between the -3 dB frequencies)")
+        object.__setattr__(self, "depth_db", d)
+        object.__setattr__(self, "width_hz", _number(o, "width_hz", self.width_hz, "Hz", gt=0.0))
+
+    @property
+    def gain(self) -> float:
+        """Gain at the centre ``d = 10^(-depth_db / 20)`` [-]."""
+        return 0.0 if math.isinf(self.depth_db) else 10 ** (-self.depth_db / 20)
+
+    @property
+    def damping(self) -> tuple[float, float]:
+        """``(zeta_z, zeta_p)`` of the zeros and the poles [-]."""
+        d = self.gain
+        zeta_p = self.width_hz / (2 * self.frequency_hz * math.sqrt(1 - 2 * d * d))
+        return d * zeta_p, zeta_p
+
+    def transfer_function(self, s):
+        """``N(s)`` (continuous) at complex ``s`` [1/s]."""
+        w = 2 * np.pi * self.frequency_hz
+        zz, zp = self.damping
+        s = np.asarray(s, complex)
+        return (s * s + 2 * zz * w * s + w * w) / (s * s + 2 * zp * w * s + w * w)
+
+    def system(self, dt: float | None = None):
+        """The notch as a SISO ``control.StateSpace``; discrete (Tustin, pre-warped
+        at the centre) if ``dt`` [s] is given."""
+        import control
+
+        w = 2 * np.pi * self.frequency_hz
+        zz, zp = self.damping
+        # N = 1 + (2 (zz - zp) w s) / (s^2 + 2 zp w s + w^2): controllable form
+        A = np.array([[0.0, 1.0], [-w * w, -2 * zp * w]])
+        B = np.array([[0.0], [1.0]])
+        C = np.array([[0.0, 2 * (zz - zp) * w]])
+        sys = control.ss(A, B, C, [[1.0]])
+        if dt is None:
+            return sys
+        dt = _number("notch", "dt", dt, "s", gt=0.0)
+        if w * dt / 2 >= math.pi / 2:
+            raise ValueError(f"notch.frequency_hz = {self.frequency_hz!r}: at or above the Nyquist "
+                             f"frequency {0.5 / dt:g} Hz of dt = {dt!r} s")
+        return control.c2d(sys, dt, method="tustin", prewarp_frequency=w)
+
+
+def notch(frequency_hz: float, depth_db: float, width_hz: float, *, dt: float | None = None):
+    """A notch filter as a SISO ``control.StateSpace``.
+
+    Parameters
+    ----------
+    frequency_hz : float
+        Centre frequency [Hz], > 0.
+    depth_db : float
+        Attenuation at the centre [dB], > 3.01; ``math.inf`` for an exact zero.
+    width_hz : float
+        Distance between the -3 dB frequencies [Hz], > 0.
+    dt : float, optional
+        Sampling time [s]: the Tustin image pre-warped at the centre.
+
+    Returns
+    -------
+    control.StateSpace
+        Two states; ``N(s) -> 1`` far from the centre.
+    """
+    return Notch(frequency_hz, depth_db, width_hz).system(dt)
+
+
+def as_notches(owner: str, value) -> tuple[Notch, ...]:
+    """A list of notches from :class:`Notch` objects, dicts (``frequency_hz``,
+    ``depth_db``, ``width_hz``: a rotor file's ``notches``) or 3-tuples."""
+    if value is None:
+        return ()
+    if isinstance(value, (Notch, dict)):
+        value = [value]
+    try:
+        items = list(value)
+    except TypeError:
+        raise ValueError(f"{owner}.notches = {value!r}: expected a list of notches (dicts with "
+                         "frequency_hz, depth_db, width_hz)") from None
+    out = []
+    keys = ("frequency_hz", "depth_db", "width_hz")
+    for k, item in enumerate(items):
+        if isinstance(item, Notch):
+            out.append(item)
+        elif isinstance(item, dict):
+            extra = sorted(set(item) - set(keys))
+            missing = [x for x in keys if x not in item]
+            if extra or missing:
+                raise ValueError(f"{owner}.notches[{k}] = {item!r}: expected the keys {list(keys)}"
+                                 + (f"; unknown {extra}" if extra else "")
+                                 + (f"; missing {missing}" if missing else ""))
+            out.append(Notch(**item))
+        elif isinstance(item, (tuple, list)) and len(item) == 3:
+            out.append(Notch(*item))
+        else:
+            raise ValueError(f"{owner}.notches[{k}] = {item!r}: expected a Notch, a dict with "
+                             f"{list(keys)} or a (frequency_hz, depth_db, width_hz) tuple")
+    return tuple(out)
+
+
+def notch_cascade(notches, *, dt: float | None = None):
+    """The product of notches as one SISO ``control.StateSpace`` (``None`` for none)."""
+    import control
+
+    items = as_notches("notch_cascade", notches)
+    if not items:
+        return None
+    sys = items[0].system(dt)
+    for n in items[1:]:
+        sys = control.series(sys, n.system(dt))
+    return sys
+
+
+# ---------------------------------------------------------------------------
+# generalized notch at the spin speed
+
+
+def generalized_notch_matrices(speed: float, adaptation: float, phase: float):
+    """``(A, B, C, D)`` of the single-channel generalized notch ``e / y`` (module docstring).
+
+    speed [rad/s] is the notch centre ``Omega``, adaptation ``eps`` [rad/s], phase ``phi`` [rad].
+    """
+    W, eps, phi = float(speed), float(adaptation), float(phase)
+    A0 = np.array([[0.0, W], [-W, 0.0]])
+    b = eps * np.array([[math.cos(phi)], [-math.sin(phi)]])
+    c = np.array([[1.0, 0.0]])
+    # e = y - c xi; xi' = A0 xi + b e
+    return A0 - b @ c, b, -c, np.array([[1.0]])
+
+
+def generalized_notch(signals, speed: float, *, adaptation_hz: float, phase: float = 0.0,
+                      dt: float | None = None, name: str = "synchronous_notch"):
+    """The generalized notch on every signal of ``signals`` at the spin speed.
+
+    Parameters
+    ----------
+    signals : sequence of str
+        Sensor signals (python-control names, ``"amb_a_x"``): inputs and
+        outputs of the block keep these names.
+    speed : float
+        Spin speed ``Omega`` [rad/s], > 0: the frequency removed.
+    adaptation_hz : float
+        ``eps / 2 pi`` [Hz], > 0: about the width of the notch (for
+        ``phase = 0`` the poles are ``-eps/2 +- i sqrt(Omega^2 - eps^2/4)``).
+    phase : float
+        ``phi`` [rad]: where the filter's poles leave ``+-i Omega``.
+    dt : float, optional
+        Sampling time [s]: Tustin, pre-warped at ``Omega`` (the zero stays at
+        ``exp(+-i Omega dt)``).
+
+    Returns
+    -------
+    control.StateSpace
+        Block diagonal, two states per signal, unit gain away from ``Omega``.
+    """
+    import control
+
+    from ._channels import block_diagonal
+
+    o = "generalized_notch"
+    W = _number(o, "speed", speed, "rad/s", gt=0.0)
+    eps = 2 * np.pi * _number(o, "adaptation_hz", adaptation_hz, "Hz", gt=0.0)
+    phi = _number(o, "phase", phase, "rad")
+    names = [str(s) for s in signals]
+    if not names:
+        raise ValueError(f"{o}.signals = {signals!r}: expected at least one signal name")
+    blocks = [control.ss(*generalized_notch_matrices(W, eps, phi)) for _ in names]
+    A, B, C, D = block_diagonal(blocks)
+    states = [f"{s}_sync{k}" for s in names for k in range(2)]
+    sys = control.ss(A, B, C, D, inputs=names, outputs=names, states=states, name=name)
+    if dt is not None:
+        dt = _number(o, "dt", dt, "s", gt=0.0)
+        if W * dt / 2 >= math.pi / 2:
+            raise ValueError(f"{o}.speed = {speed!r}: at or above the Nyquist frequency of dt = {dt!r} s")
+        sys = control.c2d(sys, dt, method="tustin", prewarp_frequency=W, name=name)
+    return sys
+
+
+@dataclass(frozen=True)
+class SynchronousRejection:
+    """``controller(plant, speed)``: a controller with the generalized notch at the spin speed.
+
+    Call it as :func:`controllers.stability` and
+    :func:`controllers.unbalance_response` call a speed-scheduled controller:
+    ``ctrl(plant, speed)`` returns the base controller with
+    :func:`generalized_notch` at ``|speed|`` in series on its sensor inputs
+    (the plain controller below ``min_speed``).
+
+    Attributes
+    ----------
+    controller : control.StateSpace
+        The base controller (inputs: sensor signals, outputs: currents).
+    adaptation_hz : float
+        [Hz], see :func:`generalized_notch`.
+    phase : float
+        [rad].
+    min_speed : float
+        [rad/s] below which the filter is off.
+    signals : tuple of str
+        The filtered controller inputs (default all).
+    """
+
+    controller: object
+    adaptation_hz: float
+    phase: float = 0.0
+    min_speed: float = 0.0
+    signals: tuple = ()
+
+    def __call__(self, plant, speed: float):
+        return self.at(speed)
+
+    def at(self, speed: float):
+        """The controller at ``speed`` [rad/s] (a ``control.StateSpace``)."""
+        import control
+
+        c = self.controller
+        W = abs(float(speed))
+        if W <= self.min_speed or W == 0.0:
+            return c
+        names = list(self.signals) or [str(x) for x in c.input_labels]
+        gn = generalized_notch(names, W, adaptation_hz=self.adaptation_hz, phase=self.phase,
+                               dt=c.dt if c.dt else None)
+        rest = [str(x) for x in c.input_labels if str(x) not in names]
+        if rest:
+            import scipy.linalg as la
+
+            k = len(rest)
+            gn = control.ss(gn.A, np.hstack([gn.B, np.zeros((gn.nstates, k))]),
+                            np.vstack([gn.C, np.zeros((k, gn.nstates))]),
+                            la.block_diag(gn.D, np.eye(k)), gn.dt, inputs=names + rest,
+                            outputs=names + rest, states=list(gn.state_labels))
+        # reorder the notch's outputs to the controller's input order, by name
+        order = [str(x) for x in gn.output_labels]
+        P = np.zeros((c.ninputs, len(order)))
+        for i, n in enumerate(c.input_labels):
+            P[i, order.index(str(n))] = 1.0
+        Cg, Dg = P @ gn.C, P @ gn.D
+        Q = np.zeros((len(order), c.ninputs))
+        for j, n in enumerate(gn.input_labels):
+            Q[j, [str(x) for x in c.input_labels].index(str(n))] = 1.0
+        Bg = gn.B @ Q
+        Dg = Dg @ Q
+        # series: u = K(e), e = notch(y); states [notch; controller]
+        n1, n2 = gn.nstates, c.nstates
+        A = np.block([[gn.A, np.zeros((n1, n2))], [c.B @ Cg, c.A]])
+        B = np.vstack([Bg, c.B @ Dg])
+        C = np.hstack([c.D @ Cg, c.C])
+        D = c.D @ Dg
+        out = control.ss(A, B, C, D, c.dt, inputs=list(c.input_labels), outputs=list(c.output_labels),
+                         states=list(gn.state_labels) + list(c.state_labels),
+                         name=f"{c.name}_sync")
+        if hasattr(c, "analog"):
+            out.analog = c.analog
+        return out
+
+
+def synchronous_rejection(controller, *, adaptation_hz: float, phase: float = 0.0,
+                          min_speed: float = 0.0, signals=None) -> SynchronousRejection:
+    """A speed-scheduled controller with unbalance (synchronous) rejection.
+
+    See :class:`SynchronousRejection` and the module docstring (Herzog et al. 1996).
+
+    Parameters
+    ----------
+    controller : control.StateSpace
+        The base controller.
+    adaptation_hz : float
+        ``eps / 2 pi`` [Hz], > 0.
+    phase : float
+        ``phi`` [rad].
+    min_speed : float
+        [rad/s], >= 0: the filter is off at and below this speed (at rest it
+        would take away the static stiffness).
+    signals : sequence of str, optional
+        Controller inputs to filter (python-control or dotted names); default all.
+    """
+    from rotormodel import control_name
+
+    o = "synchronous_rejection"
+    if not hasattr(controller, "A") or not hasattr(controller, "input_labels"):
+        raise ValueError(f"{o}.controller = {type(controller).__name__}: expected a control.StateSpace")
+    eps = _number(o, "adaptation_hz", adaptation_hz, "Hz", gt=0.0)
+    phi = _number(o, "phase", phase, "rad")
+    w0 = _number(o, "min_speed", min_speed, "rad/s", ge=0.0)
+    names = ()
+    if signals is not None:
+        names = tuple(control_name(str(s)) for s in ([signals] if isinstance(signals, str) else signals))
+        known = [str(x) for x in controller.input_labels]
+        bad = [s for s in names if s not in known]
+        if bad:
+            raise ValueError(f"{o}.signals: {bad} are not inputs of the controller; its inputs are {known}")
+    return SynchronousRejection(controller, eps, phi, w0, names)
