@@ -19,18 +19,27 @@ outputs (``amb_a_x`` [m]) and whose outputs are its current inputs
 - :func:`design`: a controller from plain settings (a rotor file's
   ``[controller]`` table); :func:`simulate`: closed-loop time responses
   (unbalance, run-up, step disturbance).
+- :func:`unbalance_response`: the steady-state closed-loop unbalance response
+  over speed, per bearing, against the ISO 14839-2 zones and the AMB ratings.
+- :func:`notch`, :func:`synchronous_rejection` (:mod:`controllers.filters`):
+  notch filters (``pid(..., notches=...)``) and the generalized notch at the
+  spin speed (unbalance rejection).
 
 This package depends on ``rotormodel`` and never the other way round.
 """
 
+from .filters import Notch, generalized_notch, notch, notch_cascade, synchronous_rejection
 from .loop import AnalogEnds, close_loop, closed_loop_poles, sampled_plant
 from .lq import lq
 from .pid import PIDGains, pid, tune_pid
 from .settings import design
 from .simulation import TimeResponse, simulate
+from .unbalance import ISO_14839_2_ZONES, Unbalance, UnbalanceResponse, unbalance_response
 from .stability import (ISO_14839_3_ZONES, AxisSensitivity, StabilityMap, StabilityReport, iso_zone,
                         loop_gains, sensitivity, stability, stability_map)
 
-__all__ = ["AnalogEnds", "ISO_14839_3_ZONES", "AxisSensitivity", "PIDGains", "StabilityMap", "StabilityReport",
+__all__ = ["ISO_14839_2_ZONES", "Notch", "Unbalance", "UnbalanceResponse", "generalized_notch", "notch",
+           "notch_cascade", "synchronous_rejection", "unbalance_response",
+           "AnalogEnds", "ISO_14839_3_ZONES", "AxisSensitivity", "PIDGains", "StabilityMap", "StabilityReport",
            "TimeResponse", "close_loop", "design", "simulate", "closed_loop_poles", "iso_zone", "loop_gains", "lq", "pid", "sampled_plant",
            "sensitivity", "stability", "stability_map", "tune_pid"]

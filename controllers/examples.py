@@ -178,3 +178,146 @@ def least_damped_blade_mode(report, nodal_diameter: int = 0, max_frequency_hz: f
         k = min(idx, key=lambda k: (round(md.damping_ratio[k], 12), md.frequencies_hz[k]))
         out.append((float(md.frequencies_hz[k]), float(md.damping_ratio[k])))
     return out
+
+
+# ---------------------------------------------------------------------------
+# The AMB engineer's daily checks on the pump: unbalance response and a notch
+
+
+#: Minimum radial clearance assumed for the pump's radial AMBs [m] (a 0.15 mm touchdown
+#: clearance, typical of small turbomolecular pumps; the example rotor does not carry one).
+PUMP_C_MIN = 1.5e-4
+
+#: Balance quality grade assumed for the pump rotor: ISO 21940-11 G 2.5 (e_per W = 2.5 mm/s).
+PUMP_BALANCE_GRADE = 2.5e-3
+
+#: The notch of the notch experiment: at the destabilized one-nodal-diameter blade mode of
+#: row1 (620-680 Hz over the speed range), 20 dB deep, 200 Hz wide, in the radial loops.
+PUMP_NOTCH = {"frequency_hz": 650.0, "depth_db": 20.0, "width_hz": 200.0}
+
+
+@dataclass(frozen=True)
+class PumpUnbalance:
+    """The pump's unbalance response (:func:`pump_unbalance`)."""
+
+    response: object
+    zone: dict
+    passed: bool
+    reasons: tuple
+    unbalance: tuple
+    figure: object
+
+
+@dataclass(frozen=True)
+class NotchExperiment:
+    """The PID with and without a notch at the unstable blade mode (:func:`pump_notch_experiment`)."""
+
+    without: object
+    with_notch: object
+    notch: dict
+    passed_without: bool
+    passed_with: bool
+    blade_mode_without: tuple
+    blade_mode_with: tuple
+    figure: object
+
+
+def _pump(case=None):
+    import rotormodel as rm
+    from rotormodel.cases import load_case, reduce_case
+
+    case = load_case(example="turbomolecular-pump") if case is None else case
+    return case, reduce_case(case), rm
+
+
+def pump_unbalance(*, speeds=None, zone: str = "B", case=None, plot: bool = True) -> PumpUnbalance:
+    """Unbalance response of the turbomolecular pump under its PID, with its ISO 14839-2 zone.
+
+    The unbalance is the ISO 21940-11 grade G 2.5 of the whole rotor at its top speed,
+    ``U = m G / W_max`` [kg m], placed at the unbalance force site (node 6, the first
+    blisk); the radial AMBs get ``c_min =`` :data:`PUMP_C_MIN`.
+
+    Returns data (``response``, its ``zone`` per bearing, the verdict) and ``figure``
+    (amplitude vs speed with the zone bands), or ``figure = None`` without ``plot``.
+    """
+    import numpy as np
+
+    from .settings import design
+    from .unbalance import unbalance_response
+    from rotormodel.cases import speeds_of
+
+    case, reduced, _ = _pump(case)
+    ctrl = design(reduced, case.controller, rotor=case.rotor)
+    speeds = speeds_of(case) if speeds is None else np.asarray(speeds, float)
+    w_max = float(speeds[-1])
+    site = next(f for f in case.rotor.force_inputs if f.name == "unbalance")
+    U = case.rotor.mass * PUMP_BALANCE_GRADE / w_max
+    unb = ({"node": site.node, "magnitude": U, "phase": 0.0},)
+    radial = {b.name: PUMP_C_MIN for b in case.rotor.magnetic_bearings if set(b.axes) & {"x", "y"}}
+    res = unbalance_response(reduced, ctrl, speeds, unbalance=list(unb), clearances=radial)
+    passed, reasons = res.verdict(zone)
+    fig = None
+    if plot:
+        axes = res.plot()
+        fig = axes[0].figure
+    return PumpUnbalance(res, res.zones, passed, tuple(reasons), res.unbalance, fig)
+
+
+def pump_notch_experiment(*, speeds=None, notch=None, zone: str = "B", case=None,
+                          plot: bool = True) -> NotchExperiment:
+    """Whether a notch at the unstable one-ND blade mode makes the pump's PID pass the check.
+
+    The pump's PID (:data:`PUMP_PID`) destabilizes the first one-nodal-diameter mode of
+    blade row ``row1`` (about 650 Hz); the same PID with ``notch`` (default
+    :data:`PUMP_NOTCH`) in its radial loops (``[[controller.loops]]`` with ``notches``) is
+    checked by :func:`controllers.stability` over the same speeds, and both verdicts
+    (zone ``zone`` or better, damping > 0) are returned with the least damped row1 1 ND
+    mode per speed and a figure: minimum damping vs speed for both, and the notch's gain.
+    """
+    import numpy as np
+
+    from .settings import design
+    from .stability import stability
+    from rotormodel.cases import speeds_of
+
+    case, reduced, _ = _pump(case)
+    speeds = speeds_of(case) if speeds is None else np.asarray(speeds, float)
+    spec = dict(PUMP_NOTCH if notch is None else notch)
+    radial = [b.name for b in case.rotor.magnetic_bearings if set(b.axes) & {"x", "y"}]
+    axial = [b.name for b in case.rotor.magnetic_bearings if b.name not in radial]
+    plain = design(reduced, case.controller, rotor=case.rotor)
+    loops = [{"axes": radial, "notches": [spec]}] + ([{"axes": axial}] if axial else [])
+    notched = design(reduced, dict(case.controller, loops=loops), rotor=case.rotor)
+    reports = [stability(reduced, c, speeds) for c in (plain, notched)]
+    verdicts = [r.verdict(zone, 0.0)[0] for r in reports]
+    modes = [tuple(least_damped_blade_mode(r, 1)) for r in reports]
+    fig = None
+    if plot:
+        import matplotlib.pyplot as plt
+
+        from .filters import Notch
+
+        fig, (ax, ax_n) = plt.subplots(1, 2, figsize=(11, 4))
+        for r, label in zip(reports, ("PID", "PID + notch")):
+            ax.plot(r.evaluated_speeds, r.evaluated_min_damping, "o-", ms=3, label=label)
+        for m, style in zip(modes, ("C0--", "C1--")):
+            ax.plot(speeds, [z for _, z in m], style, lw=0.8)
+        ax.axhline(0.0, color="k", lw=0.8)
+        ax.set_xlabel("speed [rad/s]")
+        ax.set_ylabel("minimum damping ratio [-]")
+        ax.set_title("closed loop (dashed: row1 1 ND blade mode)", fontsize=9)
+        ax.legend(fontsize=8)
+        ax.grid(True, alpha=0.3)
+        f = np.linspace(10.0, 3000.0, 2000)
+        n = Notch(**spec)
+        ax_n.plot(f, 20 * np.log10(np.abs(n.transfer_function(2j * np.pi * f))))
+        lo, hi = min(fr for fr, _ in modes[0]), max(fr for fr, _ in modes[0])
+        ax_n.axvspan(lo, hi, color="r", alpha=0.15, label="row1 1 ND over the speeds")
+        ax_n.set_xlabel("frequency [Hz]")
+        ax_n.set_ylabel("notch gain [dB]")
+        ax_n.set_title(f"notch {spec['frequency_hz']:g} Hz, {spec['depth_db']:g} dB, "
+                       f"{spec['width_hz']:g} Hz wide", fontsize=9)
+        ax_n.legend(fontsize=8)
+        ax_n.grid(True, alpha=0.3)
+        fig.tight_layout()
+    return NotchExperiment(reports[0], reports[1], spec, verdicts[0], verdicts[1], modes[0], modes[1], fig)

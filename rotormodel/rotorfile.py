@@ -229,7 +229,11 @@ BEARING_KEYS = {"node": _req("node"), "kxx": _req("float", "N/m"), "kyy": _req("
 CONSTRAINT_KEYS = {"node": _req("node"), "dofs": _req("strings")}
 MAGNETIC_BEARING_KEYS = {"name": _req("str"), "node": _req("node"), "sensor_node": _opt("node"),
                          "axes": _opt("strings"), "k_i": _req("float", "N/A"),
-                         "k_s": _opt("float", "N/m")}
+                         "k_s": _opt("float", "N/m"),
+                         # ISO 14839-2 clearance, touchdown clearance, ratings (controllers.unbalance)
+                         "c_min": _opt("float", "m", **_POS, **_LEN),
+                         "touchdown_clearance": _opt("float", "m", **_POS, **_LEN),
+                         "i_max": _opt("float", "A", **_POS), "f_max": _opt("float", "N", **_POS)}
 FORCE_INPUT_KEYS = {"name": _req("str"), "node": _req("node"), "dofs": _opt("strings")}
 OUTPUT_KEYS = {"name": _req("str"), "node": _req("node"), "dofs": _opt("strings")}
 ROTATING_DAMPING_KEYS = {"stiffness_coefficient": _opt("float", "s")}
@@ -267,7 +271,10 @@ PID_KEYS = {"type": _req("str"), "kp": _opt("gain", "A/m", **_NONNEG),
             "design_speed": _opt("float", "rad/s", **_SPEED),
             # one PID per group of axes ([[controller.loops]], each with its own axes);
             # the keys of [controller] are the defaults of every loop
-            "loops": _opt("tables")}
+            "loops": _opt("tables"),
+            # notch filters in every loop ([[controller.notches]]: frequency_hz, depth_db,
+            # width_hz; controllers.filters.Notch checks them)
+            "notches": _opt("tables")}
 #: Keys of a [[controller.loops]] entry.
 LOOP_KEYS = {k: v for k, v in PID_KEYS.items() if k not in ("type", "loops", "design_speed", "name")}
 TUNE_TARGETS = ("stiffness", "damping_ratio", "mass")
