@@ -321,3 +321,68 @@ def pump_notch_experiment(*, speeds=None, notch=None, zone: str = "B", case=None
         ax_n.grid(True, alpha=0.3)
         fig.tight_layout()
     return NotchExperiment(reports[0], reports[1], spec, verdicts[0], verdicts[1], modes[0], modes[1], fig)
+
+
+@dataclass(frozen=True)
+class DecoupledComparison:
+    """Least damping over speed: decentralized PID against translation / tilt control."""
+
+    decentralized: object
+    decoupled: object
+    cross_feedback: float
+    figure: object
+
+
+def pump_decoupled_comparison(*, speeds=None, case=None, cross_feedback="auto",
+                              plot: bool = True) -> DecoupledComparison:
+    """The pump's radial loops as translation / tilt control with gyroscopic cross-feedback.
+
+    The radial gains are those of :data:`PUMP_PID` mapped to the centre-of-mass
+    coordinates (:func:`controllers.decoupled.from_decentralized`), with the same
+    amplifier, roll-off and delay; the axial loop is the PID's. Both are checked by
+    :func:`controllers.stability` over ``speeds`` (the decoupled one scheduled with the
+    speed); the figure shows the minimum damping against speed for both.
+    """
+    import numpy as np
+
+    from .decoupled import decoupled, from_decentralized, polar_inertia
+    from .pid import pid, tune_pid
+    from .settings import auto_masses, design, join
+    from .stability import stability
+    from rotormodel.cases import speeds_of
+
+    case, reduced, _ = _pump(case)
+    speeds = speeds_of(case) if speeds is None else np.asarray(speeds, float)
+    s = dict(case.controller)
+    plain = design(reduced, s, rotor=case.rotor)
+    radial = [b.name for b in case.rotor.magnetic_bearings if set(b.axes) & {"x", "y"}]
+    axial_names = [b.name for b in case.rotor.magnetic_bearings if b.name not in radial]
+    g = tune_pid(reduced, mass=auto_masses(case.rotor), stiffness=s["stiffness"],
+                 damping_ratio=s["damping_ratio"])
+    k, d = from_decentralized(case.rotor, g.kp, g.kd)
+    P0 = reduced.state_space(0.0)
+    chain = {key: s[key] for key in ("amplifier_bandwidth_hz", "rolloff_hz", "rolloff_damping", "delay")
+             if key in s}
+    dec = decoupled(P0, case.rotor, stiffness=k, damping=d,
+                    derivative_cutoff_hz=s["derivative_cutoff_hz"], cross_feedback=cross_feedback,
+                    **chain)
+    axial = design(reduced, dict(s, axes=axial_names), rotor=case.rotor, name="axial") if axial_names else None
+
+    def scheduled(plant, speed):
+        c = dec.at(speed)
+        return join([c, axial]) if axial is not None else c
+
+    reports = [stability(reduced, plain, speeds), stability(reduced, scheduled, speeds)]
+    fig = None
+    if plot:
+        import matplotlib.pyplot as plt
+
+        fig, ax = plt.subplots(figsize=(7, 4))
+        for r, label in zip(reports, ("decentralized PID", f"translation/tilt, k_c = {dec.cross_feedback:.3g} kg m^2")):
+            ax.plot(r.evaluated_speeds, r.evaluated_min_damping, "o-", ms=3, label=label)
+        ax.axhline(0.0, color="k", lw=0.8)
+        ax.set_xlabel("speed [rad/s]")
+        ax.set_ylabel("minimum damping ratio [-]")
+        ax.legend(fontsize=8)
+        ax.grid(True, alpha=0.3)
+    return DecoupledComparison(reports[0], reports[1], dec.cross_feedback, fig)
