@@ -214,8 +214,68 @@ def cmd_simulate(args) -> int:
     return 0
 
 
+def cmd_unbalance(args) -> int:
+    from rotormodel.cases import speeds_of
+    from rotormodel.cli import case_from_args, output_file
+
+    from .unbalance import as_unbalances, unbalance_response
+
+    case = case_from_args(args)
+    plot = output_file(args.plot, args.force, flag="--plot") if args.plot else None
+    speeds = parse_speeds(args.speeds)
+    speeds = speeds_of(case) if speeds is None else speeds
+    zone = args.zone or case.check.get("unbalance_zone", "B")
+    if args.unbalance is not None:
+        node = args.node
+        if node is None:
+            sites = [f for f in case.rotor.force_inputs if {"x", "y"} <= set(f.dofs)]
+            if not sites:
+                raise ValueError("--unbalance: give --node (the rotor has no force input site with x, y)")
+            node = sites[0].node
+        unbalance = [{"node": node, "magnitude": args.unbalance, "phase": 0.0}]
+    elif case.check.get("unbalance"):
+        unbalance = [dict(u) for u in case.check["unbalance"]]
+    else:
+        raise ValueError(f"{case.source or 'the rotor'} has no [[check.unbalance]]; give --unbalance "
+                         "U [kg m] (and --node)")
+    as_unbalances(unbalance)
+    radial = [b for b in case.rotor.magnetic_bearings if set(b.axes) & {"x", "y"}]
+    clearances = {b.name: args.c_min for b in radial if args.c_min is not None}
+    lacking = [b.name for b in radial if b.clearance is None and b.name not in clearances]
+    if lacking:
+        raise ValueError(f"magnetic bearings {lacking} have no c_min (minimum clearance) to judge the "
+                         "displacement by: add c_min to their [[magnetic_bearings]] or give --c-min")
+    if speeds[0] < 0:
+        raise ValueError(f"--speeds: {speeds[0]!r}: the unbalance response needs speeds >= 0")
+    controller_settings(case, args.controller)
+    _, reduced, ctrl = build(case, args.controller)
+    if ctrl.dt:
+        raise ValueError("the controller is discrete (dt); the unbalance response is computed for "
+                         "the continuous design: remove dt from [controller]")
+    res = unbalance_response(reduced, ctrl, speeds, unbalance=unbalance, clearances=clearances or None,
+                             extrapolate=args.extrapolate)
+    passed, reasons = res.verdict(zone)
+    if plot is not None:
+        import matplotlib
+
+        matplotlib.use("Agg")
+        axes = res.plot()
+        axes[0].figure.savefig(plot, dpi=110, bbox_inches="tight")
+    if args.json:
+        d = res.to_dict()
+        d.update(passed=passed, reasons=reasons, zone_required=zone, rotor=case.name,
+                 plot=str(plot) if plot else None)
+        print(json.dumps(d, indent=2, default=float))
+    else:
+        print(f"{case.name or 'rotor'}: {reduced.n_states}-state plant, controller {ctrl.name}")
+        print(res.summary())
+        print(("PASS" if passed else "FAIL") + f" (ISO 14839-2 zone {zone} or better, within i_max "
+              "and f_max where given)" + "".join(f"\n  - {r}" for r in reasons))
+    return 0 if passed else 1
+
+
 def register(sub, add_case_arguments) -> None:
-    """Add ``check`` and ``simulate`` to the ``rotormodel`` command line."""
+    """Add ``check``, ``simulate`` and ``unbalance`` to the ``rotormodel`` command line."""
     from rotormodel.cli import EXIT_HELP, SPEED_ARG, float_arg
 
     sp = sub.add_parser(
@@ -279,3 +339,31 @@ def register(sub, add_case_arguments) -> None:
     sp.add_argument("--out", help="image of the response (PNG unless the name says otherwise)")
     sp.add_argument("--force", action="store_true", help="overwrite --out if it exists")
     sp.set_defaults(func=cmd_simulate)
+
+    sp = sub.add_parser(
+        "unbalance", help="closed-loop unbalance response and its ISO 14839-2 zone",
+        description="Steady-state unbalance response of the reduced plant under the rotor file's "
+                    "controller over the speed range (critical speeds located, peaks refined): per "
+                    "radial AMB the displacement at the sensor and at the actuator, the current "
+                    "and the force, against the ISO 14839-2 zones (0.3/0.4/0.5 c_min) and the "
+                    "bearing's i_max and f_max. Exit status: 0 every radial bearing within --zone "
+                    "and its ratings; 1 not; 2 bad input (nothing was computed).",
+        epilog=EXIT_HELP)
+    add_case_arguments(sp)
+    sp.add_argument("--controller", choices=("file", "pid", "lq"), default=None)
+    sp.add_argument("--speeds", help="speeds [rad/s] >= 0: start:stop:count or a comma list "
+                                     "(default: the rotor file's)")
+    sp.add_argument("--zone", choices=("A", "B", "C", "D"), default=None,
+                    help="worst acceptable ISO 14839-2 zone (default: the file's "
+                         "[check] unbalance_zone, else B)")
+    sp.add_argument("--unbalance", type=float_arg(ge=0.0, unit="kg m"), default=None,
+                    help="U [kg m] at --node, phase 0 (default: the file's [[check.unbalance]])")
+    sp.add_argument("--node", type=int, default=None,
+                    help="shaft node of --unbalance (default: the first force input site)")
+    sp.add_argument("--c-min", type=float_arg(gt=0.0, unit="m"), default=None,
+                    help="minimum clearance c_min [m] of every radial AMB (default: their own)")
+    sp.add_argument("--extrapolate", action="store_true",
+                    help="speeds above the reduced model's max_speed anyway (with a warning)")
+    sp.add_argument("--plot", help="image: amplitude vs speed per bearing with the zone bands")
+    sp.add_argument("--force", action="store_true", help="overwrite --plot if it exists")
+    sp.set_defaults(func=cmd_unbalance)

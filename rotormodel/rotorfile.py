@@ -253,7 +253,14 @@ REDUCTION_KEYS = {"method": _opt("str"),
                                       why="a loss factor: each mode's damping ratio is half of it"),
                   "max_speed": _opt("float", "rad/s", gt=0.0, le=MAX_SPEED),
                   "max_modes": _opt("int", ge=1, le=MAX_DOFS)}
-CHECK_KEYS = {"zone": _opt("str"), "min_damping_ratio": _opt("float", **_RATIO, why="a damping ratio")}
+CHECK_KEYS = {"zone": _opt("str"), "min_damping_ratio": _opt("float", **_RATIO, why="a damping ratio"),
+              # ISO 14839-2 zone the unbalance response may reach, and the unbalance
+              # ([[check.unbalance]]) of `rotormodel unbalance` (controllers.unbalance)
+              "unbalance_zone": _opt("str"), "unbalance": _opt("tables")}
+#: Keys of a [[check.unbalance]] entry: magnitude [kg m], or mass [kg] and eccentricity [m].
+UNBALANCE_KEYS = {"node": _req("node"), "magnitude": _opt("float", "kg m", ge=0.0),
+                  "mass": _opt("float", "kg", ge=0.0), "eccentricity": _opt("float", "m", ge=0.0, **_LEN),
+                  "phase": _opt("float", "rad")}
 PID_KEYS = {"type": _req("str"), "kp": _opt("gain", "A/m", **_NONNEG),
             "ki": _opt("gain", "A/(m s)", **_NONNEG), "kd": _opt("gain", "A s/m", **_NONNEG),
             "derivative_cutoff_hz": _opt("float", "Hz", **_POS),
@@ -758,6 +765,19 @@ def _read_check(r: _Reader, t) -> dict:
     if "zone" in kw and kw["zone"] not in ISO_ZONES:
         raise r.key_error(where, "zone", kw["zone"], 'expected an ISO 14839-3 zone: "A", "B", "C" '
                           'or "D" (the worst zone the sensitivity peaks may reach)')
+    if "unbalance_zone" in kw and kw["unbalance_zone"] not in ISO_ZONES:
+        raise r.key_error(where, "unbalance_zone", kw["unbalance_zone"], 'expected an ISO 14839-2 '
+                          'zone: "A", "B", "C" or "D" (the worst zone the unbalance response may reach)')
+    if "unbalance" in kw:
+        items = []
+        for j, ut in enumerate(kw["unbalance"], 1):
+            uw = f"[[check.unbalance]] #{j}"
+            u = r.table(uw, ut, UNBALANCE_KEYS)
+            if ("magnitude" in u) == ("mass" in u or "eccentricity" in u) or \
+                    ("magnitude" not in u and not ("mass" in u and "eccentricity" in u)):
+                raise r.error(uw, "give magnitude [kg m], or mass [kg] and eccentricity [m]")
+            items.append(u)
+        kw["unbalance"] = items
     return kw
 
 

@@ -126,3 +126,95 @@ def test_bad_input():
                            [10.0], unbalance={"node": 0, "magnitude": 1e-5})
     with pytest.raises(ValueError, match="c_min"):
         rm.MagneticBearing("a", 0, k_i=1.0, c_min=-1.0)
+
+
+JEFFCOTT_TOML = """
+schema_version = 1
+name = "jeffcott"
+
+[materials.light]
+E = 2e11
+rho = 1.0
+
+[[shaft]]
+length = 0.2
+outer_diameter = 0.01
+material = "light"
+
+[[discs]]
+type = "rigid"
+node = 0
+mass = 2.0
+polar_inertia = 0.01
+transverse_inertia = 0.005
+
+[[constraints]]
+node = 0
+dofs = ["z", "rx", "ry", "rz"]
+
+[[constraints]]
+node = 1
+dofs = ["x", "y", "z", "rx", "ry", "rz"]
+
+[[magnetic_bearings]]
+name = "amb"
+node = 0
+k_i = 50.0
+k_s = 2e5
+c_min = {c_min}
+i_max = 2.0
+
+[speeds]
+min = 0.0
+max = 2000.0
+n = 11
+
+[reduction]
+method = "guyan"
+masters = ["x_0", "y_0"]
+
+[controller]
+type = "pid"
+kp = 1.2e4
+kd = 12.0
+derivative_cutoff_hz = 5000.0
+notches = [{{frequency_hz = 3000.0, depth_db = 10.0, width_hz = 500.0}}]
+
+[check]
+unbalance_zone = "{zone}"
+
+[[check.unbalance]]
+node = 0
+mass = 1e-3
+eccentricity = 1e-2
+phase = 0.5
+"""
+
+
+@pytest.mark.parametrize("c_min, zone, status", [(2e-4, "B", 0), (2e-5, "A", 1)])
+def test_cli_exit_codes(tmp_path, capsys, c_min, zone, status):
+    import json
+
+    from rotormodel.cli import main
+
+    f = tmp_path / "j.toml"
+    f.write_text(JEFFCOTT_TOML.format(c_min=c_min, zone=zone))
+    assert main(["unbalance", "--rotor", str(f), "--json"]) == status
+    d = json.loads(capsys.readouterr().out)
+    assert d["passed"] == (status == 0) and d["zone_required"] == zone
+    # the file's unbalance: U = 1e-3 kg x 1e-2 m; the peak is the closed form's (the notch at
+    # 3 kHz barely touches the loop below 2000 rad/s, and is in the closed form through K)
+    model, _, _ = jeffcott()
+    dense = np.linspace(0.0, 2000.0, 200_001)
+    from controllers.filters import Notch
+
+    s = 1j * dense
+    m, k_sh = model.M.toarray()[0, 0], model.K.toarray()[0, 0]
+    K = -(KP + KD * s / (1 + s / (2 * np.pi * F_D))) * Notch(3000.0, 10.0, 500.0).transfer_function(s)
+    A = np.abs(1e-5 * dense**2 / (k_sh - K_S - K_I * K - m * dense**2))
+    assert d["bearings"]["amb"]["peaks"]["sensor"]["amplitude"] == pytest.approx(A.max(), rel=1e-7)
+    # bad input: no unbalance and no c_min -> 2
+    f.write_text(JEFFCOTT_TOML.format(c_min=c_min, zone=zone).replace("c_min = ", "#"))
+    assert main(["unbalance", "--rotor", str(f)]) == 2
+    f.write_text(JEFFCOTT_TOML.format(c_min=c_min, zone="E"))
+    assert main(["unbalance", "--rotor", str(f)]) == 2
