@@ -386,3 +386,84 @@ def pump_decoupled_comparison(*, speeds=None, case=None, cross_feedback="auto",
         ax.legend(fontsize=8)
         ax.grid(True, alpha=0.3)
     return DecoupledComparison(reports[0], reports[1], dec.cross_feedback, fig)
+
+
+@dataclass(frozen=True)
+class SynchronousExperiment:
+    """The pump's unbalance response with and without the generalized notch."""
+
+    without: object
+    with_rejection: object
+    stability: object
+    controller: object
+    figure: object
+
+
+def pump_synchronous_rejection(*, speeds=None, adaptation_hz: float = 2.0, phase: float = -1.2,
+                               min_speed: float = 300.0, case=None, plot: bool = True,
+                               check_stability: bool = True, compare_phase: float = 0.0) -> SynchronousExperiment:
+    """Unbalance rejection on the pump: the generalized notch at the spin speed in the radial loops.
+
+    The base controller is the pump's PID with :data:`PUMP_NOTCH` in its radial loops (the
+    one that passes :func:`pump_notch_experiment`); :func:`controllers.synchronous_rejection`
+    acts on the radial sensor signals above ``min_speed``. Returned: the unbalance response
+    of :func:`pump_unbalance` with and without it, and, with ``check_stability``,
+    :func:`controllers.stability` of the scheduled controller over the speeds above
+    ``min_speed`` for ``phase`` and for ``compare_phase`` (``stability`` is a dict by
+    phase): with ``phase = 0`` the loop loses stability at the first critical speed (the
+    filter's poles at the spin frequency meet the rigid-body mode), with ``-1.2`` rad it
+    keeps it.
+    """
+    import numpy as np
+
+    from .filters import synchronous_rejection
+    from .settings import design
+    from .stability import stability
+    from .unbalance import unbalance_response
+    from rotormodel.cases import speeds_of
+
+    case, reduced, _ = _pump(case)
+    speeds = speeds_of(case) if speeds is None else np.asarray(speeds, float)
+    radial = [b for b in case.rotor.magnetic_bearings if set(b.axes) & {"x", "y"}]
+    axial = [b.name for b in case.rotor.magnetic_bearings if b not in radial]
+    loops = [{"axes": [b.name for b in radial], "notches": [PUMP_NOTCH]}] + \
+        ([{"axes": axial}] if axial else [])
+    ctrl = design(reduced, dict(case.controller, loops=loops), rotor=case.rotor)
+    signals = [f"{b.name}.{a}" for b in radial for a in b.axes]
+    sync = synchronous_rejection(ctrl, adaptation_hz=adaptation_hz, phase=phase, min_speed=min_speed,
+                                 signals=signals)
+    site = next(f for f in case.rotor.force_inputs if f.name == "unbalance")
+    unb = [{"node": site.node, "magnitude": case.rotor.mass * PUMP_BALANCE_GRADE / float(speeds[-1])}]
+    clear = {b.name: PUMP_C_MIN for b in radial}
+    on = speeds[speeds > min_speed]
+    plain = unbalance_response(reduced, ctrl, on, unbalance=unb, clearances=clear)
+    rej = unbalance_response(reduced, sync, on, unbalance=unb, clearances=clear)
+    rep = None
+    if check_stability:
+        rep = {float(p): stability(reduced, synchronous_rejection(
+            ctrl, adaptation_hz=adaptation_hz, phase=p, min_speed=min_speed, signals=signals), on)
+            for p in dict.fromkeys((phase, compare_phase))}
+    fig = None
+    if plot:
+        import matplotlib.pyplot as plt
+
+        fig, (ax_y, ax_i) = plt.subplots(1, 2, figsize=(11, 4))
+        name = radial[0].name
+        for r, label in ((plain, "PID"), (rej, "PID + generalized notch")):
+            b = r.bearings[name]
+            ax_y.plot(b.speeds, b.sensor * 1e6, label=label)
+            ax_i.plot(b.speeds, b.current * 1e3, label=label)
+        ax_y.set_ylabel(f"{name} sensor amplitude [um]")
+        ax_i.set_ylabel(f"{name} current amplitude [mA]")
+        for ax in (ax_y, ax_i):
+            ax.set_xlabel("speed [rad/s]")
+            ax.grid(True, alpha=0.3)
+            ax.legend(fontsize=8)
+        title = "unbalance rejection: no synchronous current, the rotor turns about its axis of inertia"
+        if rep is not None:
+            title += "; closed loop " + ", ".join(
+                f"phase {p:g}: {'stable' if r.stable else 'UNSTABLE'} (min damping {r.min_damping_ratio:.2e})"
+                for p, r in rep.items())
+        fig.suptitle(title, fontsize=9)
+        fig.tight_layout()
+    return SynchronousExperiment(plain, rej, rep, sync, fig)

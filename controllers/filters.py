@@ -34,7 +34,10 @@ and the filter ``e / y = 1 / (1 + F) = (s^2 + Omega^2) / (s^2 + eps cos phi s
 + Omega^2 - eps Omega sin phi)`` has its zeros at ``+-i Omega`` for every
 ``eps`` and ``phi``: the controller does not see (and does not react to) the
 synchronous runout, so the bearing lets the rotor turn about its axis of
-inertia (current down, displacement up). ``eps`` [rad/s] sets the speed of
+inertia: the synchronous current vanishes, and the displacement becomes that of
+the rotor on the bearings' negative stiffness alone (larger than under the
+plain loop below the rigid-body critical speeds, where the loop held the rotor
+stiffly, smaller near and above a closed-loop resonance). ``eps`` [rad/s] sets the speed of
 adaptation (about the notch width), ``phi`` the direction in which the
 filter's poles leave ``+-i Omega``: Herzog et al. choose it from the closed
 loop at ``Omega`` to keep it stable; near a critical speed a fixed phase can
