@@ -131,3 +131,79 @@ def test_synchronous_rejection_is_checked_by_stability():
         zeta_ref = np.min(-roots.real / np.abs(roots))
         # same poles (x and y each give them): least damping to root-finding accuracy
         assert modes.damping_ratio.min() == pytest.approx(zeta_ref, rel=1e-6, abs=1e-9)
+
+
+@pytest.mark.fmu
+def test_new_blocks_export_as_native_fmus(tmp_path):
+    # the notched PID, the generalized notch at one speed and the tilt controller at one speed,
+    # discrete, exported as native FMUs: the FMU's outputs are python-control's forced response
+    import control
+    from fmpy.validation import validate_fmu
+
+    import fmu
+    import rotormodel as rm
+    from controllers.decoupled import decoupled
+    from test_fmu_native import HAVE_CC, Runner, _assert_close, _currents
+
+    if not HAVE_CC:
+        pytest.skip("no C compiler")
+    rotor = rm.Rotor(shaft=[rm.ShaftElement(0.05, 0.04, rm.STEEL) for _ in range(8)],
+                     discs=[rm.RigidDisc.from_geometry(5, 0.04, 0.15, 0.02, rm.STEEL)],
+                     magnetic_bearings=[rm.MagneticBearing("amb_a", 1, k_i=100.0, k_s=2e5),
+                                        rm.MagneticBearing("amb_b", 7, k_i=100.0, k_s=2e5)])
+    P = rotor.assemble().state_space(0.0)
+    dt = 1e-4
+    notched = controllers.pid(P, kp=1e4, kd=8.0, derivative_cutoff_hz=2000.0, dt=dt,
+                              notches=[(700.0, 20.0, 150.0)], name="notched")
+    sync = controllers.synchronous_rejection(notched, adaptation_hz=2.0).at(1500.0)
+    tilt = decoupled(P, rotor, stiffness=(2e6, 2e4), damping=(2e3, 20.0), derivative_cutoff_hz=2000.0,
+                     dt=dt).at(1500.0)
+    for k, sys in enumerate((notched, sync, tilt)):
+        path = tmp_path / f"c{k}.fmu"
+        fmu.export_native(sys, path)
+        assert validate_fmu(str(path)) == []
+        n = 60
+        E = _currents(n, sys.ninputs, seed=k, amplitude=1e-5)
+        r = Runner(str(path)).init()
+        Y = r.run(E, dt)
+        r.free()
+        ref = control.forced_response(sys, np.arange(n) * dt, E.T).outputs.T
+        _assert_close(Y, ref)
+
+
+def test_notch_at_the_pump_blade_mode_stabilizes_it():
+    # the pump's PID leaves the row1 one-ND blade mode (~650 Hz) unstable at 3500 rad/s; the
+    # notch of controllers.examples.PUMP_NOTCH in the radial loops damps it. Independent of
+    # the stability check: the closed loop's eigenvalues computed here from A, B, C, D.
+    import scipy.linalg as la
+
+    from controllers.examples import PUMP_NOTCH
+    from rotormodel.cases import load_case, reduce_case
+
+    case = load_case(example="turbomolecular-pump")
+    red = reduce_case(case)
+    plain = controllers.design(red, case.controller, rotor=case.rotor)
+    notched = controllers.design(red, dict(case.controller, loops=[
+        {"axes": ["amb_a", "amb_b"], "notches": [PUMP_NOTCH]}, {"axes": ["amb_z"]}]), rotor=case.rotor)
+    P = red.state_space(3500.0)
+
+    def least_damping(c):
+        iu = [list(P.input_labels).index(x) for x in c.output_labels]
+        iy = [list(P.output_labels).index(x) for x in c.input_labels]
+        Bu, Cy = P.B[:, iu], P.C[iy]
+        A = np.block([[P.A + Bu @ c.D @ Cy, Bu @ c.C], [c.B @ Cy, c.A]])
+        s = la.eigvals(A)
+        s = s[(np.abs(s) / (2 * np.pi) < 3000.0) & (s.imag >= 0)]
+        return np.min(-s.real / np.abs(s))
+
+    assert least_damping(plain) < -1e-3          # -2.7e-3 (docs/controllers.md)
+    assert least_damping(notched) > 0
+
+
+@pytest.mark.slow
+def test_pump_notch_experiment_passes_with_the_notch():
+    from controllers.examples import pump_notch_experiment
+
+    e = pump_notch_experiment(plot=False)
+    assert not e.passed_without and e.passed_with
+    assert e.with_notch.min_damping_ratio > 0 > e.without.min_damping_ratio
