@@ -178,3 +178,292 @@ def least_damped_blade_mode(report, nodal_diameter: int = 0, max_frequency_hz: f
         k = min(idx, key=lambda k: (round(md.damping_ratio[k], 12), md.frequencies_hz[k]))
         out.append((float(md.frequencies_hz[k]), float(md.damping_ratio[k])))
     return out
+
+
+# ---------------------------------------------------------------------------
+# The AMB engineer's daily checks on the pump: unbalance response and a notch
+
+
+#: Minimum radial clearance assumed for the pump's radial AMBs [m] (a 0.15 mm touchdown
+#: clearance, typical of small turbomolecular pumps; the example rotor does not carry one).
+PUMP_C_MIN = 1.5e-4
+
+#: Balance quality grade assumed for the pump rotor: ISO 21940-11 G 2.5 (e_per W = 2.5 mm/s).
+PUMP_BALANCE_GRADE = 2.5e-3
+
+#: The notch of the notch experiment: at the destabilized one-nodal-diameter blade mode of
+#: row1 (620-680 Hz over the speed range), 20 dB deep, 200 Hz wide, in the radial loops.
+PUMP_NOTCH = {"frequency_hz": 650.0, "depth_db": 20.0, "width_hz": 200.0}
+
+
+@dataclass(frozen=True)
+class PumpUnbalance:
+    """The pump's unbalance response (:func:`pump_unbalance`)."""
+
+    response: object
+    zone: dict
+    passed: bool
+    reasons: tuple
+    unbalance: tuple
+    figure: object
+
+
+@dataclass(frozen=True)
+class NotchExperiment:
+    """The PID with and without a notch at the unstable blade mode (:func:`pump_notch_experiment`)."""
+
+    without: object
+    with_notch: object
+    notch: dict
+    passed_without: bool
+    passed_with: bool
+    blade_mode_without: tuple
+    blade_mode_with: tuple
+    figure: object
+
+
+def _pump(case=None):
+    import rotormodel as rm
+    from rotormodel.cases import load_case, reduce_case
+
+    case = load_case(example="turbomolecular-pump") if case is None else case
+    return case, reduce_case(case), rm
+
+
+def pump_unbalance(*, speeds=None, zone: str = "B", case=None, plot: bool = True) -> PumpUnbalance:
+    """Unbalance response of the turbomolecular pump under its PID, with its ISO 14839-2 zone.
+
+    The unbalance is the ISO 21940-11 grade G 2.5 of the whole rotor at its top speed,
+    ``U = m G / W_max`` [kg m], placed at the unbalance force site (node 6, the first
+    blisk); the radial AMBs get ``c_min =`` :data:`PUMP_C_MIN`.
+
+    Returns data (``response``, its ``zone`` per bearing, the verdict) and ``figure``
+    (amplitude vs speed with the zone bands), or ``figure = None`` without ``plot``.
+    """
+    import numpy as np
+
+    from .settings import design
+    from .unbalance import unbalance_response
+    from rotormodel.cases import speeds_of
+
+    case, reduced, _ = _pump(case)
+    ctrl = design(reduced, case.controller, rotor=case.rotor)
+    speeds = speeds_of(case) if speeds is None else np.asarray(speeds, float)
+    w_max = float(speeds[-1])
+    site = next(f for f in case.rotor.force_inputs if f.name == "unbalance")
+    U = case.rotor.mass * PUMP_BALANCE_GRADE / w_max
+    unb = ({"node": site.node, "magnitude": U, "phase": 0.0},)
+    radial = {b.name: PUMP_C_MIN for b in case.rotor.magnetic_bearings if set(b.axes) & {"x", "y"}}
+    res = unbalance_response(reduced, ctrl, speeds, unbalance=list(unb), clearances=radial)
+    passed, reasons = res.verdict(zone)
+    fig = None
+    if plot:
+        axes = res.plot()
+        fig = axes[0].figure
+    return PumpUnbalance(res, res.zones, passed, tuple(reasons), res.unbalance, fig)
+
+
+def pump_notch_experiment(*, speeds=None, notch=None, zone: str = "B", case=None,
+                          plot: bool = True) -> NotchExperiment:
+    """Whether a notch at the unstable one-ND blade mode makes the pump's PID pass the check.
+
+    The pump's PID (:data:`PUMP_PID`) destabilizes the first one-nodal-diameter mode of
+    blade row ``row1`` (about 650 Hz); the same PID with ``notch`` (default
+    :data:`PUMP_NOTCH`) in its radial loops (``[[controller.loops]]`` with ``notches``) is
+    checked by :func:`controllers.stability` over the same speeds, and both verdicts
+    (zone ``zone`` or better, damping > 0) are returned with the least damped row1 1 ND
+    mode per speed and a figure: minimum damping vs speed for both, and the notch's gain.
+    """
+    import numpy as np
+
+    from .settings import design
+    from .stability import stability
+    from rotormodel.cases import speeds_of
+
+    case, reduced, _ = _pump(case)
+    speeds = speeds_of(case) if speeds is None else np.asarray(speeds, float)
+    spec = dict(PUMP_NOTCH if notch is None else notch)
+    radial = [b.name for b in case.rotor.magnetic_bearings if set(b.axes) & {"x", "y"}]
+    axial = [b.name for b in case.rotor.magnetic_bearings if b.name not in radial]
+    plain = design(reduced, case.controller, rotor=case.rotor)
+    loops = [{"axes": radial, "notches": [spec]}] + ([{"axes": axial}] if axial else [])
+    notched = design(reduced, dict(case.controller, loops=loops), rotor=case.rotor)
+    reports = [stability(reduced, c, speeds) for c in (plain, notched)]
+    verdicts = [r.verdict(zone, 0.0)[0] for r in reports]
+    modes = [tuple(least_damped_blade_mode(r, 1)) for r in reports]
+    fig = None
+    if plot:
+        import matplotlib.pyplot as plt
+
+        from .filters import Notch
+
+        fig, (ax, ax_n) = plt.subplots(1, 2, figsize=(11, 4))
+        for r, label in zip(reports, ("PID", "PID + notch")):
+            ax.plot(r.evaluated_speeds, r.evaluated_min_damping, "o-", ms=3, label=label)
+        for m, style in zip(modes, ("C0--", "C1--")):
+            ax.plot(speeds, [z for _, z in m], style, lw=0.8)
+        ax.axhline(0.0, color="k", lw=0.8)
+        ax.set_xlabel("speed [rad/s]")
+        ax.set_ylabel("minimum damping ratio [-]")
+        ax.set_title("closed loop (dashed: row1 1 ND blade mode)", fontsize=9)
+        ax.legend(fontsize=8)
+        ax.grid(True, alpha=0.3)
+        f = np.linspace(10.0, 3000.0, 2000)
+        n = Notch(**spec)
+        ax_n.plot(f, 20 * np.log10(np.abs(n.transfer_function(2j * np.pi * f))))
+        lo, hi = min(fr for fr, _ in modes[0]), max(fr for fr, _ in modes[0])
+        ax_n.axvspan(lo, hi, color="r", alpha=0.15, label="row1 1 ND over the speeds")
+        ax_n.set_xlabel("frequency [Hz]")
+        ax_n.set_ylabel("notch gain [dB]")
+        ax_n.set_title(f"notch {spec['frequency_hz']:g} Hz, {spec['depth_db']:g} dB, "
+                       f"{spec['width_hz']:g} Hz wide", fontsize=9)
+        ax_n.legend(fontsize=8)
+        ax_n.grid(True, alpha=0.3)
+        fig.tight_layout()
+    return NotchExperiment(reports[0], reports[1], spec, verdicts[0], verdicts[1], modes[0], modes[1], fig)
+
+
+@dataclass(frozen=True)
+class DecoupledComparison:
+    """Least damping over speed: decentralized PID against translation / tilt control."""
+
+    decentralized: object
+    decoupled: object
+    cross_feedback: float
+    figure: object
+
+
+def pump_decoupled_comparison(*, speeds=None, case=None, cross_feedback="auto",
+                              plot: bool = True) -> DecoupledComparison:
+    """The pump's radial loops as translation / tilt control with gyroscopic cross-feedback.
+
+    The radial gains are those of :data:`PUMP_PID` mapped to the centre-of-mass
+    coordinates (:func:`controllers.decoupled.from_decentralized`), with the same
+    amplifier, roll-off and delay; the axial loop is the PID's. Both are checked by
+    :func:`controllers.stability` over ``speeds`` (the decoupled one scheduled with the
+    speed); the figure shows the minimum damping against speed for both.
+    """
+    import numpy as np
+
+    from .decoupled import decoupled, from_decentralized, polar_inertia
+    from .pid import pid, tune_pid
+    from .settings import auto_masses, design, join
+    from .stability import stability
+    from rotormodel.cases import speeds_of
+
+    case, reduced, _ = _pump(case)
+    speeds = speeds_of(case) if speeds is None else np.asarray(speeds, float)
+    s = dict(case.controller)
+    plain = design(reduced, s, rotor=case.rotor)
+    radial = [b.name for b in case.rotor.magnetic_bearings if set(b.axes) & {"x", "y"}]
+    axial_names = [b.name for b in case.rotor.magnetic_bearings if b.name not in radial]
+    g = tune_pid(reduced, mass=auto_masses(case.rotor), stiffness=s["stiffness"],
+                 damping_ratio=s["damping_ratio"])
+    k, d = from_decentralized(case.rotor, g.kp, g.kd)
+    P0 = reduced.state_space(0.0)
+    chain = {key: s[key] for key in ("amplifier_bandwidth_hz", "rolloff_hz", "rolloff_damping", "delay")
+             if key in s}
+    dec = decoupled(P0, case.rotor, stiffness=k, damping=d,
+                    derivative_cutoff_hz=s["derivative_cutoff_hz"], cross_feedback=cross_feedback,
+                    **chain)
+    axial = design(reduced, dict(s, axes=axial_names), rotor=case.rotor, name="axial") if axial_names else None
+
+    def scheduled(plant, speed):
+        c = dec.at(speed)
+        return join([c, axial]) if axial is not None else c
+
+    reports = [stability(reduced, plain, speeds), stability(reduced, scheduled, speeds)]
+    fig = None
+    if plot:
+        import matplotlib.pyplot as plt
+
+        fig, ax = plt.subplots(figsize=(7, 4))
+        for r, label in zip(reports, ("decentralized PID", f"translation/tilt, k_c = {dec.cross_feedback:.3g} kg m^2")):
+            ax.plot(r.evaluated_speeds, r.evaluated_min_damping, "o-", ms=3, label=label)
+        ax.axhline(0.0, color="k", lw=0.8)
+        ax.set_xlabel("speed [rad/s]")
+        ax.set_ylabel("minimum damping ratio [-]")
+        ax.legend(fontsize=8)
+        ax.grid(True, alpha=0.3)
+    return DecoupledComparison(reports[0], reports[1], dec.cross_feedback, fig)
+
+
+@dataclass(frozen=True)
+class SynchronousExperiment:
+    """The pump's unbalance response with and without the generalized notch."""
+
+    without: object
+    with_rejection: object
+    stability: object
+    controller: object
+    figure: object
+
+
+def pump_synchronous_rejection(*, speeds=None, adaptation_hz: float = 2.0, phase: float = -1.2,
+                               min_speed: float = 300.0, case=None, plot: bool = True,
+                               check_stability: bool = True, compare_phase: float = 0.0) -> SynchronousExperiment:
+    """Unbalance rejection on the pump: the generalized notch at the spin speed in the radial loops.
+
+    The base controller is the pump's PID with :data:`PUMP_NOTCH` in its radial loops (the
+    one that passes :func:`pump_notch_experiment`); :func:`controllers.synchronous_rejection`
+    acts on the radial sensor signals above ``min_speed``. Returned: the unbalance response
+    of :func:`pump_unbalance` with and without it, and, with ``check_stability``,
+    :func:`controllers.stability` of the scheduled controller over the speeds above
+    ``min_speed`` for ``phase`` and for ``compare_phase`` (``stability`` is a dict by
+    phase): with ``phase = 0`` the loop loses stability at the first critical speed (the
+    filter's poles at the spin frequency meet the rigid-body mode), with ``-1.2`` rad it
+    keeps it.
+    """
+    import numpy as np
+
+    from .filters import synchronous_rejection
+    from .settings import design
+    from .stability import stability
+    from .unbalance import unbalance_response
+    from rotormodel.cases import speeds_of
+
+    case, reduced, _ = _pump(case)
+    speeds = speeds_of(case) if speeds is None else np.asarray(speeds, float)
+    radial = [b for b in case.rotor.magnetic_bearings if set(b.axes) & {"x", "y"}]
+    axial = [b.name for b in case.rotor.magnetic_bearings if b not in radial]
+    loops = [{"axes": [b.name for b in radial], "notches": [PUMP_NOTCH]}] + \
+        ([{"axes": axial}] if axial else [])
+    ctrl = design(reduced, dict(case.controller, loops=loops), rotor=case.rotor)
+    signals = [f"{b.name}.{a}" for b in radial for a in b.axes]
+    sync = synchronous_rejection(ctrl, adaptation_hz=adaptation_hz, phase=phase, min_speed=min_speed,
+                                 signals=signals)
+    site = next(f for f in case.rotor.force_inputs if f.name == "unbalance")
+    unb = [{"node": site.node, "magnitude": case.rotor.mass * PUMP_BALANCE_GRADE / float(speeds[-1])}]
+    clear = {b.name: PUMP_C_MIN for b in radial}
+    on = speeds[speeds > min_speed]
+    plain = unbalance_response(reduced, ctrl, on, unbalance=unb, clearances=clear)
+    rej = unbalance_response(reduced, sync, on, unbalance=unb, clearances=clear)
+    rep = None
+    if check_stability:
+        rep = {float(p): stability(reduced, synchronous_rejection(
+            ctrl, adaptation_hz=adaptation_hz, phase=p, min_speed=min_speed, signals=signals), on)
+            for p in dict.fromkeys((phase, compare_phase))}
+    fig = None
+    if plot:
+        import matplotlib.pyplot as plt
+
+        fig, (ax_y, ax_i) = plt.subplots(1, 2, figsize=(11, 4))
+        name = radial[0].name
+        for r, label in ((plain, "PID"), (rej, "PID + generalized notch")):
+            b = r.bearings[name]
+            ax_y.plot(b.speeds, b.sensor * 1e6, label=label)
+            ax_i.plot(b.speeds, b.current * 1e3, label=label)
+        ax_y.set_ylabel(f"{name} sensor amplitude [um]")
+        ax_i.set_ylabel(f"{name} current amplitude [mA]")
+        for ax in (ax_y, ax_i):
+            ax.set_xlabel("speed [rad/s]")
+            ax.grid(True, alpha=0.3)
+            ax.legend(fontsize=8)
+        title = "unbalance rejection: no synchronous current, the rotor turns about its axis of inertia"
+        if rep is not None:
+            title += "; closed loop " + ", ".join(
+                f"phase {p:g}: {'stable' if r.stable else 'UNSTABLE'} (min damping {r.min_damping_ratio:.2e})"
+                for p, r in rep.items())
+        fig.suptitle(title, fontsize=9)
+        fig.tight_layout()
+    return SynchronousExperiment(plain, rej, rep, sync, fig)

@@ -36,6 +36,7 @@ from rotormodel.rotorfile import SettingsTable, TableReader, register_settings_t
 from rotormodel.rotorfile import check_settings as _check_table
 from rotormodel.schema import SPEED, derive, spec
 
+from .filters import Notch
 from .lq import lq
 from .pid import pid, tune_pid
 
@@ -79,6 +80,8 @@ class PIDTable:
     design_speed: float | None = field(default=None, metadata=spec("float", "rad/s", **SPEED))
     # one PID per group of axes, each with its own axes; the keys above are their defaults
     loops: list | None = field(default=None, metadata=spec("tables", items=lambda: loop_keys()))
+    # notch filters in every loop (controllers.filters.Notch: frequency_hz, depth_db, width_hz)
+    notches: list | None = field(default=None, metadata=spec("tables", items=Notch))
 
 
 @dataclass(frozen=True)

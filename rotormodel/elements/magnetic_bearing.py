@@ -133,6 +133,12 @@ class MagneticBearing:
                              f"below air_gap = {self.air_gap!r} m (the rotor lands before it "
                              "touches the poles)")
 
+    @property
+    def clearance(self) -> float | None:
+        """The ISO 14839-2 reference clearance ``c_min`` [m]: ``c_min``, else the
+        touchdown clearance, else ``None`` (unknown)."""
+        return self.c_min if self.c_min is not None else self.touchdown_clearance
+
     @classmethod
     def from_geometry(cls, name: str, node: int, *, air_gap: float, bias_current: float,
                       turns: int, pole_area: float, pole_angle: float = math.pi / 8,
@@ -165,10 +171,14 @@ class MagneticBearing:
             Angle between a pole and the bearing axis [rad]; 0 for a thrust
             bearing. Default pi/8 (eight-pole radial bearing).
         saturation_flux_density : float, optional
-            ``B_sat`` of the iron [T]; gives the load capacity
-            ``f_max = B_sat^2 pole_area cos(pole_angle) / mu_0`` (one magnet
-            saturated, Schweitzer and Maslen 2009, sec. 2.5; the flux density
-            in the gap is ``B = mu_0 turns i / (2 s)``, two gaps in series).
+            ``B_sat`` of the iron [T]. With it the load capacity and, unless
+            ``i_max`` is given, the rated current follow: the gap flux density
+            of one magnet is ``B = mu_0 turns (i_0 + i) / (2 s_0)`` (two gaps
+            in series), so it saturates at ``i_max = 2 s_0 B_sat / (mu_0 turns)
+            - i_0``; the largest force is one magnet at saturation and the
+            opposite one off, ``f_max = B_sat^2 pole_area cos(pole_angle) /
+            mu_0`` (two poles of ``B^2 A / (2 mu_0)`` each, projected on the
+            axis; Schweitzer and Maslen 2009, sec. 4.2).
         i_max, c_min, touchdown_clearance : float, optional
             Carried to the bearing (see the class).
 
@@ -189,6 +199,13 @@ class MagneticBearing:
         f_max = None
         if saturation_flux_density is not None:
             b_sat = check.positive(o, "saturation_flux_density", saturation_flux_density, "T")
+            i_sat = 2 * s0 * b_sat / (MU_0 * n) - i0
+            if i_sat <= 0:
+                raise ValueError(f"{o}.bias_current = {bias_current!r}: the bias alone saturates the "
+                                 f"iron (B = {MU_0 * n * i0 / (2 * s0):.4g} T >= saturation_flux_density "
+                                 f"= {b_sat!r} T)")
+            if i_max is None:
+                i_max = i_sat
             f_max = b_sat**2 * a * math.cos(alpha) / MU_0
         return cls(name=name, node=node, sensor_node=sensor_node, axes=axes,
                    k_i=4 * k * i0 / s0**2, k_s=4 * k * i0**2 / s0**3, bias_current=i0,

@@ -32,7 +32,7 @@ from ..elements.rigid_disc import RigidDisc
 from ..elements.shaft import ShaftElement
 from ..elements.supports import Bearing, Constraint, RotatingDamping
 from ..materials import Material
-from ..schema import MAX_CUTOFF_HZ, MAX_DOFS, MAX_SPEED, MAX_SPEEDS, RATIO, SPEED, Key, derive, spec
+from ..schema import LENGTH, MAX_CUTOFF_HZ, MAX_DOFS, MAX_SPEED, MAX_SPEEDS, RATIO, SPEED, Key, derive, spec
 from .checker import TableReader, show
 from .document import ISO_ZONES
 
@@ -210,6 +210,22 @@ class CheckTable:
 
     zone: str | None = field(default=None, metadata=spec("str"))
     min_damping_ratio: float | None = field(default=None, metadata=spec("float", **RATIO))
+    # ISO 14839-2 zone the unbalance response may reach, and the unbalance of
+    # `rotormodel unbalance` (controllers.unbalance)
+    unbalance_zone: str | None = field(default=None, metadata=spec("str"))
+    unbalance: list | None = field(default=None, metadata=spec("tables", items=lambda: derive(UnbalanceTable)))
+
+
+@dataclass(frozen=True)
+class UnbalanceTable:
+    """``[[check.unbalance]]``: one unbalance, ``magnitude`` [kg m] or ``mass`` [kg] and
+    ``eccentricity`` [m], at a shaft node, with its phase [rad]."""
+
+    node: int = field(metadata=spec("node"))
+    magnitude: float | None = field(default=None, metadata=spec("float", "kg m", ge=0.0))
+    mass: float | None = field(default=None, metadata=spec("float", "kg", ge=0.0))
+    eccentricity: float | None = field(default=None, metadata=spec("float", "m", ge=0.0, **LENGTH))
+    phase: float | None = field(default=None, metadata=spec("float", "rad"))
 
 
 def _read_speeds(r: TableReader, t) -> np.ndarray:
@@ -249,6 +265,19 @@ def _read_check(r: TableReader, t) -> dict:
     if "zone" in kw and kw["zone"] not in ISO_ZONES:
         raise r.key_error(where, "zone", kw["zone"], 'expected an ISO 14839-3 zone: "A", "B", "C" '
                           'or "D" (the worst zone the sensitivity peaks may reach)')
+    if "unbalance_zone" in kw and kw["unbalance_zone"] not in ISO_ZONES:
+        raise r.key_error(where, "unbalance_zone", kw["unbalance_zone"], 'expected an ISO 14839-2 '
+                          'zone: "A", "B", "C" or "D" (the worst zone the unbalance response may reach)')
+    if "unbalance" in kw:
+        items = []
+        for j, ut in enumerate(kw["unbalance"], 1):
+            uw = f"[[check.unbalance]] #{j}"
+            u = r.table(uw, ut, derive(UnbalanceTable))
+            by_mass = "mass" in u and "eccentricity" in u
+            if ("magnitude" in u) == ("mass" in u or "eccentricity" in u) or not ("magnitude" in u or by_mass):
+                raise r.error(uw, "give magnitude [kg m], or mass [kg] and eccentricity [m]")
+            items.append(u)
+        kw["unbalance"] = items
     return kw
 
 
