@@ -232,6 +232,8 @@ def campbell(model, speeds, n_modes: int, *, method: str = "auto", progress=None
 
 
 def _sweep(model, speeds, n_modes, n_comp, method, it, linear_sum_assignment) -> CampbellResult:
+    from .modal import warn_residual
+
     n_s = speeds.size
     F = np.full((n_s, n_modes), np.nan)
     Z = np.full((n_s, n_modes), np.nan)
@@ -240,19 +242,35 @@ def _sweep(model, speeds, n_modes, n_comp, method, it, linear_sum_assignment) ->
     whirl_ps = []
     prev = None
     family0 = None
+    group0 = None
+    residual = 0.0
     for k in it:
-        s, Phi, rigid = model._solve(float(speeds[k]), n_comp, method)
-        res = build_result(model, float(speeds[k]), s, Phi, rigid)
+        # every family block gives its own n_comp lowest modes: a branch is
+        # tracked among the candidates of its own block (the families never
+        # couple), so that a family whose modes rise never runs short of them
+        sol = model._solve(float(speeds[k]), n_comp, method, truncate=prev is None)
+        residual = max(residual, sol.residual)
+        res = build_result(model, float(speeds[k]), sol.s, sol.Phi, sol.rigid, sol.family)
         if prev is None:
             assign = np.arange(n_modes)
             family0 = res.family[:n_modes]
+            group0 = sol.block[:n_modes]
         else:
-            shapes = _align_clusters(prev, res.eigenvalues, res.mode_shapes, model.M)
+            shapes = res.mode_shapes.copy()
+            assign = np.zeros(n_modes, int)
+            mac_k = np.zeros(n_modes)
+            for g in np.unique(group0):
+                rows = np.flatnonzero(group0 == g)
+                cols = np.flatnonzero(sol.block == g)
+                shapes[:, cols] = _align_clusters(prev[:, rows], res.eigenvalues[cols],
+                                                  shapes[:, cols], model.M)
+                Mac = _mac(prev[:, rows], shapes[:, cols], model.M)
+                r_, c_ = linear_sum_assignment(-Mac)
+                # rows left unassigned (fewer candidates than branches) keep MAC 0: lost
+                assign[rows[r_]] = cols[c_]
+                mac_k[rows[r_]] = Mac[r_, c_]
             res = dataclasses.replace(res, mode_shapes=shapes)
-            Mac = _mac(prev, shapes, model.M)
-            rows, cols = linear_sum_assignment(-Mac)
-            assign = cols[np.argsort(rows)]
-            mac[k] = Mac[np.arange(n_modes), assign]
+            mac[k] = mac_k
         lost = mac[k] < LOST_MAC
         F[k] = np.where(lost, np.nan, res.frequencies_hz[assign])
         Z[k] = np.where(lost, np.nan, res.damping_ratio[assign])
@@ -260,6 +278,7 @@ def _sweep(model, speeds, n_modes, n_comp, method, it, linear_sum_assignment) ->
         whirl_ps.append(tuple(res.whirl[a] for a in assign))
         new = res.mode_shapes[:, assign]
         prev = new if prev is None else np.where(lost[None, :], prev, new)
+    warn_residual(residual, f"campbell over {speeds[0]:g}..{speeds[-1]:g} rad/s")
     whirl = []
     for b in range(n_modes):
         ws = [w[b] for w in whirl_ps if w[b] is not None]

@@ -166,6 +166,211 @@ class ModalResult:
 
 
 # ---------------------------------------------------------------------------
+# family blocks
+#
+# In linear theory the lateral family (shaft x, y and tilts, one-nodal-diameter
+# coefficients of rows and discs) and the axial-torsional family (z, torsion,
+# zero-nodal-diameter coefficients) never couple: bearings, magnetic bearings,
+# stagger, gyroscopic and centrifugal terms all act inside one family. Each
+# family is then an eigen-problem of its own: its modes belong to it exactly
+# (no kinetic-energy guess, no mixing inside degenerate clusters of the two
+# families) and each problem is about half the size.
+
+FAMILY_COUPLING_RTOL = 1e-12
+"""Cross-family entries up to this share of a matrix's largest entry are
+round-off and are dropped; larger ones couple the families (one block)."""
+
+_MATRICES = ("M", "C", "G", "K", "K_w", "M_ni", "K_c", "K_amb")
+
+
+@dataclass(frozen=True)
+class Block:
+    """The rows and columns of one DOF family, a self-contained model for the solvers.
+
+    Attributes
+    ----------
+    family : str or None
+        ``"lateral"`` or ``"axial-torsional"``; ``None`` for the single block
+        of a model whose matrices couple the families.
+    index : ndarray of int
+        Positions of the block's DOFs among the model's free DOFs.
+    dofs : DofMap
+        Labels of the block's DOFs.
+    M, C, G, K, K_w, M_ni, K_c, K_amb : scipy.sparse.csr_array or None
+        The model's matrices restricted to the block.
+    """
+
+    family: str | None
+    index: np.ndarray
+    dofs: DofMap
+    M: sp.csr_array
+    C: sp.csr_array
+    G: sp.csr_array
+    K: sp.csr_array
+    K_w: sp.csr_array
+    M_ni: sp.csr_array
+    K_c: sp.csr_array | None = None
+    K_amb: sp.csr_array | None = None
+
+    @property
+    def n_dofs(self) -> int:
+        return int(self.index.size)
+
+    def dynamic_matrices(self, speed: float):
+        """``M``, ``C + speed G`` and ``K + speed K_c + speed^2 (K_w - M_ni)``."""
+        K = self.K + speed**2 * (self.K_w - self.M_ni)
+        if self.K_c is not None:
+            K = K + speed * self.K_c
+        return self.M, (self.C + speed * self.G).tocsr(), K.tocsr()
+
+
+def family_coupling(model) -> dict:
+    """Largest cross-family entry of each matrix, relative to its largest entry [-]."""
+    lat = model.dofs.mask(family=LATERAL)
+    out = {}
+    for name in _MATRICES:
+        X = getattr(model, name, None)
+        if X is None or X.nnz == 0:
+            continue
+        X = sp.csr_array(X)
+        top = float(abs(X).max())
+        if top == 0.0:
+            continue
+        cross = 0.0
+        if lat.any() and (~lat).any():
+            for Xc in (X[lat][:, ~lat], X[~lat][:, lat]):
+                if Xc.nnz:
+                    cross = max(cross, float(abs(Xc).max()))
+        out[name] = cross / top
+    return out
+
+
+def family_blocks(model) -> tuple[Block, ...]:
+    """The model split into its lateral and axial-torsional blocks (cached on the model).
+
+    If any matrix couples the families beyond round-off
+    (``FAMILY_COUPLING_RTOL``), a warning is given once and the model is one
+    block (``family=None``), whose modes are then labelled by kinetic energy.
+    """
+    cache = getattr(model, "_cache", None)
+    if cache is not None and "family_blocks" in cache:
+        return cache["family_blocks"]
+    coupling = family_coupling(model)
+    coupled = {k: v for k, v in coupling.items() if v > FAMILY_COUPLING_RTOL}
+    n = model.n_dofs
+    if coupled:
+        warnings.warn("the lateral and axial-torsional DOFs are coupled by "
+                      + ", ".join(f"{k} (relative entry {v:.1e})" for k, v in coupled.items())
+                      + ": modes are solved as one block and labelled by kinetic energy",
+                      RuntimeWarning, stacklevel=3)
+        groups = [(None, np.arange(n))]
+    else:
+        lat = model.dofs.mask(family=LATERAL)
+        groups = [(fam, np.flatnonzero(m)) for fam, m in ((LATERAL, lat), (AXIAL_TORSIONAL, ~lat))
+                  if np.any(m)]
+    blocks = []
+    for fam, idx in groups:
+        mats = {}
+        for name in _MATRICES:
+            X = getattr(model, name, None)
+            mats[name] = None if X is None else sp.csr_array(sp.csr_array(X)[idx][:, idx])
+        blocks.append(Block(family=fam, index=idx, dofs=model.dofs.subset(idx), **mats))
+    blocks = tuple(blocks)
+    if cache is not None:
+        cache["family_blocks"] = blocks
+    return blocks
+
+
+# ---------------------------------------------------------------------------
+# rigid-body null space
+
+NULL_RTOL = 1e-12
+"""A direction is in the null space of a stiffness matrix when its Rayleigh
+quotient in the Jacobi-scaled stiffness ``D^-1/2 K D^-1/2`` (``D = diag K``,
+unit diagonal, largest eigenvalue a few units) is below this share of the
+scaled matrix's Gershgorin bound. Rigid-body motions sit at round-off
+(~1e-15); the softest flexible direction of a free beam of ``N`` elements is
+near ``8 / N^4`` (1e-9 for 300 elements), so the threshold separates them for
+any mass distribution: it never looks at the mass."""
+
+DENSE_NULL_LIMIT = 600
+"""Null spaces of stiffness matrices up to this size are found densely."""
+
+
+def _jacobi_scaling(K) -> np.ndarray:
+    d = np.abs(np.asarray(K.diagonal(), float))
+    top = float(d.max(initial=0.0))
+    # a DOF without any stiffness (zero row of a semi-definite K) is free: a unit
+    # scale keeps its zero row and so its null direction
+    return 1.0 / np.sqrt(np.where(d > 0, d, top if top > 0 else 1.0))
+
+
+def stiffness_null_space(K) -> np.ndarray:
+    """Null directions of a stiffness matrix (its symmetric part), from the stiffness alone.
+
+    Parameters
+    ----------
+    K : sparse or dense (n, n)
+        Stiffness [N/m]; the rigid-body motions are its null space.
+
+    Returns
+    -------
+    ndarray, shape (n, r)
+        A basis of the null space (``r = 0`` for a model held by its supports).
+    """
+    n = K.shape[0]
+    if n == 0:
+        return np.zeros((0, 0))
+    sym = 0.5 * (K + K.T)
+    sc = _jacobi_scaling(sym)
+    if sp.issparse(sym):
+        S = sp.csr_array(sp.diags_array(sc) @ sym @ sp.diags_array(sc))
+    else:
+        S = sc[:, None] * np.asarray(sym) * sc[None, :]
+    bound = max(float(np.max(np.asarray(abs(S).sum(axis=1)).ravel())), 1e-300)
+    tol = NULL_RTOL * bound
+    if n <= DENSE_NULL_LIMIT:
+        Sd = S.toarray() if sp.issparse(S) else S
+        lam, U = la.eigh(0.5 * (Sd + Sd.T))
+        null = np.abs(lam) <= tol
+        return sc[:, None] * U[:, null]
+    k = min(n - 2, 12)
+    while True:
+        lam, U = spla.eigsh(S.tocsc(), k=k, sigma=-1e-8 * bound, which="LM", v0=_start_vector(n))
+        null = np.abs(lam) <= tol
+        if not null.all() or k >= n - 2:
+            return sc[:, None] * U[:, null]
+        k = min(n - 2, 2 * k)
+
+
+def null_part(K, N: np.ndarray) -> np.ndarray:
+    """The part of span(``N``) that ``K`` still maps to (numerical) zero.
+
+    ``N`` is the null space at another speed; the test is the one of
+    :func:`stiffness_null_space`, applied to the columns of ``N``.
+    """
+    if N.shape[1] == 0:
+        return N
+    sym = 0.5 * (K + K.T)
+    sc = _jacobi_scaling(sym)
+    S_abs = abs(sym)
+    bound = max(float(np.max(sc * np.asarray(S_abs @ sc).ravel())), 1e-300)
+    Qn, _ = np.linalg.qr(N / sc[:, None])            # orthonormal in the scaled space
+    Z = sc[:, None] * np.asarray(sym @ (sc[:, None] * Qn))
+    _, sv, Vh = la.svd(Z, full_matrices=False)
+    null = sv <= NULL_RTOL * bound
+    return (sc[:, None] * Qn) @ Vh[null].T
+
+
+def _m_orthonormal(N: np.ndarray, M) -> np.ndarray:
+    if N.shape[1] == 0:
+        return N
+    G = N.T @ np.asarray(M @ N)
+    w, U = la.eigh(0.5 * (G + G.T))
+    return N @ (U / np.sqrt(w))
+
+
+# ---------------------------------------------------------------------------
 # solvers
 
 
@@ -178,65 +383,165 @@ def _effective(model, speed: float) -> tuple[sp.csr_array, sp.csr_array, sp.csr_
     return model.dynamic_matrices(speed)
 
 
-def _quadratic_eig_dense(M: np.ndarray, D: np.ndarray, K: np.ndarray):
-    """All eigenpairs of ``(s^2 M + s D + K) phi = 0`` via the state form."""
-    n = M.shape[0]
-    Minv_K = la.solve(M, K, assume_a="pos") if _is_spd(M) else la.solve(M, K)
-    Minv_D = la.solve(M, D, assume_a="pos") if _is_spd(M) else la.solve(M, D)
-    A = np.block([[np.zeros((n, n)), np.eye(n)], [-Minv_K, -Minv_D]])
-    s, V = la.eig(A)
-    return s, V[:n, :]
+ZERO_CLUSTER_RTOL = 1e-6
+"""Shift-inverted eigenvalues ``theta`` with ``|1 + sigma theta|`` below this are
+the zero eigenvalues left after deflating the null space (``|s| < 1e-6 |sigma|``)."""
 
 
-def _is_spd(M: np.ndarray) -> bool:
-    try:
-        np.linalg.cholesky(M)
-        return True
-    except np.linalg.LinAlgError:
-        return False
+def low_modes(M: np.ndarray, D: np.ndarray, K: np.ndarray, N: np.ndarray, n_modes: int):
+    """Lowest eigenpairs of ``(s^2 M + s D + K) phi = 0`` by shift-invert about zero.
 
+    The rigid-body motions ``N`` (the null space of ``K``) are deflated
+    exactly: in coordinates ``q = N a + Q b`` with ``Q`` the M-orthogonal
+    complement of ``N``, ``K`` lives on ``b`` alone, and for ``s != 0`` the
+    rows of ``a`` divide by ``s``::
 
-def _select(s: np.ndarray, V: np.ndarray, n_modes: int, zero_tol: float):
-    """Pick one eigenvalue per conjugate pair, lowest frequency first.
+        s a                 = -D_NN a - D_NQ b
+        s b                 = v
+        s (M_QQ v + D_QN a) = -K_QQ b - D_QQ v
 
-    Zero eigenvalues (rigid-body modes) come in pairs; each pair is one
-    reported zero-frequency mode. Overdamped (real, non-zero) eigenvalues are
-    reported individually with frequency 0.
+    a pencil ``s E w = F w`` whose eigenvalues are the flexible ones plus one
+    zero per null direction of ``D_NN`` (the second member of the rigid-body
+    Jordan chains: translations, and at rest every rigid-body motion).
+    It is solved by shift-invert, ``theta = 1 / (s - sigma)`` of
+    ``(F - sigma E)^-1 E``, so that the lowest modes are the largest
+    ``theta`` and are resolved to working precision however far the highest
+    modes lie (a near-massless shaft: modes 1e7 above the rigid-rotor ones);
+    massless DOFs (singular ``M``) give ``theta = 0`` and drop out.
+    ``sigma = 0`` without rigid-body modes; otherwise a small negative real
+    shift below the lowest flexible frequency (``1e-2`` of an estimate that
+    is a lower bound for the undamped problem), so that the zero eigenvalues
+    left map to ``theta = -1 / sigma`` and are counted there.
+
+    Parameters
+    ----------
+    M, D, K : ndarray (n, n)
+        Mass, damping (with gyroscopic) and stiffness at one speed.
+    N : ndarray (n, r)
+        Null space of ``K`` (rigid-body motions), possibly empty.
+    n_modes : int
+        Modes wanted (one per conjugate pair).
+
+    Returns
+    -------
+    s : ndarray of complex
+        Eigenvalues, rigid-body (exact zeros) first, then ascending damped
+        frequency.
+    V : ndarray (n, n_modes)
+        Eigenvectors.
+    rigid : ndarray of bool
     """
-    is_zero = np.abs(s) < zero_tol
-    n_zero = int(np.count_nonzero(is_zero))
-    n_rigid = (n_zero + 1) // 2
-    zi = np.flatnonzero(is_zero)
-    Vz = V[:, zi]
-    # orthonormal representatives of the rigid-body subspace
+    n = M.shape[0]
+    N = _m_orthonormal(N, M)
+    r = N.shape[1]
+    Q = la.null_space(N.T @ M) if r else np.eye(n)
+    m = Q.shape[1]
+    Mq = Q.T @ M @ Q
+    Kq = Q.T @ K @ Q
+    DQ = D @ Q
+    Dqq, Dnq = Q.T @ DQ, N.T @ DQ
+    Dqn, Dnn = Q.T @ (D @ N), N.T @ (D @ N)
+    sigma = 0.0
+    if r:
+        try:
+            X = la.solve(Kq, Mq, check_finite=False)
+            sigma = -1e-2 / np.sqrt(max(np.linalg.norm(X), 1e-300))
+        except (la.LinAlgError, ValueError):
+            sigma = -1e-6
+    # T = (F - sigma E)^-1 E by block elimination: v = y_b + sigma b, and
+    # [[D_NN + sigma I, D_NQ], [sigma D_QN, P_Q]] [a; b] = -[y_a; D_QN y_a +
+    # (sigma M_QQ + D_QQ) y_b + M_QQ y_v], P_Q = K_QQ + sigma D_QQ + sigma^2 M_QQ:
+    # one n x n factorization of the physical matrices, no badly scaled
+    # first-order matrix
+    H = np.block([[Dnn + sigma * np.eye(r), Dnq], [sigma * Dqn, Kq + sigma * Dqq + sigma**2 * Mq]])
+    R = -np.block([[np.eye(r), np.zeros((r, 2 * m))],
+                   [Dqn, sigma * Mq + Dqq, Mq]])
+    X = la.lu_solve(la.lu_factor(H, check_finite=False), R, check_finite=False)
+    T = np.concatenate([X, np.concatenate([np.zeros((m, r)), np.eye(m), np.zeros((m, m))], axis=1)
+                        + sigma * X[r:]], axis=0)
+    theta, W = la.eig(T)
+    big = np.abs(theta).max(initial=0.0)
+    finite_ = np.abs(theta) > 1e-13 * big
+    zero = finite_ & (np.abs(1.0 + sigma * theta) <= ZERO_CLUSTER_RTOL) if r else np.zeros(theta.size, bool)
+    n_zero = int(np.count_nonzero(zero))
+    n_rigid = min(r, (r + n_zero + 1) // 2, n_modes)
+    keep = finite_ & ~zero
+    s = sigma + 1.0 / theta[keep]
+    Phi = N @ W[:r, keep] + Q @ W[r:r + m, keep]
+    # rigid-body modes: the null directions on which the damping and gyroscopic
+    # terms act least (those keep their double zero; the others, a spinning free
+    # rotor's tilts, give one zero-frequency precession and the nutation)
     if n_rigid:
-        Vr = np.concatenate([Vz.real, Vz.imag], axis=1)
-        U, sv, _ = la.svd(Vr, full_matrices=False)
-        rank = max(1, int(np.sum(sv > 1e-8 * sv[0])))
-        rigid_vecs = U[:, :min(n_rigid, rank)].astype(complex)
-        n_rigid = rigid_vecs.shape[1]
+        _, _, Vh = la.svd(Dnn)
+        rigid_vecs = (N @ Vh[::-1].T)[:, :n_rigid].astype(complex)
     else:
-        rigid_vecs = np.zeros((V.shape[0], 0), complex)
-    rest = ~is_zero
-    im = s.imag
+        rigid_vecs = np.zeros((n, 0), complex)
     imag_tol = 1e-9 * np.abs(s)
-    osc = rest & (im > imag_tol)
-    real = rest & (np.abs(im) <= imag_tol)
+    osc = s.imag > imag_tol
+    real = np.abs(s.imag) <= imag_tol
     idx = np.concatenate([np.flatnonzero(osc), np.flatnonzero(real)])
+    n_take = max(0, n_modes - n_rigid)
     # the lowest modes are those of smallest natural frequency |s| (so that
     # heavily overdamped modes far away do not crowd out oscillating ones);
     # they are then reported in ascending damped frequency
-    n_take = max(0, n_modes - n_rigid)
     idx = idx[np.argsort(np.abs(s[idx]), kind="stable")[:n_take]]
     freq = np.where(np.abs(s[idx].imag) <= imag_tol[idx], 0.0, s[idx].imag)
     idx = idx[np.lexsort((np.abs(s[idx]), freq))]
     s_out = np.concatenate([np.zeros(n_rigid, complex), s[idx]])
-    V_out = np.concatenate([rigid_vecs, V[:, idx]], axis=1)
+    V_out = np.concatenate([rigid_vecs, Phi[:, idx]], axis=1)
     rigid = np.zeros(s_out.size, bool)
     rigid[:n_rigid] = True
-    real_out = np.zeros(s_out.size, bool)
-    real_out[n_rigid:] = np.abs(s[idx].imag) <= imag_tol[idx]
-    return s_out[:n_modes], V_out[:, :n_modes], rigid[:n_modes], real_out[:n_modes]
+    return s_out, V_out, rigid
+
+
+def undamped_modes(K, M, k: int, N: np.ndarray):
+    """The ``k`` lowest modes of ``(K, M)`` by sparse shift-invert, rigid-body ones exact.
+
+    The null space ``N`` of ``K`` gives the rigid-body modes (eigenvalue 0,
+    M-orthonormal). Without it the shift is zero (``K^-1 M``); with it a
+    small negative shift ``-1e-3`` of the lowest flexible eigenvalue, found
+    by a first solve at a rough shift, keeps ``K - sigma M`` regular while
+    resolving the flexible modes to working precision.
+
+    Returns
+    -------
+    lam : ndarray
+        Eigenvalues ``omega^2`` [rad^2/s^2], ascending, rigid-body ones 0.
+    Phi : ndarray (n, k)
+        M-orthonormal modes.
+    shift : float
+        The ``tau >= 0`` of the factorized ``K + tau M``.
+    """
+    n = K.shape[0]
+    K = sp.csc_array(K)
+    M = sp.csc_array(M)
+    N = _m_orthonormal(N, M)
+    r = N.shape[1]
+    k = max(min(k, n - 2), 1)
+    tau = 0.0
+    if r:
+        d, mm = K.diagonal(), M.diagonal()
+        nz = (d != 0) & (mm != 0)
+        tau0 = 1e-8 * float(np.median(np.abs(d[nz]) / mm[nz])) if np.any(nz) else 1.0
+        kk = min(n - 2, r + 2)
+        lam0 = np.sort(spla.eigsh(K, k=kk, M=M, sigma=-tau0, which="LM", return_eigenvectors=False,
+                                  v0=_start_vector(n)))
+        flex = lam0[r:] if lam0.size > r else lam0[-1:]
+        tau = 1e-3 * max(float(flex[0]), 1e-300) if flex.size and flex[0] > 0 else tau0
+    kk = min(n - 2, k + r) if r else k
+    lam, Phi = spla.eigsh(K, k=kk, M=M, sigma=-tau, which="LM", v0=_start_vector(n))
+    o = np.argsort(lam)
+    lam, Phi = lam[o], Phi[:, o]
+    if r:
+        # the r lowest are the rigid-body modes (|lam| ~ round-off, the others
+        # above 1e3 tau): replace them by the exact null space
+        lam, Phi = lam[r:], Phi[:, r:]
+        for _ in range(2):
+            Phi = Phi - N @ (N.T @ (M @ Phi))
+        Phi = _m_orthonormal(Phi, M)
+        lam = np.concatenate([np.zeros(r), lam])
+        Phi = np.concatenate([N, Phi], axis=1)
+    return lam[:max(k, r)], Phi[:, :max(k, r)], tau
 
 
 @dataclass
@@ -253,7 +558,7 @@ class RitzBasis:
 
 
 class ProjectedSolver:
-    """Ritz-basis eigen-solver for one model, reusable across speeds."""
+    """Ritz-basis eigen-solver for one model (or one family block), reusable across speeds."""
 
     def __init__(self, model, n_modes: int):
         from ._threads import single_threaded_blas
@@ -267,16 +572,11 @@ class ProjectedSolver:
         self.n_modes = n_modes
         M = model.M.tocsc()
         Ks = (0.5 * (model.K + model.K.T)).tocsc()
-        d = Ks.diagonal()
-        m = M.diagonal()
-        # positive shift keeps K + shift M non-singular for free-free rotors
-        self.shift = 1e-8 * float(np.median(np.abs(d[d != 0]) / m[d != 0])) if np.any(d) else 1.0
+        self.null = _m_orthonormal(stiffness_null_space(Ks), M)
+        k = min(n - 2, max(2 * n_modes + 10, 24))
+        lam, Phi, self.shift = undamped_modes(Ks, M, k, self.null)
         self._lu = spla.splu((Ks + self.shift * M).tocsc())
         self._lu_M = spla.splu(M)
-        k = min(n - 2, max(2 * n_modes + 10, 24))
-        lam, Phi = spla.eigsh(Ks, k=k, M=M, sigma=-self.shift, which="LM", v0=_start_vector(n))
-        order = np.argsort(lam)
-        lam, Phi = lam[order], Phi[:, order]
         blocks = [Phi]
         extra = [model.K_c] if getattr(model, "K_c", None) is not None else []
         for X in [model.G, model.C, model.K_w, model.M_ni, model.K - Ks] + extra:
@@ -285,7 +585,6 @@ class ProjectedSolver:
         self.omega_top = float(np.sqrt(max(lam[-1], 0.0)))
         self.V = np.zeros((n, 0))
         self._extend(np.concatenate(blocks, axis=1))
-
     def _extend(self, W: np.ndarray) -> int:
         """Append the M-orthonormalized part of ``W`` not yet in the basis.
 
@@ -329,22 +628,31 @@ class ProjectedSolver:
         return np.sqrt(np.abs(np.sum(np.conj(X) * Y, axis=0)))
 
     def solve(self, speed: float, n_modes: int, max_enrich: int = 4):
+        """Modes at ``speed`` [rad/s]: ``(s, Phi, rigid, residual)``.
+
+        ``residual`` is the largest relative residual of the returned
+        flexible modes in the full matrices (``RESIDUAL_TOL`` is the target).
+        """
         from ._threads import single_threaded_blas
 
         with single_threaded_blas():
             return self._solve(speed, n_modes, max_enrich)
 
+    def rigid_at(self, K) -> np.ndarray:
+        """Null space of the stiffness ``K`` at a speed, inside the one at rest."""
+        return null_part(K, self.null)
+
     def _solve(self, speed: float, n_modes: int, max_enrich: int):
         model = self.model
         M, D, K = _effective(model, speed)
+        N = self.rigid_at(K) if self.null.shape[1] else self.null
         for attempt in range(max_enrich + 1):
             r = self.reduced
             Mr = r["M"]
             Dr = r["C"] + speed * r["G"]
             Kr = r["K"] + speed * r["K_c"] + speed**2 * (r["K_w"] - r["M_ni"])
-            s, Y = _quadratic_eig_dense(Mr, Dr, Kr)
-            zero_tol = 1e-6 * max(self.omega_top, 1e-300)
-            s_sel, Y_sel, rigid, _ = _select(s, Y, n_modes, zero_tol)
+            Nr = self.V.T @ np.asarray(M @ N)
+            s_sel, Y_sel, rigid = low_modes(Mr, Dr, Kr, Nr, n_modes)
             Phi = self.V @ Y_sel
             # residual check on the full matrices, relative to the size of the
             # mode's own inertia, damping and stiffness terms (M^-1 norm)
@@ -360,26 +668,104 @@ class ProjectedSolver:
             added = self._extend(np.concatenate([corr.real, corr.imag], axis=1))
             if added == 0:
                 break
-        if np.any(bad):
-            warnings.warn(f"modes at speed {speed} rad/s: {int(bad.sum())} projected modes kept a "
-                          f"relative residual above {RESIDUAL_TOL:g} (max {eta.max():.2e})",
-                          RuntimeWarning, stacklevel=3)
-        return s_sel, Phi, rigid, Y_sel
+        return s_sel, Phi, rigid, float(eta.max(initial=0.0))
 
 
-def dense_modes(model, speed: float, n_modes: int):
-    """All-DOF dense solve; returns selected eigenvalues, vectors, rigid flags."""
+def _dense_block(block, speed: float, n_modes: int):
+    """Dense solve of one block at ``speed``: ``(s, Phi, rigid)``."""
     from contextlib import nullcontext
 
     from ._threads import single_threaded_blas
 
-    M, D, K = _effective(model, speed)
+    M, D, K = _effective(block, speed)
+    Kd = K.toarray()
     # threads pay off only for large dense problems
-    with single_threaded_blas() if model.n_dofs <= 1000 else nullcontext():
-        s, V = _quadratic_eig_dense(M.toarray(), D.toarray(), K.toarray())
-    zero_tol = 1e-7 * max(np.max(np.abs(s)), 1e-300)
-    s_sel, V_sel, rigid, _ = _select(s, V, n_modes, zero_tol)
-    return s_sel, V_sel, rigid
+    with single_threaded_blas() if block.n_dofs <= 1000 else nullcontext():
+        N = stiffness_null_space(Kd)
+        return low_modes(M.toarray(), D.toarray(), Kd, N, n_modes)
+
+
+@dataclass(frozen=True)
+class Solution:
+    """Eigenpairs of a model at one speed, merged over its family blocks.
+
+    ``block`` gives, per mode, the position of its block in
+    :func:`family_blocks`; ``family`` its family (``None``: coupled model,
+    labelled afterwards by kinetic energy); ``residual`` the largest relative
+    residual of projected modes (0 for dense solves).
+    """
+
+    s: np.ndarray
+    Phi: np.ndarray
+    rigid: np.ndarray
+    family: tuple
+    block: np.ndarray
+    residual: float = 0.0
+
+
+def solve_modes(model, speed: float, n_modes: int, method: str = "auto", *,
+                truncate: bool = True) -> Solution:
+    """The ``n_modes`` lowest modes of ``model`` at ``speed``, family block by block.
+
+    Each block gives its own ``n_modes`` lowest (a block smaller than that,
+    all it has); with ``truncate`` the merged set is cut to the ``n_modes``
+    lowest overall: rigid-body modes first (lateral, then axial-torsional),
+    then by natural frequency, reported in ascending damped frequency.
+    """
+    if method not in ("auto", "dense", "projected"):
+        raise ValueError(f"method = {method!r}: expected 'auto', 'dense' or 'projected'")
+    blocks = family_blocks(model)
+    n = model.n_dofs
+    parts = []
+    residual = 0.0
+    for b, blk in enumerate(blocks):
+        k = min(n_modes, blk.n_dofs)
+        dense = method == "dense" or (method == "auto" and blk.n_dofs <= DENSE_LIMIT) or blk.n_dofs < 4
+        if dense:
+            s, Phi, rigid = _dense_block(blk, speed, k)
+        else:
+            key = ("projected", b, max(k, 10))
+            cache = model._cache
+            if key not in cache:
+                cache[key] = ProjectedSolver(blk, max(k, 10))
+            s, Phi, rigid, res = cache[key].solve(speed, k)
+            residual = max(residual, res)
+        full = np.zeros((n, Phi.shape[1]), complex)
+        full[blk.index] = Phi
+        parts.append((s, full, rigid, np.full(s.size, b)))
+    s = np.concatenate([p[0] for p in parts])
+    Phi = np.concatenate([p[1] for p in parts], axis=1)
+    rigid = np.concatenate([p[2] for p in parts])
+    block = np.concatenate([p[3] for p in parts])
+    if truncate:
+        order = _merge_order(s, rigid, n_modes)
+        s, Phi, rigid, block = s[order], Phi[:, order], rigid[order], block[order]
+    family = tuple(blocks[b].family for b in block)
+    return Solution(s=s, Phi=Phi, rigid=rigid, family=family, block=block, residual=residual)
+
+
+def _merge_order(s: np.ndarray, rigid: np.ndarray, n_modes: int) -> np.ndarray:
+    """Positions of the ``n_modes`` lowest modes, in the reporting order of :func:`low_modes`."""
+    ri = np.flatnonzero(rigid)[:n_modes]
+    rest = np.flatnonzero(~rigid)
+    rest = rest[np.argsort(np.abs(s[rest]), kind="stable")[:max(0, n_modes - ri.size)]]
+    freq = np.where(np.abs(s[rest].imag) <= 1e-9 * np.abs(s[rest]), 0.0, s[rest].imag)
+    rest = rest[np.lexsort((np.abs(s[rest]), freq))]
+    return np.concatenate([ri, rest]).astype(int)
+
+
+def warn_residual(residual: float, where: str) -> None:
+    """One statement of the accuracy reached by projected modes above ``RESIDUAL_TOL``."""
+    if residual > RESIDUAL_TOL:
+        warnings.warn(f"{where}: the projected modes reached a relative residual of {residual:.1e} "
+                      f"(target {RESIDUAL_TOL:g}); their eigenvalues are accurate to about that "
+                      "(method='dense' solves exactly on small models)", RuntimeWarning, stacklevel=3)
+
+
+def dense_modes(model, speed: float, n_modes: int):
+    """Dense solve, family by family; returns selected eigenvalues, vectors, rigid flags."""
+    sol = solve_modes(model, speed, n_modes, "dense")
+    return sol.s, sol.Phi, sol.rigid
 
 
 # ---------------------------------------------------------------------------
@@ -472,11 +858,25 @@ def _split_rigid(Phi: np.ndarray, rigid: np.ndarray, dofs: DofMap) -> np.ndarray
     return Phi
 
 
-def build_result(model, speed: float, s: np.ndarray, Phi: np.ndarray, rigid: np.ndarray) -> ModalResult:
+def build_result(model, speed: float, s: np.ndarray, Phi: np.ndarray, rigid: np.ndarray,
+                 family: tuple | None = None) -> ModalResult:
+    """The :class:`ModalResult` of eigenpairs on the model's free DOFs.
+
+    ``family`` is the family of each mode's block (:func:`solve_modes`);
+    ``None`` entries (a model whose matrices couple the families) are
+    labelled by kinetic-energy share, and their rigid-body subspace is
+    re-expressed family by family.
+    """
     s = np.where(rigid, 0.0, s)
-    Phi = _split_rigid(np.asarray(Phi, complex), rigid, model.dofs)
+    Phi = np.asarray(Phi, complex)
+    if family is None or any(f is None for f in family):
+        Phi = _split_rigid(Phi, rigid, model.dofs)
     Phi = _normalize(Phi, model.M)
-    family, shares = _families_and_shares(Phi, model.M, model.dofs)
+    energy_family, shares = _families_and_shares(Phi, model.M, model.dofs)
+    if family is None:
+        family = energy_family
+    else:
+        family = tuple(f if f is not None else g for f, g in zip(family, energy_family))
     whirl = _whirl(Phi, s, family, model.dofs, speed, rigid)
     freq = np.maximum(s.imag, 0.0) / (2 * np.pi)
     mag = np.abs(s)

@@ -11,7 +11,7 @@ import scipy.sparse.linalg as spla
 
 from . import _validate as check
 from .dofs import DofMap
-from .modal import DENSE_LIMIT, ModalResult, ProjectedSolver, build_result, dense_modes
+from .modal import ModalResult, build_result, solve_modes, warn_residual
 
 
 @dataclass(frozen=True)
@@ -155,20 +155,9 @@ class Model:
             raise ValueError(f"n_modes = {n_modes}: the model has only {self.n_dofs} free DOFs")
         return n_modes
 
-    def _solver(self, n_modes: int) -> ProjectedSolver:
-        key = ("projected", n_modes)
-        if key not in self._cache:
-            self._cache[key] = ProjectedSolver(self, n_modes)
-        return self._cache[key]
-
-    def _solve(self, speed: float, n_modes: int, method: str):
-        if method not in ("auto", "dense", "projected"):
-            raise ValueError(f"method = {method!r}: expected 'auto', 'dense' or 'projected'")
-        dense = method == "dense" or (method == "auto" and self.n_dofs <= DENSE_LIMIT)
-        if dense:
-            return dense_modes(self, speed, n_modes)
-        s, Phi, rigid, _ = self._solver(max(n_modes, 10)).solve(speed, n_modes)
-        return s, Phi, rigid
+    def _solve(self, speed: float, n_modes: int, method: str, *, truncate: bool = True):
+        """Eigenpairs at ``speed``, family block by block (:func:`rotormodel.modal.solve_modes`)."""
+        return solve_modes(self, speed, n_modes, method, truncate=truncate)
 
     def modes(self, speed: float = 0.0, n_modes: int = 10, *, method: str = "auto") -> ModalResult:
         """Damped modes at a spin speed.
@@ -191,8 +180,9 @@ class Model:
         """
         speed = check.finite("Model.modes", "speed", speed, "rad/s")
         n_modes = self._check_n_modes(n_modes)
-        s, Phi, rigid = self._solve(speed, n_modes, method)
-        return build_result(self, speed, s, Phi, rigid)
+        sol = self._solve(speed, n_modes, method)
+        warn_residual(sol.residual, f"modes at speed {speed} rad/s")
+        return build_result(self, speed, sol.s, sol.Phi, sol.rigid, sol.family)
 
     def campbell(self, speeds: Sequence[float], n_modes: int = 8, *, method: str = "auto",
                  progress: bool | None = None):

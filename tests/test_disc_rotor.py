@@ -246,20 +246,21 @@ def test_campbell_of_flexible_disc_rotor_keeps_an_orthonormal_ritz_basis():
     # the normwise backward error is ~1e-12.)
     disc = Disc(8, R_SHAFT, R_RIM, 0.006, STEEL, 3)
     model = _rotor([disc], n_el=16).assemble()
-    assert model.n_dofs > 120                        # projected solver
     speeds = np.linspace(0.0, 2000.0, 5)
-    camp = model.campbell(speeds, n_modes=6)
+    camp = model.campbell(speeds, n_modes=6, method="projected")
     assert not np.isnan(camp.frequencies_hz).any()
     dense = model.modes(speeds[-1], 12, method="dense").frequencies_hz
     for f in camp.frequencies_hz[-1]:              # tracked branches may cross others
         assert np.abs(dense / f - 1).min() < 1e-6, f
-    solver = model._cache[("projected", 10)]
-    Mr = solver.V.T @ (model.M @ solver.V)
-    assert np.abs(Mr - np.eye(Mr.shape[0])).max() < 1e-8
-    # a block already in the basis adds nothing
-    n = solver.V.shape[1]
-    assert solver._extend(solver.V[:, :4] @ np.arange(1.0, 17.0).reshape(4, 4)) == 0
-    assert solver.V.shape[1] == n
+    solvers = [v for k, v in model._cache.items() if k[0] == "projected"]
+    assert len(solvers) == 2                         # one per family block
+    for solver in solvers:
+        Mr = solver.V.T @ (solver.model.M @ solver.V)
+        assert np.abs(Mr - np.eye(Mr.shape[0])).max() < 1e-8
+        # a block already in the basis adds nothing
+        n = solver.V.shape[1]
+        assert solver._extend(solver.V[:, :4] @ np.arange(1.0, 17.0).reshape(4, 4)) == 0
+        assert solver.V.shape[1] == n
 
 
 def test_labels_families_dominant_and_dependent_roots():
