@@ -249,7 +249,6 @@ def _sweep(model, speeds, n_modes, n_comp, method, it, linear_sum_assignment) ->
         # tracked among the candidates of its own block (the families never
         # couple), so that a family whose modes rise never runs short of them
         sol = model._solve(float(speeds[k]), n_comp, method, truncate=prev is None)
-        residual = max(residual, sol.residual)
         res = build_result(model, float(speeds[k]), sol.s, sol.Phi, sol.rigid, sol.family)
         if prev is None:
             assign = np.arange(n_modes)
@@ -276,6 +275,8 @@ def _sweep(model, speeds, n_modes, n_comp, method, it, linear_sum_assignment) ->
         Z[k] = np.where(lost, np.nan, res.damping_ratio[assign])
         S[k] = np.where(lost, np.nan, res.eigenvalues[assign])
         whirl_ps.append(tuple(res.whirl[a] for a in assign))
+        if sol.residuals is not None:      # accuracy of the tracked branches only
+            residual = max(residual, float(sol.residuals[assign].max(initial=0.0)))
         new = res.mode_shapes[:, assign]
         prev = new if prev is None else np.where(lost[None, :], prev, new)
     warn_residual(residual, f"campbell over {speeds[0]:g}..{speeds[-1]:g} rad/s")

@@ -31,8 +31,15 @@ DENSE_LIMIT = 120
 """Models with at most this many DOFs are solved densely."""
 
 RESIDUAL_TOL = 1e-6
-"""Largest accepted relative residual of a projected mode:
-``||r|| / (||s^2 M phi|| + ||s D phi|| + ||K phi||)`` in the ``M^-1`` norm."""
+"""Largest accepted relative residual of a projected mode: the smaller of
+``||r|| / (||s^2 M phi|| + ||s D phi|| + ||K phi||)`` in the ``M^-1`` norm and
+the same on the shift-inverted problem, ``||K~^-1 r|| / (||s^2 K~^-1 M phi||
++ ||s K~^-1 D phi|| + ||K~^-1 K phi||)`` in the M-norm (``K~ = K + tau M``
+the factorized stiffness), ``r = (s^2 M + s D + K) phi``. Each is a normwise
+backward error (the mode is an exact one of a model that near, in that
+norm); the first has a round-off floor for low modes of a rotor with
+near-massless DOFs (``K phi`` is all cancellation there), the second for
+high modes (``K~^-1`` magnifies the round-off of their low-mode content)."""
 
 
 # ---------------------------------------------------------------------------
@@ -576,15 +583,21 @@ class ProjectedSolver:
         k = min(n - 2, max(2 * n_modes + 10, 24))
         lam, Phi, self.shift = undamped_modes(Ks, M, k, self.null)
         self._lu = spla.splu((Ks + self.shift * M).tocsc())
-        self._lu_M = spla.splu(M)
+        try:
+            self._lu_M = spla.splu(M)
+        except RuntimeError:          # massless DOFs: singular M
+            self._lu_M = None
         blocks = [Phi]
         extra = [model.K_c] if getattr(model, "K_c", None) is not None else []
         for X in [model.G, model.C, model.K_w, model.M_ni, model.K - Ks] + extra:
             if X.nnz and abs(X).max() > 0:
                 blocks.append(self._lu.solve(np.asarray(X @ Phi)))
         self.omega_top = float(np.sqrt(max(lam[-1], 0.0)))
-        self.V = np.zeros((n, 0))
-        self._extend(np.concatenate(blocks, axis=1))
+        # the eigenvectors come first, as they are (M-orthonormal): their rows of
+        # the reduced stiffness are then known exactly, K phi = lam M phi
+        self.V = Phi
+        self._eig = (Phi.shape[1], lam)
+        self._extend(np.concatenate(blocks[1:], axis=1) if len(blocks) > 1 else np.zeros((n, 0)))
     def _extend(self, W: np.ndarray) -> int:
         """Append the M-orthonormalized part of ``W`` not yet in the basis.
 
@@ -595,6 +608,10 @@ class ProjectedSolver:
         """
         M = self.model.M
         W = np.asarray(W, float)
+        if W.shape[1] == 0:
+            if not hasattr(self, "reduced"):
+                self._project()
+            return 0
         scale = float(np.max(np.einsum("ij,ij->j", W, np.asarray(M @ W)), initial=0.0))
         for _ in range(2):  # two Gram-Schmidt passes against the current basis
             if self.V.shape[1]:
@@ -604,6 +621,8 @@ class ProjectedSolver:
         lam, Q = la.eigh(G)
         keep = (lam > 1e-12 * max(lam.max(), 1e-300)) & (lam > 1e-14 * scale)
         if not np.any(keep):
+            if not hasattr(self, "reduced"):
+                self._project()
             return 0
         Wn = W @ (Q[:, keep] / np.sqrt(lam[keep]))
         if self.V.shape[1]:  # a last pass: orthonormal to working accuracy
@@ -612,6 +631,11 @@ class ProjectedSolver:
             L = np.linalg.cholesky(0.5 * (Gn + Gn.T))
             Wn = la.solve_triangular(L, Wn.T, lower=True).T
         self.V = np.concatenate([self.V, Wn], axis=1)
+        self._project()
+        return int(np.count_nonzero(keep))
+
+    def _project(self) -> None:
+        """The model's matrices on the current basis."""
         mats = {}
         for name in ("M", "C", "G", "K", "K_w", "M_ni", "K_c"):
             X = getattr(self.model, name, None)
@@ -620,18 +644,41 @@ class ProjectedSolver:
                 continue
             mats[name] = self.V.T @ np.asarray(X @ self.V)
         mats["M"] = 0.5 * (mats["M"] + mats["M"].T)
+        # V^T K V loses the small entries of the lowest modes to the round-off of
+        # the largest (a spread of 1e15 on a near-massless shaft): the rows and
+        # columns of the eigenvectors are lam_j phi_j^T M V instead, exact up to
+        # the eigen-solver's residual; the non-symmetric part of K is added as is
+        k, lam = self._eig
+        K = self.model.K
+        Ks = 0.5 * (K + K.T)
+        Kr = self.V.T @ np.asarray(Ks @ self.V)
+        rows = lam[:, None] * mats["M"][:k]
+        Kr[:k] = rows
+        Kr[:, :k] = rows.T
+        Kr = 0.5 * (Kr + Kr.T)
+        if (K - Ks).nnz:
+            Kr = Kr + self.V.T @ np.asarray((K - Ks) @ self.V)
+        mats["K"] = Kr
         self.reduced = mats
-        return int(np.count_nonzero(keep))
+
+    def _inverse(self, X: np.ndarray) -> np.ndarray:
+        """``K~^-1 X`` for complex ``X``."""
+        return (self._lu.solve(np.ascontiguousarray(X.real))
+                + 1j * self._lu.solve(np.ascontiguousarray(X.imag)))
 
     def _minv_norm(self, X: np.ndarray) -> np.ndarray:
-        Y = self._lu_M.solve(np.ascontiguousarray(X.real)) + 1j * self._lu_M.solve(np.ascontiguousarray(X.imag))
+        lu = self._lu_M
+        Y = lu.solve(np.ascontiguousarray(X.real)) + 1j * lu.solve(np.ascontiguousarray(X.imag))
         return np.sqrt(np.abs(np.sum(np.conj(X) * Y, axis=0)))
+
+    def _m_norm(self, X: np.ndarray) -> np.ndarray:
+        return np.sqrt(np.abs(np.sum(np.conj(X) * np.asarray(self.model.M @ X), axis=0)))
 
     def solve(self, speed: float, n_modes: int, max_enrich: int = 4):
         """Modes at ``speed`` [rad/s]: ``(s, Phi, rigid, residual)``.
 
-        ``residual`` is the largest relative residual of the returned
-        flexible modes in the full matrices (``RESIDUAL_TOL`` is the target).
+        ``residual`` holds, per mode, its relative residual in the full
+        matrices (``RESIDUAL_TOL`` is the target; 0 for rigid-body modes).
         """
         from ._threads import single_threaded_blas
 
@@ -655,20 +702,29 @@ class ProjectedSolver:
             s_sel, Y_sel, rigid = low_modes(Mr, Dr, Kr, Nr, n_modes)
             Phi = self.V @ Y_sel
             # residual check on the full matrices, relative to the size of the
-            # mode's own inertia, damping and stiffness terms (M^-1 norm)
-            Mp, Dp, Kp = (M @ Phi) * s_sel**2, (D @ Phi) * s_sel, K @ Phi
-            R = Mp + Dp + Kp
-            norm = self._minv_norm
+            # mode's own inertia, damping and stiffness terms, on the
+            # shift-inverted problem (RESIDUAL_TOL)
+            Mp = self._inverse(M @ Phi) * s_sel**2
+            Dp = self._inverse(D @ Phi) * s_sel
+            Kp = self._inverse(K @ Phi)
+            corr = Mp + Dp + Kp
+            norm = self._m_norm
             scale = np.maximum(norm(Mp) + norm(Dp) + norm(Kp), 1e-300)
-            eta = np.where(rigid, 0.0, norm(R) / scale)
+            eta = norm(corr) / scale
+            if self._lu_M is not None:
+                Mp, Dp, Kp = (M @ Phi) * s_sel**2, (D @ Phi) * s_sel, K @ Phi
+                norm = self._minv_norm
+                scale = np.maximum(norm(Mp) + norm(Dp) + norm(Kp), 1e-300)
+                eta = np.minimum(eta, norm(Mp + Dp + Kp) / scale)
+            eta = np.where(rigid, 0.0, eta)
             bad = eta > RESIDUAL_TOL
             if not np.any(bad) or attempt == max_enrich:
                 break
-            corr = self._lu.solve(R[:, bad].real) + 1j * self._lu.solve(R[:, bad].imag)
+            corr = corr[:, bad]
             added = self._extend(np.concatenate([corr.real, corr.imag], axis=1))
             if added == 0:
                 break
-        return s_sel, Phi, rigid, float(eta.max(initial=0.0))
+        return s_sel, Phi, rigid, eta
 
 
 def _dense_block(block, speed: float, n_modes: int):
@@ -701,6 +757,7 @@ class Solution:
     family: tuple
     block: np.ndarray
     residual: float = 0.0
+    residuals: np.ndarray | None = None
 
 
 def solve_modes(model, speed: float, n_modes: int, method: str = "auto", *,
@@ -717,31 +774,34 @@ def solve_modes(model, speed: float, n_modes: int, method: str = "auto", *,
     blocks = family_blocks(model)
     n = model.n_dofs
     parts = []
-    residual = 0.0
     for b, blk in enumerate(blocks):
         k = min(n_modes, blk.n_dofs)
         dense = method == "dense" or (method == "auto" and blk.n_dofs <= DENSE_LIMIT) or blk.n_dofs < 4
         if dense:
             s, Phi, rigid = _dense_block(blk, speed, k)
+            eta = np.zeros(s.size)
         else:
             key = ("projected", b, max(k, 10))
             cache = model._cache
             if key not in cache:
                 cache[key] = ProjectedSolver(blk, max(k, 10))
-            s, Phi, rigid, res = cache[key].solve(speed, k)
-            residual = max(residual, res)
+            s, Phi, rigid, eta = cache[key].solve(speed, k)
         full = np.zeros((n, Phi.shape[1]), complex)
         full[blk.index] = Phi
-        parts.append((s, full, rigid, np.full(s.size, b)))
+        parts.append((s, full, rigid, np.full(s.size, b), eta))
     s = np.concatenate([p[0] for p in parts])
     Phi = np.concatenate([p[1] for p in parts], axis=1)
     rigid = np.concatenate([p[2] for p in parts])
     block = np.concatenate([p[3] for p in parts])
+    eta = np.concatenate([p[4] for p in parts])
     if truncate:
         order = _merge_order(s, rigid, n_modes)
-        s, Phi, rigid, block = s[order], Phi[:, order], rigid[order], block[order]
+        s, Phi, rigid, block, eta = s[order], Phi[:, order], rigid[order], block[order], eta[order]
     family = tuple(blocks[b].family for b in block)
-    return Solution(s=s, Phi=Phi, rigid=rigid, family=family, block=block, residual=residual)
+    # the accuracy statement covers the modes reported, not the margin a block
+    # solved beyond them
+    return Solution(s=s, Phi=Phi, rigid=rigid, family=family, block=block,
+                    residual=float(eta.max(initial=0.0)), residuals=eta)
 
 
 def _merge_order(s: np.ndarray, rigid: np.ndarray, n_modes: int) -> np.ndarray:
