@@ -18,6 +18,7 @@ once and pays only a small dense eigen-solve per speed.
 from __future__ import annotations
 
 import warnings
+from contextlib import contextmanager
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -438,6 +439,17 @@ def low_modes(M: np.ndarray, D: np.ndarray, K: np.ndarray, N: np.ndarray, n_mode
         Eigenvectors.
     rigid : ndarray of bool
     """
+    # solve in units where M and K are of order one: s = omega0 s^ with
+    # omega0^2 = |K| / |M|, so that no product below overflows for any SI data
+    alpha = float(np.abs(M).max(initial=0.0)) or 1.0
+    beta = float(np.abs(K).max(initial=0.0)) or alpha
+    omega0 = np.sqrt(beta) / np.sqrt(alpha)
+    M, D, K = M / alpha, D / (np.sqrt(alpha) * np.sqrt(beta)), K / beta
+    s_out, V_out, rigid = _low_modes_scaled(M, D, K, N, n_modes)
+    return s_out * omega0, V_out, rigid
+
+
+def _low_modes_scaled(M, D, K, N, n_modes):
     n = M.shape[0]
     N = _m_orthonormal(N, M)
     r = N.shape[1]
@@ -519,9 +531,16 @@ def undamped_modes(K, M, k: int, N: np.ndarray):
     shift : float
         The ``tau >= 0`` of the factorized ``K + tau M``.
     """
+    # ARPACK in units where M and K are of order one (its norms under- or
+    # overflow for absurd but finite data): lam = lam^ |K| / |M|
+    alpha = float(abs(M).max()) if M.nnz else 1.0
+    beta = float(abs(K).max()) if K.nnz else alpha
+    lam, Phi, tau = _undamped_scaled(sp.csc_array(K / beta), sp.csc_array(M / alpha), k, N)
+    return lam * (beta / alpha), Phi / np.sqrt(alpha), tau * (beta / alpha)
+
+
+def _undamped_scaled(K, M, k: int, N: np.ndarray):
     n = K.shape[0]
-    K = sp.csc_array(K)
-    M = sp.csc_array(M)
     N = _m_orthonormal(N, M)
     r = N.shape[1]
     k = max(min(k, n - 2), 1)
@@ -741,6 +760,36 @@ def _dense_block(block, speed: float, n_modes: int):
         return low_modes(M.toarray(), D.toarray(), Kd, N, n_modes)
 
 
+DENSE_FALLBACK_LIMIT = 3000
+"""Blocks up to this size are solved densely when the sparse solvers fail."""
+
+_NUMERICAL_FAILURES = (spla.ArpackError, spla.ArpackNoConvergence, la.LinAlgError, RuntimeError,
+                       FloatingPointError, ValueError, ZeroDivisionError)
+
+
+@contextmanager
+def _refuse_absurd(model):
+    """Turn a numerical breakdown of the eigen-solvers into a ValueError naming a parameter.
+
+    Data that are finite but absurd (a density of 1e300, a 1e300 m element)
+    can assemble to finite matrices on which the factorizations or ARPACK
+    break down; the message names the parameter furthest from unity in
+    magnitude, what drove the breakdown.
+    """
+    try:
+        with np.errstate(over="raise", invalid="raise", divide="ignore", under="ignore"):
+            yield
+    except _NUMERICAL_FAILURES as exc:
+        from .model import extreme_parameter
+
+        rotor = getattr(model, "rotor", None)
+        culprit = extreme_parameter(rotor) if rotor is not None else "a parameter"
+        raise ValueError(f"modes: the eigen-solvers break down on this model ({type(exc).__name__}: "
+                         f"{str(exc)[:80]}); {culprit} is the most extreme parameter; allowed: "
+                         "physical SI values whose masses, inertias and stiffnesses stay well inside "
+                         "1e-300..1e300") from exc
+
+
 @dataclass(frozen=True)
 class Solution:
     """Eigenpairs of a model at one speed, merged over its family blocks.
@@ -777,15 +826,26 @@ def solve_modes(model, speed: float, n_modes: int, method: str = "auto", *,
     for b, blk in enumerate(blocks):
         k = min(n_modes, blk.n_dofs)
         dense = method == "dense" or (method == "auto" and blk.n_dofs <= DENSE_LIMIT) or blk.n_dofs < 4
-        if dense:
-            s, Phi, rigid = _dense_block(blk, speed, k)
-            eta = np.zeros(s.size)
-        else:
-            key = ("projected", b, max(k, 10))
-            cache = model._cache
-            if key not in cache:
-                cache[key] = ProjectedSolver(blk, max(k, 10))
-            s, Phi, rigid, eta = cache[key].solve(speed, k)
+        with _refuse_absurd(model):
+            if not dense:
+                try:
+                    key = ("projected", b, max(k, 10))
+                    cache = model._cache
+                    if key not in cache:
+                        cache[key] = ProjectedSolver(blk, max(k, 10))
+                    s, Phi, rigid, eta = cache[key].solve(speed, k)
+                except _NUMERICAL_FAILURES:
+                    # the sparse solvers meet data beyond their range (a mass
+                    # spread near 1e150 ...): the dense solve, scaled to unit
+                    # matrices, still resolves it where the size allows
+                    if blk.n_dofs > DENSE_FALLBACK_LIMIT:
+                        raise
+                    dense = True
+            if dense:
+                s, Phi, rigid = _dense_block(blk, speed, k)
+                eta = np.zeros(s.size)
+            if not (np.all(np.isfinite(s)) and np.all(np.isfinite(Phi))):
+                raise FloatingPointError("non-finite eigenpairs")
         full = np.zeros((n, Phi.shape[1]), complex)
         full[blk.index] = Phi
         parts.append((s, full, rigid, np.full(s.size, b), eta))

@@ -82,6 +82,9 @@ class Model:
     K_support: sp.csr_array | None = None
     _cache: dict = field(default_factory=dict, init=False, repr=False, compare=False)
 
+    def __post_init__(self) -> None:
+        _check_finite(self)
+
     @property
     def n_dofs(self) -> int:
         """Number of free DOFs."""
@@ -270,3 +273,59 @@ class Model:
         n = min(self.n_dofs, 12)
         res = self.modes(speed, n_modes=n)
         return res.n_rigid_body
+
+
+_MATRIX_NAMES = ("M", "C", "G", "K", "K_w", "M_ni", "K_c", "K_amb", "B", "C_out")
+
+
+def _parameters(obj, path: str):
+    """``(path, value)`` of every number in a (nested) rotor description."""
+    import dataclasses
+
+    if isinstance(obj, bool) or obj is None or isinstance(obj, str):
+        return
+    if isinstance(obj, (int, float, np.floating, np.integer)):
+        yield path, float(obj)
+    elif dataclasses.is_dataclass(obj):
+        for f in dataclasses.fields(obj):
+            yield from _parameters(getattr(obj, f.name), f"{path}.{f.name}" if path else f.name)
+    elif isinstance(obj, (tuple, list)):
+        for i, x in enumerate(obj):
+            yield from _parameters(x, f"{path}[{i}]")
+
+
+def extreme_parameter(rotor) -> str:
+    """``"path = value"`` of the rotor parameter furthest from unity in magnitude."""
+    params = [(p, v) for p, v in _parameters(rotor, "") if v != 0.0 and np.isfinite(v)]
+    worst = max(params, key=lambda pv: abs(np.log10(abs(pv[1]))), default=None)
+    return f"{worst[0]} = {worst[1]!r}" if worst else "a parameter"
+
+
+LARGEST_ENTRY = 1e150
+"""Largest accepted magnitude of a matrix entry (SI units). Physical rotors
+stay far below (a 1 um steel element gives stiffness entries near 1e30);
+beyond it the eigen-solvers' products leave double precision."""
+
+
+def _check_finite(model) -> None:
+    """Refuse a model whose matrices overflowed or nearly did (absurd but finite data).
+
+    Each parameter is finite (the parameter classes check that), but products
+    such as ``rho A L`` or ``E I / L^3`` can leave double precision. The
+    message names the parameter furthest from unity in magnitude, the one
+    that drove the overflow.
+    """
+    bad = []
+    for name in _MATRIX_NAMES:
+        X = getattr(model, name, None)
+        if X is None:
+            continue
+        data = X.data if sp.issparse(X) else np.asarray(X)
+        if data.size and not (np.all(np.isfinite(data)) and np.abs(data).max() <= LARGEST_ENTRY):
+            bad.append(name)
+    if not bad:
+        return
+    culprit = extreme_parameter(model.rotor)
+    raise ValueError(f"Rotor: {culprit} makes the assembled {', '.join(bad)} matrices overflow "
+                     f"(entries not finite or above {LARGEST_ENTRY:g}); allowed: physical SI values, whose "
+                     "masses, inertias and stiffnesses stay well below that")
