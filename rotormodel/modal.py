@@ -564,7 +564,8 @@ def _undamped_scaled(K, M, k: int, N: np.ndarray):
         lam, Phi = lam[r:], Phi[:, r:]
         for _ in range(2):
             Phi = Phi - N @ (N.T @ (M @ Phi))
-        Phi = _m_orthonormal(Phi, M)
+        # column by column (a Gram rotation would mix modes of distinct lam)
+        Phi = Phi / np.sqrt(np.einsum("ij,ij->j", Phi, np.asarray(M @ Phi)))
         lam = np.concatenate([np.zeros(r), lam])
         Phi = np.concatenate([N, Phi], axis=1)
     return lam[:max(k, r)], Phi[:, :max(k, r)], tau
@@ -610,7 +611,7 @@ class ProjectedSolver:
         extra = [model.K_c] if getattr(model, "K_c", None) is not None else []
         for X in [model.G, model.C, model.K_w, model.M_ni, model.K - Ks] + extra:
             if X.nnz and abs(X).max() > 0:
-                blocks.append(self._lu.solve(np.asarray(X @ Phi)))
+                blocks.append(self._inverse(np.asarray(X @ Phi)).real)
         self.omega_top = float(np.sqrt(max(lam[-1], 0.0)))
         # the eigenvectors come first, as they are (M-orthonormal): their rows of
         # the reduced stiffness are then known exactly, K phi = lam M phi
@@ -681,9 +682,20 @@ class ProjectedSolver:
         self.reduced = mats
 
     def _inverse(self, X: np.ndarray) -> np.ndarray:
-        """``K~^-1 X`` for complex ``X``."""
-        return (self._lu.solve(np.ascontiguousarray(X.real))
-                + 1j * self._lu.solve(np.ascontiguousarray(X.imag)))
+        """``K~^-1 (I - M N N^T) X``: the flexible response to ``X`` (complex or real).
+
+        The load's part that only accelerates the rigid-body motions ``N`` is
+        taken out first: ``K~^-1`` would magnify it by ``1 / tau`` and bury
+        the flexible part in round-off.
+        """
+        X = np.asarray(X)
+        N = self.null
+        if N.shape[1]:
+            X = X - np.asarray(self.model.M @ N) @ (N.T @ X)
+        Y = self._lu.solve(np.ascontiguousarray(X.real))
+        if np.iscomplexobj(X):
+            Y = Y + 1j * self._lu.solve(np.ascontiguousarray(X.imag))
+        return Y
 
     def _minv_norm(self, X: np.ndarray) -> np.ndarray:
         lu = self._lu_M
@@ -723,18 +735,27 @@ class ProjectedSolver:
             # residual check on the full matrices, relative to the size of the
             # mode's own inertia, damping and stiffness terms, on the
             # shift-inverted problem (RESIDUAL_TOL)
-            Mp = self._inverse(M @ Phi) * s_sel**2
-            Dp = self._inverse(D @ Phi) * s_sel
-            Kp = self._inverse(K @ Phi)
+            MP, DP, KP = (M @ Phi) * s_sel**2, (D @ Phi) * s_sel, K @ Phi
+            Mp, Dp, Kp = self._inverse(MP), self._inverse(DP), self._inverse(KP)
             corr = Mp + Dp + Kp
             norm = self._m_norm
-            scale = np.maximum(norm(Mp) + norm(Dp) + norm(Kp), 1e-300)
-            eta = norm(corr) / scale
-            if self._lu_M is not None:
-                Mp, Dp, Kp = (M @ Phi) * s_sel**2, (D @ Phi) * s_sel, K @ Phi
-                norm = self._minv_norm
+            if N.shape[1]:
+                # the rigid-body part apart: K~^-1 magnifies it by 1 / tau in every
+                # term (the residual's share there is the rigid rows s^2 a + s D_N. phi)
+                def proj(X):
+                    return X - N @ (N.T @ np.asarray(M @ X))
+                scale = np.maximum(norm(proj(Mp)) + norm(proj(Dp)) + norm(proj(Kp)), 1e-300)
+                eta = norm(proj(corr)) / scale
+                rn = np.linalg.norm(N.T @ (MP + DP), axis=0)
+                eta = np.maximum(eta, rn / np.maximum(np.linalg.norm(N.T @ MP, axis=0)
+                                                      + np.linalg.norm(N.T @ DP, axis=0), 1e-300))
+            else:
                 scale = np.maximum(norm(Mp) + norm(Dp) + norm(Kp), 1e-300)
-                eta = np.minimum(eta, norm(Mp + Dp + Kp) / scale)
+                eta = norm(corr) / scale
+            if self._lu_M is not None:
+                norm = self._minv_norm
+                scale = np.maximum(norm(MP) + norm(DP) + norm(KP), 1e-300)
+                eta = np.minimum(eta, norm(MP + DP + KP) / scale)
             eta = np.where(rigid, 0.0, eta)
             bad = eta > RESIDUAL_TOL
             if not np.any(bad) or attempt == max_enrich:
