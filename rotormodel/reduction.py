@@ -44,8 +44,8 @@ import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
 from . import _validate as check
-from .dofs import LATERAL
-from .modal import _start_vector
+from .dofs import AXIAL_TORSIONAL, LATERAL
+from .modal import _start_vector, family_blocks, stiffness_null_space, undamped_modes
 from .state_space import LPVStateSpace, lpv_from_matrices
 
 METHODS = ("craig-bampton", "modal", "guyan")
@@ -90,6 +90,13 @@ class ReducedModel:
         ``"static amb_a.i_x"``, ``"x_4"``).
     kept : dict
         What the reduction kept and removed.
+    coordinate_families : tuple of (str or None)
+        Per reduced coordinate, the DOF family its basis vector lives on
+        (``"lateral"`` or ``"axial-torsional"``): the bases are built family
+        by family, so each vector is zero on the other family's DOFs exactly.
+        ``None`` for a vector on both (a model whose matrices couple the
+        families). A closed-loop mode's family follows from the coordinates it
+        moves, without a kinetic-energy estimate.
     reference_speed : float
         Speed of the basis [rad/s].
     cutoff_hz : float or None
@@ -114,6 +121,7 @@ class ReducedModel:
     reference_speed: float
     cutoff_hz: float | None
     model: object = field(repr=False, compare=False, default=None)
+    coordinate_families: tuple = ()
     _cache: dict = field(default_factory=dict, init=False, repr=False, compare=False)
 
     @property
@@ -210,22 +218,80 @@ def _shift(K, M) -> float:
     return 1e-8 * float(np.median(np.abs(d[nz]) / m[nz])) if np.any(nz) else 1.0
 
 
-def _modes_below(K, M, cutoff_hz: float, shift: float, max_modes: int):
-    """Undamped modes of (K, M) below ``cutoff_hz`` by shift-invert, in growing batches."""
+def _family_masks(model) -> list[np.ndarray]:
+    """DOF masks of the model's family blocks (one mask if its matrices couple the families)."""
+    out = []
+    for blk in family_blocks(model):
+        m = np.zeros(model.n_dofs, bool)
+        m[blk.index] = True
+        out.append(m)
+    return out
+
+
+def _modes_below(K, M, cutoff_hz: float, shift: float, max_modes: int, masks=None):
+    """Undamped modes of (K, M) below ``cutoff_hz``, family block by family block.
+
+    Each block (``masks``, boolean over the rows of ``K``; the whole matrix by
+    default) is solved on its own, so that every mode belongs to one family
+    even inside degenerate clusters of the two; rigid-body modes (the null
+    space of the block's stiffness) come out with eigenvalue exactly 0.
+    ``shift`` is unused (the shifts are chosen from the stiffness).
+    """
     n = K.shape[0]
-    k = min(n - 2, 24)
-    while True:
-        lam, Phi = spla.eigsh(K, k=k, M=M, sigma=-shift, which="LM", v0=_start_vector(n))
-        o = np.argsort(lam)
-        lam, Phi = lam[o], Phi[:, o]
-        top_hz = np.sqrt(max(lam[-1], 0.0)) / (2 * np.pi)
-        if top_hz > cutoff_hz or k >= min(n - 2, max_modes):
-            break
-        k = min(n - 2, 2 * k)
+    K, M = sp.csr_array(K), sp.csr_array(M)
+    masks = [np.ones(n, bool)] if masks is None else masks
+    lams, Phis = [], []
+    for m in masks:
+        idx = np.flatnonzero(m)
+        if idx.size == 0:
+            continue
+        lam, Ph = _modes_below_block(K[idx][:, idx], M[idx][:, idx], cutoff_hz, max_modes)
+        full = np.zeros((n, Ph.shape[1]))
+        full[idx] = Ph
+        lams.append(lam)
+        Phis.append(full)
+    lam = np.concatenate(lams) if lams else np.zeros(0)
+    Phi = np.concatenate(Phis, axis=1) if Phis else np.zeros((n, 0))
+    o = np.argsort(lam, kind="stable")
+    return lam[o], Phi[:, o]
+
+
+_DENSE_BLOCK = 60
+"""Blocks up to this size are solved densely."""
+
+
+def _modes_below_block(K, M, cutoff_hz: float, max_modes: int):
+    n = K.shape[0]
+    N = stiffness_null_space(K)
+    if n <= _DENSE_BLOCK:
+        lam, Phi = _undamped_dense(K.toarray(), M.toarray(), N)
+        top_hz, k = np.inf, n
+    else:
+        k = min(n - 2, 24)
+        while True:
+            lam, Phi, _ = undamped_modes(K, M, k, N)
+            top_hz = np.sqrt(max(lam[-1], 0.0)) / (2 * np.pi)
+            if top_hz > cutoff_hz or k >= min(n - 2, max_modes):
+                break
+            k = min(n - 2, 2 * k)
     keep = np.sqrt(np.maximum(lam, 0.0)) / (2 * np.pi) <= cutoff_hz
     if top_hz <= cutoff_hz and k < n - 2:
         warnings.warn(f"reduce: stopped at {k} modes below {cutoff_hz} Hz (max_modes)", RuntimeWarning)
     return lam[keep], Phi[:, keep]
+
+
+def _undamped_dense(K: np.ndarray, M: np.ndarray, N: np.ndarray):
+    """All modes of a small block, the rigid-body ones (null space ``N``) exact."""
+    K = 0.5 * (K + K.T)
+    r = N.shape[1]
+    if r:
+        G = N.T @ M @ N
+        w, U = la.eigh(0.5 * (G + G.T))
+        N = N @ (U / np.sqrt(w))
+        Q = la.null_space(N.T @ M)
+        lam, Y = la.eigh(Q.T @ K @ Q, Q.T @ M @ Q)
+        return np.concatenate([np.zeros(r), lam]), np.concatenate([N, Q @ Y], axis=1)
+    return la.eigh(K, M)
 
 
 SPEED_CORRECTION_RTOL = 1e-3
@@ -272,10 +338,21 @@ def _compress(W: np.ndarray, M, V: np.ndarray, rtol: float, normalize: bool = Tr
 
 
 def _first_mode_hz(K, M, shift) -> float:
-    """Lowest undamped frequency of (K, M) [Hz]; 0 for a rotor with rigid-body modes."""
-    lam = spla.eigsh(K, k=1, M=M, sigma=-shift, which="LM", return_eigenvectors=False,
-                     v0=_start_vector(K.shape[0]))
-    return float(np.sqrt(max(lam[0], 0.0)) / (2 * np.pi)) if abs(lam[0]) >= 1e-6 * shift else 0.0
+    """Lowest undamped frequency of (K, M) [Hz]; 0 for a rotor with rigid-body modes.
+
+    Rigid-body modes are the null space of the stiffness (no frequency
+    threshold); otherwise shift-invert about zero finds the lowest mode
+    whatever the spread of the spectrum above it.
+    """
+    if stiffness_null_space(K).shape[1]:
+        return 0.0
+    n = K.shape[0]
+    if n <= _DENSE_BLOCK:
+        lam = la.eigh(0.5 * (K + K.T).toarray() if sp.issparse(K) else K,
+                      M.toarray() if sp.issparse(M) else M, eigvals_only=True)
+    else:
+        lam, _, _ = undamped_modes(K, M, 1, np.zeros((n, 0)))
+    return float(np.sqrt(max(lam[0], 0.0)) / (2 * np.pi))
 
 
 def _m_orthonormalize(V: np.ndarray, M, against: np.ndarray | None = None, tol: float = 1e-10):
@@ -296,22 +373,32 @@ def _split_rigid(model, Phi, lam, shift, remove: bool):
     basis of their controllable-or-observable part, the eigenvalues to match,
     and the removed (uncontrollable and unobservable) directions, M-orthonormal.
     """
-    rigid = np.flatnonzero(np.abs(lam) < 1e-6 * shift)
+    rigid = np.flatnonzero(lam == 0.0)          # exact: the stiffness's null space
     none = np.zeros((Phi.shape[0], 0))
     if not remove or rigid.size == 0:
         return Phi, lam, none
-    R = Phi[:, rigid]
     bn = max(float(abs(model.B).max()) if model.B.nnz else 0.0, 1e-300)
-    A = np.vstack([(model.B.T @ R) / bn, model.C_out @ R])
-    null = la.null_space(A, rcond=1e-9) if A.size else np.eye(rigid.size)
-    if null.shape[1] == 0:
+    keep_parts, removed = [], []
+    # family by family, so that no kept or removed direction mixes the families
+    for mask in _family_masks(model):
+        cols = rigid[np.abs(Phi[~mask][:, rigid]).max(axis=0, initial=0.0) == 0.0] if (~mask).any() \
+            else rigid
+        if cols.size == 0:
+            continue
+        R = Phi[:, cols]
+        A = np.vstack([(model.B.T @ R) / bn, model.C_out @ R])
+        null = la.null_space(A, rcond=1e-9) if A.size else np.eye(cols.size)
+        reach = la.null_space(null.T) if 0 < null.shape[1] < cols.size else (
+            np.eye(cols.size) if null.shape[1] == 0 else np.zeros((cols.size, 0)))
+        keep_parts.append(R @ reach)
+        removed.append(R @ null)
+    if not any(r.shape[1] for r in removed):
         return Phi, lam, none
-    reach = la.null_space(null.T) if null.shape[1] < rigid.size else np.zeros((rigid.size, 0))
-    R_keep = R @ reach
+    R_keep = np.concatenate(keep_parts, axis=1)
     flex = np.setdiff1d(np.arange(lam.size), rigid)
     Phi2 = np.concatenate([R_keep, Phi[:, flex]], axis=1)
     lam2 = np.concatenate([np.zeros(R_keep.shape[1]), lam[flex]])
-    return Phi2, lam2, R @ null
+    return Phi2, lam2, np.concatenate(removed, axis=1)
 
 
 def _describe_mode(j, lam):
@@ -523,6 +610,7 @@ def _project(model, method, V, names, kept, w_ref, cutoff_hz) -> ReducedModel:
         mats[name] = 0.5 * (mats[name] + mats[name].T)
     mats["G"] = 0.5 * (mats["G"] - mats["G"].T)
     return ReducedModel(
+        coordinate_families=_coordinate_families(model, V),
         method=method, basis=V, **mats,
         B=V.T @ model.B.toarray(), C_out=model.C_out.toarray() @ V,
         input_names=model.input_names, output_names=model.output_names,
@@ -531,9 +619,18 @@ def _project(model, method, V, names, kept, w_ref, cutoff_hz) -> ReducedModel:
     )
 
 
+def _coordinate_families(model, V: np.ndarray) -> tuple:
+    """Family of each basis vector, from its support (exact zeros off its family)."""
+    lat = model.dofs.mask(family=LATERAL)
+    on_lat = np.abs(V[lat]).max(axis=0, initial=0.0) > 0
+    on_at = np.abs(V[~lat]).max(axis=0, initial=0.0) > 0
+    return tuple(None if a and b else (LATERAL if a else AXIAL_TORSIONAL) for a, b in zip(on_lat, on_at))
+
+
 def _modal_basis(model, Ks, M, shift, cutoff_hz, max_modes, rigid_torsion, kept, factor=1.0,
                  speed_correction=True, max_speed=None):
-    lam, Phi = _modes_below(Ks, M, factor * cutoff_hz, shift, max_modes)
+    masks = _family_masks(model)
+    lam, Phi = _modes_below(Ks, M, factor * cutoff_hz, shift, max_modes, masks)
     Phi, lam, removed = _split_rigid(model, Phi, lam, shift, rigid_torsion == "remove")
     keep = list(range(lam.size))
     kept["removed"] = [f"rigid-body motion {j} (uncontrollable and unobservable, e.g. free torsion)"
@@ -541,12 +638,21 @@ def _modal_basis(model, Ks, M, shift, cutoff_hz, max_modes, rigid_torsion, kept,
     kept["modes_hz"] = np.sqrt(np.maximum(lam[keep], 0.0)) / (2 * np.pi)
     lu = spla.splu((Ks + shift * M).tocsc())
     W = lu.solve(model.B.toarray()) if model.B.shape[1] else np.zeros((M.shape[0], 0))
-    Ws, ok = _m_orthonormalize(W, M, against=Phi)
-    in_names = np.array(model.input_names)
-    names = [_describe_mode(j, lam[j]) for j in keep]
-    # static vectors: one per independent input direction
-    names += [f"static {n}" for n in (in_names[: Ws.shape[1]] if Ws.shape[1] == len(in_names)
-                                       else [f"correction {k}" for k in range(Ws.shape[1])])]
+    # static vectors: one per independent input direction, family by family (the
+    # stiffness is block-diagonal, so K^-1 b splits exactly into its families' parts)
+    parts, part_names = [], []
+    for mask in masks:
+        Wf = np.where(mask[:, None], W, 0.0)
+        used = np.abs(Wf).max(axis=0, initial=0.0) > 0
+        if not used.any():
+            continue
+        Wsf, _ = _m_orthonormalize(Wf[:, used], M, against=Phi)
+        in_f = [model.input_names[k] for k in np.flatnonzero(used)]
+        part_names += ([f"static {n}" for n in in_f] if Wsf.shape[1] == len(in_f)
+                       else [f"correction {k}" for k in range(len(part_names), len(part_names) + Wsf.shape[1])])
+        parts.append(Wsf)
+    Ws = np.concatenate(parts, axis=1) if parts else np.zeros((M.shape[0], 0))
+    names = [_describe_mode(j, lam[j]) for j in keep] + part_names
     kept["static_corrections"] = Ws.shape[1]
     V = np.concatenate([Phi[:, keep], Ws], axis=1)
     if speed_correction:
@@ -623,13 +729,14 @@ def _craig_bampton_basis(model, Ks, M, shift, cutoff_hz, max_modes, rigid_torsio
     # motion (free torsion); the constraint modes are then exact to ~1e-8
     lu = spla.splu((Kii + shift * Mii).tocsc())
     Psi = -lu.solve(Kib.toarray())
-    lam, Phi_i = _modes_below(Kii, Mii, cutoff_hz, shift, max_modes)
+    masks = [m[i] for m in _family_masks(model)]
+    lam, Phi_i = _modes_below(Kii, Mii, cutoff_hz, shift, max_modes, masks)
     V_static = np.zeros((n, b.size))
     V_static[b, np.arange(b.size)] = 1.0
     V_static[i, :] = Psi
     V_modes = np.zeros((n, lam.size))
     V_modes[i, :] = Phi_i
-    rigid = np.abs(lam) < 1e-6 * shift
+    rigid = lam == 0.0          # exact: the interior stiffness's null space
     drop = []
     if rigid_torsion == "remove" and np.any(rigid):
         # rigid interior modes with fixed boundary are rigid-body modes of the
