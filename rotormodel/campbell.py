@@ -8,6 +8,7 @@ from dataclasses import dataclass
 from typing import Sequence
 
 import numpy as np
+import scipy.sparse as sp
 
 from .modal import build_result
 
@@ -206,6 +207,29 @@ def _align_clusters(prev: np.ndarray, s: np.ndarray, Phi: np.ndarray, M) -> np.n
     return Phi
 
 
+def _assign(score: np.ndarray):
+    """Rows and columns of the one-to-one assignment of largest total ``score`` (MAC).
+
+    Same total as ``scipy.optimize.linear_sum_assignment(-score)`` for
+    ``rows <= cols``, from scipy.sparse.csgraph, which is light to import
+    (scipy.optimize costs about a second the first time).
+    """
+    from scipy.sparse.csgraph import min_weight_full_bipartite_matching
+
+    n_r, n_c = score.shape
+    if n_r == 0 or n_c == 0:
+        return np.zeros(0, int), np.zeros(0, int)
+    if n_r > n_c:
+        c, r = _assign(score.T)
+        o = np.argsort(r)
+        return r[o], c[o]
+    # strictly positive weights (a stored zero would read as no edge)
+    w = sp.csr_array(2.0 - np.clip(score, 0.0, 1.0))
+    rows, cols = min_weight_full_bipartite_matching(w)
+    o = np.argsort(rows)
+    return np.asarray(rows, int)[o], np.asarray(cols, int)[o]
+
+
 def campbell(model, speeds, n_modes: int, *, method: str = "auto", progress=None) -> CampbellResult:
     speeds = np.asarray(speeds, dtype=float)
     if speeds.ndim != 1 or speeds.size < 2:
@@ -214,8 +238,6 @@ def campbell(model, speeds, n_modes: int, *, method: str = "auto", progress=None
         raise ValueError("speeds: must be finite (no NaN or inf) [rad/s]")
     if np.any(np.diff(speeds) <= 0):
         raise ValueError("speeds: must be strictly ascending [rad/s]")
-    from scipy.optimize import linear_sum_assignment
-
     n_modes = model._check_n_modes(n_modes)
     n_comp = min(model.n_dofs, n_modes + max(4, n_modes // 2))
     if progress is None:
@@ -228,10 +250,10 @@ def campbell(model, speeds, n_modes: int, *, method: str = "auto", progress=None
     from ._threads import single_threaded_blas
 
     with single_threaded_blas():
-        return _sweep(model, speeds, n_modes, n_comp, method, it, linear_sum_assignment)
+        return _sweep(model, speeds, n_modes, n_comp, method, it, _assign)
 
 
-def _sweep(model, speeds, n_modes, n_comp, method, it, linear_sum_assignment) -> CampbellResult:
+def _sweep(model, speeds, n_modes, n_comp, method, it, match) -> CampbellResult:
     from .modal import warn_residual
 
     n_s = speeds.size
@@ -248,7 +270,8 @@ def _sweep(model, speeds, n_modes, n_comp, method, it, linear_sum_assignment) ->
         # every family block gives its own n_comp lowest modes: a branch is
         # tracked among the candidates of its own block (the families never
         # couple), so that a family whose modes rise never runs short of them
-        sol = model._solve(float(speeds[k]), n_comp, method, truncate=prev is None)
+        sol = model._solve(float(speeds[k]), n_comp, method, truncate=prev is None,
+                           sweep=True)
         res = build_result(model, float(speeds[k]), sol.s, sol.Phi, sol.rigid, sol.family)
         if prev is None:
             assign = np.arange(n_modes)
@@ -264,7 +287,7 @@ def _sweep(model, speeds, n_modes, n_comp, method, it, linear_sum_assignment) ->
                 shapes[:, cols] = _align_clusters(prev[:, rows], res.eigenvalues[cols],
                                                   shapes[:, cols], model.M)
                 Mac = _mac(prev[:, rows], shapes[:, cols], model.M)
-                r_, c_ = linear_sum_assignment(-Mac)
+                r_, c_ = match(Mac)
                 # rows left unassigned (fewer candidates than branches) keep MAC 0: lost
                 assign[rows[r_]] = cols[c_]
                 mac_k[rows[r_]] = Mac[r_, c_]

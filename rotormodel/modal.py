@@ -31,7 +31,7 @@ from .dofs import AXIAL_TORSIONAL, LATERAL, DofMap
 DENSE_LIMIT = 120
 """Models with at most this many DOFs are solved densely."""
 
-RESIDUAL_TOL = 1e-6
+RESIDUAL_TOL = 1e-7
 """Largest accepted relative residual of a projected mode: the smaller of
 ``||r|| / (||s^2 M phi|| + ||s D phi|| + ||K phi||)`` in the ``M^-1`` norm and
 the same on the shift-inverted problem, ``||K~^-1 r|| / (||s^2 K~^-1 M phi||
@@ -330,6 +330,8 @@ def stiffness_null_space(K) -> np.ndarray:
     if n == 0:
         return np.zeros((0, 0))
     sym = 0.5 * (K + K.T)
+    if n > DENSE_NULL_LIMIT and not sp.issparse(sym):
+        sym = sp.csr_array(sym)
     sc = _jacobi_scaling(sym)
     if sp.issparse(sym):
         S = sp.csr_array(sp.diags_array(sc) @ sym @ sp.diags_array(sc))
@@ -453,13 +455,16 @@ def _low_modes_scaled(M, D, K, N, n_modes):
     n = M.shape[0]
     N = _m_orthonormal(N, M)
     r = N.shape[1]
-    Q = la.null_space(N.T @ M) if r else np.eye(n)
-    m = Q.shape[1]
-    Mq = Q.T @ M @ Q
-    Kq = Q.T @ K @ Q
-    DQ = D @ Q
-    Dqq, Dnq = Q.T @ DQ, N.T @ DQ
-    Dqn, Dnn = Q.T @ (D @ N), N.T @ (D @ N)
+    if r:
+        Q = la.null_space(N.T @ M)
+        Mq, Kq = Q.T @ M @ Q, Q.T @ K @ Q
+        DQ = D @ Q
+        Dqq, Dnq = Q.T @ DQ, N.T @ DQ
+        Dqn, Dnn = Q.T @ (D @ N), N.T @ (D @ N)
+    else:                           # no rigid-body modes: the coordinates as they are
+        Q, Mq, Kq, Dqq = None, M, K, D
+        Dnq, Dqn, Dnn = np.zeros((0, n)), np.zeros((n, 0)), np.zeros((0, 0))
+    m = n - r
     sigma = 0.0
     if r:
         try:
@@ -486,7 +491,7 @@ def _low_modes_scaled(M, D, K, N, n_modes):
     n_rigid = min(r, (r + n_zero + 1) // 2, n_modes)
     keep = finite_ & ~zero
     s = sigma + 1.0 / theta[keep]
-    Phi = N @ W[:r, keep] + Q @ W[r:r + m, keep]
+    Phi = N @ W[:r, keep] + Q @ W[r:r + m, keep] if r else W[:m, keep]
     # rigid-body modes: the null directions on which the damping and gyroscopic
     # terms act least (those keep their double zero; the others, a spinning free
     # rotor's tilts, give one zero-frequency precession and the nutation)
@@ -600,31 +605,39 @@ class ProjectedSolver:
         M = model.M.tocsc()
         Ks = (0.5 * (model.K + model.K.T)).tocsc()
         self.null = _m_orthonormal(stiffness_null_space(Ks), M)
-        k = min(n - 2, max(2 * n_modes + 10, 24))
+        # the wanted modes and a margin; the speed-dependent terms enter through
+        # Krylov vectors of the wanted modes, and the residual check adds what
+        # a speed needs beyond that (each added vector serves every speed)
+        k = min(n - 2, n_modes + max(4, n_modes // 2))
         lam, Phi, self.shift = undamped_modes(Ks, M, k, self.null)
         self._lu = spla.splu((Ks + self.shift * M).tocsc())
-        try:
-            self._lu_M = spla.splu(M)
-        except RuntimeError:          # massless DOFs: singular M
-            self._lu_M = None
+        m_diag = M.diagonal()
+        # the residual norm's weight: the inverse lumped mass (force^2 / mass);
+        # none with massless DOFs, whose residual only the inverted measure sees
+        self._w = 1.0 / m_diag if np.all(m_diag > 0) else None
+        self._m_diag = np.maximum(m_diag, 0.0)
         blocks = [Phi]
         extra = [model.K_c] if getattr(model, "K_c", None) is not None else []
         for X in [model.G, model.C, model.K_w, model.M_ni, model.K - Ks] + extra:
             if X.nnz and abs(X).max() > 0:
-                blocks.append(self._inverse(np.asarray(X @ Phi)).real)
+                blocks.append(self._inverse(np.asarray(X @ Phi[:, :n_modes])).real)
         self.omega_top = float(np.sqrt(max(lam[-1], 0.0)))
         # the eigenvectors come first, as they are (M-orthonormal): their rows of
         # the reduced stiffness are then known exactly, K phi = lam M phi
         self.V = Phi
         self._eig = (Phi.shape[1], lam)
         self._extend(np.concatenate(blocks[1:], axis=1) if len(blocks) > 1 else np.zeros((n, 0)))
-    def _extend(self, W: np.ndarray) -> int:
+        self._initial = self.V.shape[1]
+    def _extend(self, W: np.ndarray, rtol: float = 1e-6) -> int:
         """Append the M-orthonormalized part of ``W`` not yet in the basis.
 
         A direction whose part outside the basis is below 1e-7 of the
         largest column of ``W`` (M-norm) is round-off of a vector already in
         the basis: normalizing it would add a near-copy of a basis vector and
-        make the reduced mass matrix singular, so it is dropped.
+        make the reduced mass matrix singular, so it is dropped. Of the new
+        directions, those below ``rtol`` of the largest new one are dropped
+        too (they add size to every later solve for little accuracy; the
+        residual check brings back what is still needed).
         """
         M = self.model.M
         W = np.asarray(W, float)
@@ -639,7 +652,7 @@ class ProjectedSolver:
         G = W.T @ (M @ W)
         G = 0.5 * (G + G.T)
         lam, Q = la.eigh(G)
-        keep = (lam > 1e-12 * max(lam.max(), 1e-300)) & (lam > 1e-14 * scale)
+        keep = (lam > rtol**2 * max(lam.max(), 1e-300)) & (lam > 1e-14 * scale)
         if not np.any(keep):
             if not hasattr(self, "reduced"):
                 self._project()
@@ -680,6 +693,18 @@ class ProjectedSolver:
             Kr = Kr + self.V.T @ np.asarray((K - Ks) @ self.V)
         mats["K"] = Kr
         self.reduced = mats
+        # products of the full matrices with the basis, for residuals at any
+        # speed without touching the sparse matrices again
+        V = self.V
+        zero = np.zeros_like(V)
+        prods = {}
+        for name in ("M", "C", "G", "K", "K_c"):
+            X = getattr(self.model, name, None)
+            prods[name] = np.asarray(X @ V) if X is not None and X.nnz else zero
+        Xq = self.model.K_w - self.model.M_ni
+        prods["K_q"] = np.asarray(Xq @ V) if Xq.nnz else zero
+        self._prods = prods
+        self._inv_prods = None
 
     def _inverse(self, X: np.ndarray) -> np.ndarray:
         """``K~^-1 (I - M N N^T) X``: the flexible response to ``X`` (complex or real).
@@ -697,14 +722,6 @@ class ProjectedSolver:
             Y = Y + 1j * self._lu.solve(np.ascontiguousarray(X.imag))
         return Y
 
-    def _minv_norm(self, X: np.ndarray) -> np.ndarray:
-        lu = self._lu_M
-        Y = lu.solve(np.ascontiguousarray(X.real)) + 1j * lu.solve(np.ascontiguousarray(X.imag))
-        return np.sqrt(np.abs(np.sum(np.conj(X) * Y, axis=0)))
-
-    def _m_norm(self, X: np.ndarray) -> np.ndarray:
-        return np.sqrt(np.abs(np.sum(np.conj(X) * np.asarray(self.model.M @ X), axis=0)))
-
     def solve(self, speed: float, n_modes: int, max_enrich: int = 4):
         """Modes at ``speed`` [rad/s]: ``(s, Phi, rigid, residual)``.
 
@@ -720,51 +737,76 @@ class ProjectedSolver:
         """Null space of the stiffness ``K`` at a speed, inside the one at rest."""
         return null_part(K, self.null)
 
+    def _terms(self, prods: dict, speed: float, s: np.ndarray, Y: np.ndarray):
+        """``s^2 M phi``, ``s D phi``, ``K phi`` of ``phi = V Y`` from basis products."""
+        def times(X, Z):            # real X, complex Z: two real products, no complex copy of X
+            return X @ Z.real + 1j * (X @ Z.imag)
+
+        D = prods["C"] + speed * prods["G"] if speed else prods["C"]
+        K = prods["K"]
+        if speed:
+            K = K + speed * prods["K_c"] + speed**2 * prods["K_q"]
+        return times(prods["M"], Y * s**2), times(D, Y * s), times(K, Y)
+
+    def _inverse_prods(self) -> dict:
+        """``K~^-1 (I - M N N^T) X V`` of every basis product (once per basis)."""
+        if self._inv_prods is None:
+            self._inv_prods = {k: (self._inverse(v) if np.any(v) else v) for k, v in self._prods.items()}
+        return self._inv_prods
+
+    def _weighted_norm(self, X: np.ndarray, w: np.ndarray) -> np.ndarray:
+        return np.sqrt(np.abs(w @ (np.abs(X) ** 2)))
+
+    def _residuals(self, speed, s, Y, N, rigid):
+        """Relative residual of each mode (``RESIDUAL_TOL``) and its correction ``K~^-1 r``."""
+        eta = np.full(s.size, np.inf)
+        if self._w is not None:
+            a, b, c = self._terms(self._prods, speed, s, Y)
+            nrm = lambda X: self._weighted_norm(X, self._w)   # noqa: E731
+            eta = nrm(a + b + c) / np.maximum(nrm(a) + nrm(b) + nrm(c), 1e-300)
+        eta = np.where(rigid, 0.0, eta)
+        corr = None
+        if np.any(eta > RESIDUAL_TOL):
+            # the shift-inverted measure: terms of the size of the mode itself
+            # however light or stiff the DOFs it leaves at rest
+            a, b, c = self._terms(self._inverse_prods(), speed, s, Y)
+            corr = a + b + c
+            nrm = lambda X: self._weighted_norm(X, self._m_diag)   # noqa: E731
+            eta2 = nrm(corr) / np.maximum(nrm(a) + nrm(b) + nrm(c), 1e-300)
+            if N.shape[1]:
+                # the rigid-body rows apart (K~^-1 has none): s^2 a + s D_N. phi
+                MP, DP, _ = self._terms(self._prods, speed, s, Y)
+                rn = np.linalg.norm(N.T @ (MP + DP), axis=0)
+                eta2 = np.maximum(eta2, rn / np.maximum(np.linalg.norm(N.T @ MP, axis=0)
+                                                        + np.linalg.norm(N.T @ DP, axis=0), 1e-300))
+            eta = np.where(rigid, 0.0, np.minimum(eta, eta2))
+        return eta, corr
+
     def _solve(self, speed: float, n_modes: int, max_enrich: int):
         model = self.model
-        M, D, K = _effective(model, speed)
-        N = self.rigid_at(K) if self.null.shape[1] else self.null
+        if self.null.shape[1]:
+            _, _, K = _effective(model, speed)
+            N = self.rigid_at(K)
+        else:
+            N = self.null
         for attempt in range(max_enrich + 1):
             r = self.reduced
             Mr = r["M"]
             Dr = r["C"] + speed * r["G"]
             Kr = r["K"] + speed * r["K_c"] + speed**2 * (r["K_w"] - r["M_ni"])
-            Nr = self.V.T @ np.asarray(M @ N)
+            Nr = self.V.T @ np.asarray(model.M @ N) if N.shape[1] else np.zeros((self.V.shape[1], 0))
             s_sel, Y_sel, rigid = low_modes(Mr, Dr, Kr, Nr, n_modes)
-            Phi = self.V @ Y_sel
-            # residual check on the full matrices, relative to the size of the
-            # mode's own inertia, damping and stiffness terms, on the
-            # shift-inverted problem (RESIDUAL_TOL)
-            MP, DP, KP = (M @ Phi) * s_sel**2, (D @ Phi) * s_sel, K @ Phi
-            Mp, Dp, Kp = self._inverse(MP), self._inverse(DP), self._inverse(KP)
-            corr = Mp + Dp + Kp
-            norm = self._m_norm
-            if N.shape[1]:
-                # the rigid-body part apart: K~^-1 magnifies it by 1 / tau in every
-                # term (the residual's share there is the rigid rows s^2 a + s D_N. phi)
-                def proj(X):
-                    return X - N @ (N.T @ np.asarray(M @ X))
-                scale = np.maximum(norm(proj(Mp)) + norm(proj(Dp)) + norm(proj(Kp)), 1e-300)
-                eta = norm(proj(corr)) / scale
-                rn = np.linalg.norm(N.T @ (MP + DP), axis=0)
-                eta = np.maximum(eta, rn / np.maximum(np.linalg.norm(N.T @ MP, axis=0)
-                                                      + np.linalg.norm(N.T @ DP, axis=0), 1e-300))
-            else:
-                scale = np.maximum(norm(Mp) + norm(Dp) + norm(Kp), 1e-300)
-                eta = norm(corr) / scale
-            if self._lu_M is not None:
-                norm = self._minv_norm
-                scale = np.maximum(norm(MP) + norm(DP) + norm(KP), 1e-300)
-                eta = np.minimum(eta, norm(MP + DP + KP) / scale)
-            eta = np.where(rigid, 0.0, eta)
+            eta, corr = self._residuals(speed, s_sel, Y_sel, N, rigid)
             bad = eta > RESIDUAL_TOL
             if not np.any(bad) or attempt == max_enrich:
                 break
+            # the correction K~^-1 r of each poor mode enlarges the basis (for
+            # every speed after this one too)
             corr = corr[:, bad]
-            added = self._extend(np.concatenate([corr.real, corr.imag], axis=1))
+            added = self._extend(np.concatenate([corr.real, corr.imag], axis=1), rtol=ENRICH_RTOL)
             if added == 0:
                 break
-        return s_sel, Phi, rigid, eta
+        return s_sel, self.V @ Y_sel, rigid, eta
 
 
 def _dense_block(block, speed: float, n_modes: int):
@@ -785,7 +827,7 @@ DENSE_FALLBACK_LIMIT = 3000
 """Blocks up to this size are solved densely when the sparse solvers fail."""
 
 _NUMERICAL_FAILURES = (spla.ArpackError, spla.ArpackNoConvergence, la.LinAlgError, RuntimeError,
-                       FloatingPointError, ValueError, ZeroDivisionError)
+                       FloatingPointError, ZeroDivisionError)
 
 
 @contextmanager
@@ -830,8 +872,17 @@ class Solution:
     residuals: np.ndarray | None = None
 
 
+ENRICH_RTOL = 1e-3
+"""Residual corrections added to a Ritz basis: directions below this share of
+the largest (M-norm, outside the basis) are left out."""
+
+SWEEP_DENSE_LIMIT = 24
+"""In a sweep (``campbell``), blocks above this size use the projected solver:
+its basis is built once and each speed costs one small dense eigen-solve."""
+
+
 def solve_modes(model, speed: float, n_modes: int, method: str = "auto", *,
-                truncate: bool = True) -> Solution:
+                truncate: bool = True, sweep: bool = False) -> Solution:
     """The ``n_modes`` lowest modes of ``model`` at ``speed``, family block by block.
 
     Each block gives its own ``n_modes`` lowest (a block smaller than that,
@@ -846,7 +897,8 @@ def solve_modes(model, speed: float, n_modes: int, method: str = "auto", *,
     parts = []
     for b, blk in enumerate(blocks):
         k = min(n_modes, blk.n_dofs)
-        dense = method == "dense" or (method == "auto" and blk.n_dofs <= DENSE_LIMIT) or blk.n_dofs < 4
+        limit = SWEEP_DENSE_LIMIT if sweep else DENSE_LIMIT
+        dense = method == "dense" or (method == "auto" and blk.n_dofs <= limit) or blk.n_dofs < 4
         with _refuse_absurd(model):
             if not dense:
                 try:

@@ -158,9 +158,10 @@ class Model:
             raise ValueError(f"n_modes = {n_modes}: the model has only {self.n_dofs} free DOFs")
         return n_modes
 
-    def _solve(self, speed: float, n_modes: int, method: str, *, truncate: bool = True):
+    def _solve(self, speed: float, n_modes: int, method: str, *, truncate: bool = True,
+               sweep: bool = False):
         """Eigenpairs at ``speed``, family block by block (:func:`rotormodel.modal.solve_modes`)."""
-        return solve_modes(self, speed, n_modes, method, truncate=truncate)
+        return solve_modes(self, speed, n_modes, method, truncate=truncate, sweep=sweep)
 
     def modes(self, speed: float = 0.0, n_modes: int = 10, *, method: str = "auto") -> ModalResult:
         """Damped modes at a spin speed.

@@ -157,3 +157,20 @@ def test_decoupled_model_gives_no_warning_and_half_size_blocks():
     assert blocks[0].n_dofs == np.count_nonzero(~_zero_nd(model.dofs.labels))
     np.testing.assert_allclose(model.modes(300.0, n_modes=6).frequencies_hz * TWO_PI,
                                _dense_reference(model, 300.0, 6), rtol=1e-9)
+
+
+def test_branch_assignment_is_the_optimal_one():
+    # Campbell tracking assigns branches by the largest total MAC; reference:
+    # scipy.optimize.linear_sum_assignment on random rectangular score matrices.
+    from scipy.optimize import linear_sum_assignment
+
+    from rotormodel.campbell import _assign
+
+    rng = np.random.default_rng(7)
+    for _ in range(200):
+        score = rng.random((rng.integers(1, 9), rng.integers(1, 13)))
+        r_ref, c_ref = linear_sum_assignment(-score)
+        r, c = _assign(score)
+        np.testing.assert_array_equal(r, r_ref)
+        assert score[r, c].sum() == pytest.approx(score[r_ref, c_ref].sum(), rel=1e-12)
+        assert len(set(c.tolist())) == c.size
