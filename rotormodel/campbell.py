@@ -224,7 +224,8 @@ def _assign(score: np.ndarray):
         o = np.argsort(r)
         return r[o], c[o]
     # strictly positive weights (a stored zero would read as no edge)
-    w = sp.csr_array(2.0 - np.clip(score, 0.0, 1.0))
+    w = sp.csr_array(((2.0 - np.clip(score, 0.0, 1.0)).ravel(), np.tile(np.arange(n_c), n_r),
+                      np.arange(0, n_r * n_c + 1, n_c)), shape=(n_r, n_c))
     rows, cols = min_weight_full_bipartite_matching(w)
     o = np.argsort(rows)
     return np.asarray(rows, int)[o], np.asarray(cols, int)[o]

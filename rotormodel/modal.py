@@ -224,6 +224,11 @@ class Block:
     def n_dofs(self) -> int:
         return int(self.index.size)
 
+    @property
+    def speed_independent(self) -> bool:
+        """No gyroscopic, circulatory, centrifugal or spin-softening term: the same modes at every speed."""
+        return all(X is None or X.nnz == 0 or not np.any(X.data) for X in (self.G, self.K_c, self.K_w, self.M_ni))
+
     def dynamic_matrices(self, speed: float):
         """``M``, ``C + speed G`` and ``K + speed K_c + speed^2 (K_w - M_ni)``."""
         K = self.K + speed**2 * (self.K_w - self.M_ni)
@@ -897,6 +902,12 @@ def solve_modes(model, speed: float, n_modes: int, method: str = "auto", *,
     parts = []
     for b, blk in enumerate(blocks):
         k = min(n_modes, blk.n_dofs)
+        # a block without speed terms (the axial-torsional one of a rotor without
+        # blades or flexible discs) has the same modes at every speed: solved once
+        memo = ("speed-independent", b, k, method, sweep) if blk.speed_independent else None
+        if memo is not None and memo in model._cache:
+            parts.append(model._cache[memo])
+            continue
         limit = SWEEP_DENSE_LIMIT if sweep else DENSE_LIMIT
         dense = method == "dense" or (method == "auto" and blk.n_dofs <= limit) or blk.n_dofs < 4
         with _refuse_absurd(model):
@@ -922,6 +933,8 @@ def solve_modes(model, speed: float, n_modes: int, method: str = "auto", *,
         full = np.zeros((n, Phi.shape[1]), complex)
         full[blk.index] = Phi
         parts.append((s, full, rigid, np.full(s.size, b), eta))
+        if memo is not None:
+            model._cache[memo] = parts[-1]
     s = np.concatenate([p[0] for p in parts])
     Phi = np.concatenate([p[1] for p in parts], axis=1)
     rigid = np.concatenate([p[2] for p in parts])
