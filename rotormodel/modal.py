@@ -1,15 +1,19 @@
 """Damped eigen-analysis of the assembled model at a spin speed.
 
-Two solvers, chosen by size:
+The lateral and the axial-torsional DOFs are two blocks that no matrix
+couples (:func:`family_blocks`); each is solved on its own, so that every
+mode belongs to one family exactly. Two solvers, chosen by block size:
 
-* dense: the first-order (state) form of the whole model, for small models;
+* dense: shift-invert about zero of the block's first-order form, with the
+  rigid-body modes (the null space of the stiffness) deflated exactly
+  (:func:`low_modes`), for small blocks;
 * projected: a Ritz basis of the lowest undamped modes (sparse shift-invert)
   enriched with the Krylov vectors that speed, damping and the speed-dependent
   stiffness excite (``K^-1 G phi``, ``K^-1 C phi``, ...), on which the
-  gyroscopic, damped problem is solved densely. Each requested eigenpair is
-  checked against the full sparse matrices (residual in the ``M^-1`` norm);
-  where a residual is too large the basis is enriched with the corrected
-  vectors and the solve repeated.
+  gyroscopic, damped problem is solved densely (:func:`low_modes` again).
+  Each requested eigenpair is checked against the full matrices (relative
+  residual, ``RESIDUAL_TOL``); where a residual is too large the basis is
+  enriched with the corrected vectors and the solve repeated.
 
 The basis does not depend on speed, so a Campbell sweep projects the matrices
 once and pays only a small dense eigen-solve per speed.
@@ -632,7 +636,6 @@ class ProjectedSolver:
         self.V = Phi
         self._eig = (Phi.shape[1], lam)
         self._extend(np.concatenate(blocks[1:], axis=1) if len(blocks) > 1 else np.zeros((n, 0)))
-        self._initial = self.V.shape[1]
     def _extend(self, W: np.ndarray, rtol: float = 1e-6) -> int:
         """Append the M-orthonormalized part of ``W`` not yet in the basis.
 

@@ -175,8 +175,9 @@ class Model:
             modes are included as zero frequencies and counted in
             ``ModalResult.n_rigid_body``.
         method : {"auto", "dense", "projected"}
-            ``"dense"`` solves the full first-order problem; ``"projected"``
-            a residual-checked Ritz projection; ``"auto"`` picks by size.
+            ``"dense"`` solves each family block's full first-order problem
+            (shift-invert about zero); ``"projected"`` a residual-checked Ritz
+            projection; ``"auto"`` picks by block size.
 
         Returns
         -------
