@@ -74,38 +74,5 @@ def main() -> None:
         assert res.n_modes == n_modes and camp.n_branches == n_modes
 
 
-def campbell_accuracy(n_elements=(30, 300), n_modes: int = 8, n_speeds: int = 51,
-                      dense_check: tuple = (30, 100)) -> None:
-    """Campbell sweep time, eigenvalue accuracy against dense solves and tracking MAC.
-
-    For each model size: the 51-speed sweep's wall time (basis built inside,
-    as a user meets it) and peak RSS; for the sizes in ``dense_check`` the
-    largest relative distance of the tracked branches' eigenvalues to the
-    dense first-order solve (family block by family block) at three speeds;
-    the smallest MAC between consecutive speeds after the first step (the
-    first leaves degenerate pairs at rest for their split forward / backward
-    modes, MAC 0.5 by nature).
-    """
-    speeds = np.linspace(0.0, 3000.0, n_speeds)
-    for n_el in n_elements:
-        model = bench_rotor(n_el).assemble()
-        t0 = time.perf_counter()
-        camp = model.campbell(speeds, n_modes=n_modes, progress=False)
-        t_camp = time.perf_counter() - t0
-        peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
-        err = float("nan")
-        if n_el in dense_check:
-            err = 0.0
-            for k in (0, n_speeds // 2, n_speeds - 1):
-                ref = model.modes(speeds[k], n_modes=n_modes + 6, method="dense").eigenvalues
-                got = camp.eigenvalues[k][np.isfinite(camp.eigenvalues[k])]
-                rel = np.abs(got[:, None] - ref[None, :]) / np.maximum(np.abs(ref[None, :]), 1e-300)
-                err = max(err, float(rel.min(axis=1).max()))
-        print(f"campbell {n_el:4d} elements ({model.n_dofs} DOFs), {n_speeds} speeds x {n_modes} modes: "
-              f"{t_camp:.3f} s, peak RSS {peak:.0f} MiB, max rel. eigenvalue error vs dense {err:.1e}, "
-              f"min MAC {camp.mac[2:].min():.4f}")
-
-
 if __name__ == "__main__":
     main()
-    campbell_accuracy()

@@ -11,33 +11,13 @@ from __future__ import annotations
 from contextlib import contextmanager
 
 
-_depth = 0
-
-
 @contextmanager
 def single_threaded_blas():
-    """Limit every loaded BLAS to one thread inside the block.
-
-    Re-entrant at no cost: inside an outer block (a Campbell sweep around its
-    per-speed solves) nothing is done, since threadpoolctl's set-up (a scan of
-    the loaded libraries, ~3 ms) would otherwise be paid on every call.
-    """
-    global _depth
-    if _depth:
-        _depth += 1
-        try:
-            yield
-        finally:
-            _depth -= 1
-        return
+    """Limit every loaded BLAS to one thread inside the block."""
     from threadpoolctl import threadpool_limits
 
     with threadpool_limits(limits=1, user_api="blas"):
-        _depth += 1
-        try:
-            yield
-        finally:
-            _depth -= 1
+        yield
 
 
 def one_blas_thread(func):

@@ -35,7 +35,7 @@ from .dofs import AXIAL_TORSIONAL, LATERAL, DofMap
 DENSE_LIMIT = 120
 """Models with at most this many DOFs are solved densely."""
 
-RESIDUAL_TOL = 1e-7
+RESIDUAL_TOL = 1e-8
 """Largest accepted relative residual of a projected mode: the smaller of
 ``||r|| / (||s^2 M phi|| + ||s D phi|| + ||K phi||)`` in the ``M^-1`` norm and
 the same on the shift-inverted problem, ``||K~^-1 r|| / (||s^2 K~^-1 M phi||
