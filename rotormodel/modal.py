@@ -730,12 +730,14 @@ class ProjectedSolver:
             Y = Y + 1j * self._lu.solve(np.ascontiguousarray(X.imag))
         return Y
 
-    def solve(self, speed: float, n_modes: int, max_enrich: int = 4):
+    def solve(self, speed: float, n_modes: int, max_enrich: int = 4, *, limit_threads: bool = True):
         """Modes at ``speed`` [rad/s]: ``(s, Phi, rigid, residual)``.
 
         ``residual`` holds, per mode, its relative residual in the full
         matrices (``RESIDUAL_TOL`` is the target; 0 for rigid-body modes).
         """
+        if not limit_threads:           # the caller holds BLAS to one thread already
+            return self._solve(speed, n_modes, max_enrich)
         from ._threads import single_threaded_blas
 
         with single_threaded_blas():
@@ -817,7 +819,7 @@ class ProjectedSolver:
         return s_sel, self.V @ Y_sel, rigid, eta
 
 
-def _dense_block(block, speed: float, n_modes: int):
+def _dense_block(block, speed: float, n_modes: int, limit_threads: bool = True):
     """Dense solve of one block at ``speed``: ``(s, Phi, rigid)``."""
     from contextlib import nullcontext
 
@@ -826,7 +828,7 @@ def _dense_block(block, speed: float, n_modes: int):
     M, D, K = _effective(block, speed)
     Kd = K.toarray()
     # threads pay off only for large dense problems
-    with single_threaded_blas() if block.n_dofs <= 1000 else nullcontext():
+    with single_threaded_blas() if limit_threads and block.n_dofs <= 1000 else nullcontext():
         N = stiffness_null_space(Kd)
         return low_modes(M.toarray(), D.toarray(), Kd, N, n_modes)
 
@@ -920,7 +922,8 @@ def solve_modes(model, speed: float, n_modes: int, method: str = "auto", *,
                     cache = model._cache
                     if key not in cache:
                         cache[key] = ProjectedSolver(blk, max(k, 10))
-                    s, Phi, rigid, eta = cache[key].solve(speed, k)
+                    # a sweep holds BLAS to one thread around all its speeds
+                    s, Phi, rigid, eta = cache[key].solve(speed, k, limit_threads=not sweep)
                 except _NUMERICAL_FAILURES:
                     # the sparse solvers meet data beyond their range (a mass
                     # spread near 1e150 ...): the dense solve, scaled to unit
@@ -929,7 +932,7 @@ def solve_modes(model, speed: float, n_modes: int, method: str = "auto", *,
                         raise
                     dense = True
             if dense:
-                s, Phi, rigid = _dense_block(blk, speed, k)
+                s, Phi, rigid = _dense_block(blk, speed, k, limit_threads=not sweep)
                 eta = np.zeros(s.size)
             if not (np.all(np.isfinite(s)) and np.all(np.isfinite(Phi))):
                 raise FloatingPointError("non-finite eigenpairs")
