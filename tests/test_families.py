@@ -174,3 +174,30 @@ def test_branch_assignment_is_the_optimal_one():
         np.testing.assert_array_equal(r, r_ref)
         assert score[r, c].sum() == pytest.approx(score[r_ref, c_ref].sum(), rel=1e-12)
         assert len(set(c.tolist())) == c.size
+
+
+@pytest.mark.parametrize("method", ["modal", "craig-bampton", "guyan"])
+def test_reduced_coordinates_each_belong_to_one_family(method):
+    # The bases are built family by family: every basis vector is zero off its
+    # family's DOFs (read off the labels), coordinate_families says which, and
+    # no reduced matrix couples coordinates of different families.
+    row = rm.BladeRow(12, 0.05, 0.09, area=8e-6, i2=2e-12, i3=3e-11, stagger=0.4,
+                      material=rm.Material(E=72e9, rho=2800.0), n_elements=4, node=4)
+    rotor = rm.Rotor(shaft=[rm.ShaftElement(0.05, 0.03, rm.STEEL) for _ in range(8)],
+                     blade_rows=[row],
+                     magnetic_bearings=[rm.MagneticBearing("amb_a", 1, k_i=100.0, k_s=2e5),
+                                        rm.MagneticBearing("amb_b", 7, k_i=100.0, k_s=2e5),
+                                        rm.MagneticBearing("amb_z", 0, axes=("z",), k_i=100.0, k_s=1e5)])
+    model = rotor.assemble()
+    kw = {} if method == "guyan" else dict(cutoff_hz=3000.0)
+    red = rm.reduce(model, method, **kw)
+    at = _zero_nd(model.dofs.labels)
+    fam = np.array(red.coordinate_families)
+    assert fam.size == red.n_coordinates and set(fam) == {"lateral", "axial-torsional"}
+    on_at = np.abs(red.basis[at]).max(axis=0) > 0
+    on_lat = np.abs(red.basis[~at]).max(axis=0) > 0
+    np.testing.assert_array_equal(on_at & on_lat, False)
+    np.testing.assert_array_equal(fam == "axial-torsional", on_at)
+    cross = np.ix_(fam == "lateral", fam == "axial-torsional")
+    for X in (red.M, red.C, red.G, red.K, red.K_w, red.M_ni, red.K_amb):
+        assert np.all(X[cross] == 0.0)
