@@ -8,6 +8,7 @@ from dataclasses import dataclass
 from typing import Sequence
 
 import numpy as np
+import scipy.sparse as sp
 
 from .modal import build_result
 
@@ -206,6 +207,30 @@ def _align_clusters(prev: np.ndarray, s: np.ndarray, Phi: np.ndarray, M) -> np.n
     return Phi
 
 
+def _assign(score: np.ndarray):
+    """Rows and columns of the one-to-one assignment of largest total ``score`` (MAC).
+
+    Same total as ``scipy.optimize.linear_sum_assignment(-score)`` for
+    ``rows <= cols``, from scipy.sparse.csgraph, which is light to import
+    (scipy.optimize costs about a second the first time).
+    """
+    from scipy.sparse.csgraph import min_weight_full_bipartite_matching
+
+    n_r, n_c = score.shape
+    if n_r == 0 or n_c == 0:
+        return np.zeros(0, int), np.zeros(0, int)
+    if n_r > n_c:
+        c, r = _assign(score.T)
+        o = np.argsort(r)
+        return r[o], c[o]
+    # strictly positive weights (a stored zero would read as no edge)
+    w = sp.csr_array(((2.0 - np.clip(score, 0.0, 1.0)).ravel(), np.tile(np.arange(n_c), n_r),
+                      np.arange(0, n_r * n_c + 1, n_c)), shape=(n_r, n_c))
+    rows, cols = min_weight_full_bipartite_matching(w)
+    o = np.argsort(rows)
+    return np.asarray(rows, int)[o], np.asarray(cols, int)[o]
+
+
 def campbell(model, speeds, n_modes: int, *, method: str = "auto", progress=None) -> CampbellResult:
     speeds = np.asarray(speeds, dtype=float)
     if speeds.ndim != 1 or speeds.size < 2:
@@ -214,8 +239,6 @@ def campbell(model, speeds, n_modes: int, *, method: str = "auto", progress=None
         raise ValueError("speeds: must be finite (no NaN or inf) [rad/s]")
     if np.any(np.diff(speeds) <= 0):
         raise ValueError("speeds: must be strictly ascending [rad/s]")
-    from scipy.optimize import linear_sum_assignment
-
     n_modes = model._check_n_modes(n_modes)
     n_comp = min(model.n_dofs, n_modes + max(4, n_modes // 2))
     if progress is None:
@@ -228,10 +251,12 @@ def campbell(model, speeds, n_modes: int, *, method: str = "auto", progress=None
     from ._threads import single_threaded_blas
 
     with single_threaded_blas():
-        return _sweep(model, speeds, n_modes, n_comp, method, it, linear_sum_assignment)
+        return _sweep(model, speeds, n_modes, n_comp, method, it, _assign)
 
 
-def _sweep(model, speeds, n_modes, n_comp, method, it, linear_sum_assignment) -> CampbellResult:
+def _sweep(model, speeds, n_modes, n_comp, method, it, match) -> CampbellResult:
+    from .modal import warn_residual
+
     n_s = speeds.size
     F = np.full((n_s, n_modes), np.nan)
     Z = np.full((n_s, n_modes), np.nan)
@@ -240,26 +265,45 @@ def _sweep(model, speeds, n_modes, n_comp, method, it, linear_sum_assignment) ->
     whirl_ps = []
     prev = None
     family0 = None
+    group0 = None
+    residual = 0.0
     for k in it:
-        s, Phi, rigid = model._solve(float(speeds[k]), n_comp, method)
-        res = build_result(model, float(speeds[k]), s, Phi, rigid)
+        # every family block gives its own n_comp lowest modes: a branch is
+        # tracked among the candidates of its own block (the families never
+        # couple), so that a family whose modes rise never runs short of them
+        sol = model._solve(float(speeds[k]), n_comp, method, truncate=prev is None,
+                           sweep=True)
+        res = build_result(model, float(speeds[k]), sol.s, sol.Phi, sol.rigid, sol.family)
         if prev is None:
             assign = np.arange(n_modes)
             family0 = res.family[:n_modes]
+            group0 = sol.block[:n_modes]
         else:
-            shapes = _align_clusters(prev, res.eigenvalues, res.mode_shapes, model.M)
+            shapes = res.mode_shapes.copy()
+            assign = np.zeros(n_modes, int)
+            mac_k = np.zeros(n_modes)
+            for g in np.unique(group0):
+                rows = np.flatnonzero(group0 == g)
+                cols = np.flatnonzero(sol.block == g)
+                shapes[:, cols] = _align_clusters(prev[:, rows], res.eigenvalues[cols],
+                                                  shapes[:, cols], model.M)
+                Mac = _mac(prev[:, rows], shapes[:, cols], model.M)
+                r_, c_ = match(Mac)
+                # rows left unassigned (fewer candidates than branches) keep MAC 0: lost
+                assign[rows[r_]] = cols[c_]
+                mac_k[rows[r_]] = Mac[r_, c_]
             res = dataclasses.replace(res, mode_shapes=shapes)
-            Mac = _mac(prev, shapes, model.M)
-            rows, cols = linear_sum_assignment(-Mac)
-            assign = cols[np.argsort(rows)]
-            mac[k] = Mac[np.arange(n_modes), assign]
+            mac[k] = mac_k
         lost = mac[k] < LOST_MAC
         F[k] = np.where(lost, np.nan, res.frequencies_hz[assign])
         Z[k] = np.where(lost, np.nan, res.damping_ratio[assign])
         S[k] = np.where(lost, np.nan, res.eigenvalues[assign])
         whirl_ps.append(tuple(res.whirl[a] for a in assign))
+        if sol.residuals is not None:      # accuracy of the tracked branches only
+            residual = max(residual, float(sol.residuals[assign].max(initial=0.0)))
         new = res.mode_shapes[:, assign]
         prev = new if prev is None else np.where(lost[None, :], prev, new)
+    warn_residual(residual, f"campbell over {speeds[0]:g}..{speeds[-1]:g} rad/s")
     whirl = []
     for b in range(n_modes):
         ws = [w[b] for w in whirl_ps if w[b] is not None]

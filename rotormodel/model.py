@@ -11,7 +11,7 @@ import scipy.sparse.linalg as spla
 
 from . import _validate as check
 from .dofs import DofMap
-from .modal import DENSE_LIMIT, ModalResult, ProjectedSolver, build_result, dense_modes
+from .modal import ModalResult, build_result, solve_modes, warn_residual
 
 
 @dataclass(frozen=True)
@@ -81,6 +81,9 @@ class Model:
     transformation: sp.csr_array | None = None
     K_support: sp.csr_array | None = None
     _cache: dict = field(default_factory=dict, init=False, repr=False, compare=False)
+
+    def __post_init__(self) -> None:
+        _check_finite(self)
 
     @property
     def n_dofs(self) -> int:
@@ -155,20 +158,10 @@ class Model:
             raise ValueError(f"n_modes = {n_modes}: the model has only {self.n_dofs} free DOFs")
         return n_modes
 
-    def _solver(self, n_modes: int) -> ProjectedSolver:
-        key = ("projected", n_modes)
-        if key not in self._cache:
-            self._cache[key] = ProjectedSolver(self, n_modes)
-        return self._cache[key]
-
-    def _solve(self, speed: float, n_modes: int, method: str):
-        if method not in ("auto", "dense", "projected"):
-            raise ValueError(f"method = {method!r}: expected 'auto', 'dense' or 'projected'")
-        dense = method == "dense" or (method == "auto" and self.n_dofs <= DENSE_LIMIT)
-        if dense:
-            return dense_modes(self, speed, n_modes)
-        s, Phi, rigid, _ = self._solver(max(n_modes, 10)).solve(speed, n_modes)
-        return s, Phi, rigid
+    def _solve(self, speed: float, n_modes: int, method: str, *, truncate: bool = True,
+               sweep: bool = False):
+        """Eigenpairs at ``speed``, family block by block (:func:`rotormodel.modal.solve_modes`)."""
+        return solve_modes(self, speed, n_modes, method, truncate=truncate, sweep=sweep)
 
     def modes(self, speed: float = 0.0, n_modes: int = 10, *, method: str = "auto") -> ModalResult:
         """Damped modes at a spin speed.
@@ -182,8 +175,9 @@ class Model:
             modes are included as zero frequencies and counted in
             ``ModalResult.n_rigid_body``.
         method : {"auto", "dense", "projected"}
-            ``"dense"`` solves the full first-order problem; ``"projected"``
-            a residual-checked Ritz projection; ``"auto"`` picks by size.
+            ``"dense"`` solves each family block's full first-order problem
+            (shift-invert about zero); ``"projected"`` a residual-checked Ritz
+            projection; ``"auto"`` picks by block size.
 
         Returns
         -------
@@ -191,8 +185,9 @@ class Model:
         """
         speed = check.finite("Model.modes", "speed", speed, "rad/s")
         n_modes = self._check_n_modes(n_modes)
-        s, Phi, rigid = self._solve(speed, n_modes, method)
-        return build_result(self, speed, s, Phi, rigid)
+        sol = self._solve(speed, n_modes, method)
+        warn_residual(sol.residual, f"modes at speed {speed} rad/s")
+        return build_result(self, speed, sol.s, sol.Phi, sol.rigid, sol.family)
 
     def campbell(self, speeds: Sequence[float], n_modes: int = 8, *, method: str = "auto",
                  progress: bool | None = None):
@@ -280,3 +275,59 @@ class Model:
         n = min(self.n_dofs, 12)
         res = self.modes(speed, n_modes=n)
         return res.n_rigid_body
+
+
+_MATRIX_NAMES = ("M", "C", "G", "K", "K_w", "M_ni", "K_c", "K_amb", "B", "C_out")
+
+
+def _parameters(obj, path: str):
+    """``(path, value)`` of every number in a (nested) rotor description."""
+    import dataclasses
+
+    if isinstance(obj, bool) or obj is None or isinstance(obj, str):
+        return
+    if isinstance(obj, (int, float, np.floating, np.integer)):
+        yield path, float(obj)
+    elif dataclasses.is_dataclass(obj):
+        for f in dataclasses.fields(obj):
+            yield from _parameters(getattr(obj, f.name), f"{path}.{f.name}" if path else f.name)
+    elif isinstance(obj, (tuple, list)):
+        for i, x in enumerate(obj):
+            yield from _parameters(x, f"{path}[{i}]")
+
+
+def extreme_parameter(rotor) -> str:
+    """``"path = value"`` of the rotor parameter furthest from unity in magnitude."""
+    params = [(p, v) for p, v in _parameters(rotor, "") if v != 0.0 and np.isfinite(v)]
+    worst = max(params, key=lambda pv: abs(np.log10(abs(pv[1]))), default=None)
+    return f"{worst[0]} = {worst[1]!r}" if worst else "a parameter"
+
+
+LARGEST_ENTRY = 1e150
+"""Largest accepted magnitude of a matrix entry (SI units). Physical rotors
+stay far below (a 1 um steel element gives stiffness entries near 1e30);
+beyond it the eigen-solvers' products leave double precision."""
+
+
+def _check_finite(model) -> None:
+    """Refuse a model whose matrices overflowed or nearly did (absurd but finite data).
+
+    Each parameter is finite (the parameter classes check that), but products
+    such as ``rho A L`` or ``E I / L^3`` can leave double precision. The
+    message names the parameter furthest from unity in magnitude, the one
+    that drove the overflow.
+    """
+    bad = []
+    for name in _MATRIX_NAMES:
+        X = getattr(model, name, None)
+        if X is None:
+            continue
+        data = X.data if sp.issparse(X) else np.asarray(X)
+        if data.size and not (np.all(np.isfinite(data)) and np.abs(data).max() <= LARGEST_ENTRY):
+            bad.append(name)
+    if not bad:
+        return
+    culprit = extreme_parameter(model.rotor)
+    raise ValueError(f"Rotor: {culprit} makes the assembled {', '.join(bad)} matrices overflow "
+                     f"(entries not finite or above {LARGEST_ENTRY:g}); allowed: physical SI values, whose "
+                     "masses, inertias and stiffnesses stay well below that")
