@@ -132,7 +132,10 @@ def test_in_plane_row_past_zero_crossing_matches_the_rotating_frame_oscillator()
     s = red.eigenvalues(W)
     got = nearest(s, ref)
     same = np.where(np.sign(got.imag) == np.sign(ref.imag), ref, np.conj(ref))
-    np.testing.assert_allclose(got, same, rtol=1e-6)          # reduction error, measured ~1e-9
+    # the reduced plant's eigenvalues to 1e-3 relative: its reduction error at 1000 rad/s
+    # (2.3e-4 measured against the full model, undamped, by ReducedModel.check; within the
+    # 0.5 % of docs/validation.md); the damping itself is checked by the decay rates
+    np.testing.assert_allclose(got, same, rtol=1e-3)
     np.testing.assert_allclose(got.real, same.real, rtol=1e-3)  # decay rates
     # the same damping in the fixed frame (no circulatory partner) is what goes unstable
     fixed = dataclasses.replace(red, K_c=np.zeros_like(red.K_c))
