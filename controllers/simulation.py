@@ -21,18 +21,150 @@ step at their value at its start.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
-
+import control
 import numpy as np
+from control.iosys import NamedSignal
 from rotormodel._threads import one_blas_thread
 import scipy.linalg as la
 
 from rotormodel.state_space import control_name
 
 
-@dataclass(frozen=True)
-class TimeResponse:
-    """Closed-loop time response.
+def _labels(names) -> list:
+    """Unique python-control labels for the project's signal names, in order.
+
+    python-control forbids ``"."`` in signal names: a name is spelled
+    :func:`rotormodel.control_name` there. Two names that spell the same
+    (``"a.b_c"``, ``"a_b.c"``) get a ``"__2"``, ``"__3"`` ... suffix so that
+    every label still finds one signal; the names themselves are carried
+    beside the labels, never recovered from them.
+    """
+    out, seen = [], set()
+    for n in names:
+        label = control_name(str(n))
+        k = 1
+        while label in seen:
+            k += 1
+            label = f"{control_name(str(n))}__{k}"
+        seen.add(label)
+        out.append(label)
+    return out
+
+
+class ProjectSignal(NamedSignal):
+    """A python-control ``NamedSignal`` that also takes the project's names.
+
+    Rows are signals (python-control's layout: signal by time); a row is
+    found by its python-control label (``"amb_a_x"``), its project name
+    (``"amb_a.x"``) or its index. :meth:`items`, :meth:`keys` and
+    :meth:`values` give the rows by project name, so ``dict(signal)`` is
+    ``{"amb_a.x": array, ...}``.
+    """
+
+    def __new__(cls, input_array, signal_labels=None, trace_labels=None, names=None):
+        obj = super().__new__(cls, input_array, signal_labels, trace_labels)
+        obj.names = None if names is None else list(names)
+        return obj
+
+    def __array_finalize__(self, obj):
+        super().__array_finalize__(obj)
+        self.names = getattr(obj, "names", None)
+
+    def _label(self, key):
+        # the project's name first: the mapping is exact, a label may carry a suffix
+        if isinstance(key, str) and self.names is not None and key in self.names:
+            return self.signal_labels[self.names.index(key)]
+        return key
+
+    def __getitem__(self, key):
+        if isinstance(key, str):
+            key = self._label(key)
+        elif isinstance(key, list):
+            key = [self._label(k) for k in key]
+        elif isinstance(key, tuple) and key:
+            key = (self._label(key[0]),) + key[1:]
+        return super().__getitem__(key)
+
+    def keys(self) -> list:
+        """Project names of the rows, in order."""
+        return list(self.names or ())
+
+    def values(self) -> list:
+        """The rows as plain arrays, in order."""
+        return [np.asarray(self)[i] for i in range(len(self.keys()))]
+
+    def items(self) -> list:
+        """``(project name, row)`` pairs, in order."""
+        return list(zip(self.keys(), self.values()))
+
+
+class SignalResponse(control.TimeResponseData):
+    """A python-control time response whose signals keep the project's names.
+
+    The data follow ``control.TimeResponseData`` (``time``, ``outputs``,
+    ``inputs``, ``to_pandas()``, ``control.time_response_plot``) with
+    python-control labels (``"amb_a_x"``); ``output_names`` and
+    ``input_names`` carry the project's names (``"amb_a.x"``) beside them,
+    and ``outputs`` / ``inputs`` accept either spelling.
+
+    Parameters
+    ----------
+    time : array, shape (n,)
+        [s].
+    outputs : array, shape (n_outputs, n)
+    output_names : sequence of str
+        The project's names of the output rows.
+    inputs : array, shape (n_inputs, n), optional
+    input_names : sequence of str, optional
+    title, sysname : str, optional
+        As in ``control.TimeResponseData``.
+    """
+
+    def __init__(self, time, outputs, output_names, inputs=None, input_names=(), *,
+                 title=None, sysname=None):
+        time = np.asarray(time, dtype=float)
+        self.output_names = tuple(str(n) for n in output_names)
+        self.input_names = tuple(str(n) for n in input_names)
+        y = np.asarray(outputs, dtype=float).reshape(len(self.output_names), time.size)
+        u = None
+        if self.input_names:
+            u = np.asarray(inputs, dtype=float).reshape(len(self.input_names), time.size)
+        labels = _labels(self.output_names + self.input_names)
+        super().__init__(time, y, inputs=u, issiso=False,
+                         output_labels=labels[:len(self.output_names)] or None,
+                         input_labels=labels[len(self.output_names):] or None,
+                         title=title, sysname=sysname, plot_inputs=u is not None)
+
+    @property
+    def outputs(self) -> ProjectSignal:
+        """Output rows by label or project name (python-control's ``outputs``)."""
+        return ProjectSignal(self.y, self.output_labels, self.input_labels, self.output_names)
+
+    @property
+    def inputs(self) -> ProjectSignal | None:
+        """Input rows by label or project name (python-control's ``inputs``)."""
+        if self.u is None:
+            return None
+        return ProjectSignal(self.u, self.input_labels, self.input_labels, self.input_names)
+
+    def label(self, name: str) -> str:
+        """python-control label of the signal with the project name ``name``."""
+        names = self.output_names + self.input_names
+        if name not in names:
+            raise ValueError(f"{type(self).__name__}: no signal {name!r}; signals are {list(names)}")
+        return (list(self.output_labels or ()) + list(self.input_labels or ()))[names.index(name)]
+
+
+class TimeResponse(SignalResponse):
+    """Closed-loop time response: the plant's inputs and outputs in the loop.
+
+    A ``control.TimeResponseData`` of the plant at the simulated speed(s):
+    its outputs are the sensor readings, its inputs the plant's inputs (the
+    controller's currents and the disturbance forces), labelled as the plant
+    ``reduced.state_space(speed)`` labels them. ``res.to_pandas()`` (pandas
+    optional) has a column per signal and the speed; ``res.plot()`` draws the
+    readings and currents, ``control.time_response_plot(res)`` python-control's
+    plot of every input and output.
 
     Attributes
     ----------
@@ -40,25 +172,50 @@ class TimeResponse:
         [s].
     speed : ndarray
         Spin speed at each time [rad/s].
-    outputs : dict of str to ndarray
-        Sensor readings ``"amb_a.x"`` [m].
+    outputs : ProjectSignal
+        Sensor readings [m], rows ``"amb_a.x"`` (or ``"amb_a_x"``).
+    inputs : ProjectSignal
+        Plant inputs: currents [A], forces [N].
     currents : dict of str to ndarray
         Control currents ``"amb_a.i_x"`` [A] (controller output, from bias).
     forces : dict of str to ndarray
-        Disturbance forces applied ``"unbalance.f_x"`` [N].
+        Disturbance forces applied ``"unbalance.f_x"`` [N] (the non-zero ones).
+    output_names, input_names : tuple of str
+        The project's names of the rows of ``outputs`` and ``inputs``.
+    current_names : tuple of str
+        The inputs driven by the controller.
     scenario : str
+    info : dict
+        Step ``dt`` [s], ``discrete_controller``, and the scenario's settings.
     """
 
-    time: np.ndarray
-    speed: np.ndarray
-    outputs: dict
-    currents: dict
-    forces: dict
-    scenario: str
-    info: dict = field(default_factory=dict)
+    def __init__(self, time, speed, outputs, output_names, inputs, input_names, *,
+                 current_names, scenario: str, info: dict | None = None):
+        title = {"unbalance": "unbalance response", "run-up": "run-up",
+                 "step": "step disturbance"}.get(scenario, scenario)
+        super().__init__(time, outputs, output_names, inputs, input_names,
+                         title=f"closed loop: {title}", sysname="plant")
+        self.speed = np.asarray(speed, dtype=float)
+        self.current_names = tuple(current_names)
+        self.scenario = scenario
+        self.info = dict(info or {})
+
+    @property
+    def currents(self) -> dict:
+        """Control currents by project name [A]."""
+        return {n: self.u[self.input_names.index(n)] for n in self.current_names}
+
+    @property
+    def forces(self) -> dict:
+        """Non-zero disturbance forces by project name [N]."""
+        return {n: self.u[i] for i, n in enumerate(self.input_names)
+                if n not in self.current_names and np.any(self.u[i])}
 
     def peak(self, kind: str = "outputs") -> dict:
         """Largest absolute value per signal of ``outputs``, ``currents`` or ``forces``."""
+        if kind not in ("outputs", "currents", "forces"):
+            raise ValueError(f"TimeResponse.peak: kind = {kind!r}: expected 'outputs', "
+                             "'currents' or 'forces'")
         return {k: float(np.max(np.abs(v))) for k, v in getattr(self, kind).items()}
 
     def to_dict(self) -> dict:
@@ -66,6 +223,12 @@ class TimeResponse:
                 "outputs": {k: v.tolist() for k, v in self.outputs.items()},
                 "currents": {k: v.tolist() for k, v in self.currents.items()},
                 "forces": {k: v.tolist() for k, v in self.forces.items()}, "info": self.info}
+
+    def to_pandas(self):
+        """python-control's data frame (``time``, inputs, outputs) with a ``speed`` column [rad/s]."""
+        df = super().to_pandas()
+        df.insert(1, "speed", self.speed)
+        return df
 
     def plot(self, axes=None):
         """Sensor readings [um] and currents [A] against time (two panels)."""
@@ -245,7 +408,7 @@ def simulate(reduced, controller, scenario: str = "unbalance", *, speed: float |
 
     if discrete:
         return _simulate_sampled(lpv, controller, time, W, F, ic, free, speed_resolution, inputs,
-                                 outputs, progress, bool(residualize), TimeResponse, dict(
+                                 outputs, progress, bool(residualize), _response, dict(
                                      scenario=scenario, info={
                                          "dt": dt, "discrete_controller": True,
                                          "unbalance": unbalance if scenario != "step" else None,
@@ -268,12 +431,7 @@ def simulate(reduced, controller, scenario: str = "unbalance", *, speed: float |
     bar.close()
     Y = X[:, :n_p] @ Cp.T
     I = X[:, :n_p] @ (Dc @ Cy).T + X[:, n_p:] @ Cc.T
-    return TimeResponse(
-        time=time, speed=W,
-        outputs={outputs[i]: Y[:, i] for i in range(len(outputs))},
-        currents={inputs[ic[j]]: I[:, j] for j in range(len(ic))},
-        forces={inputs[i]: F[:, i] for i in free if np.any(F[:, i])},
-        scenario=scenario,
+    return _response(time, W, Y, I, F, ic, inputs, outputs, scenario=scenario,
         info={"dt": dt, "discrete_controller": discrete, "unbalance": unbalance if scenario != "step"
               else None, "site": site, "step_force": step_force if scenario == "step" else None,
               "step_input": step_input if scenario == "step" else None})
@@ -344,8 +502,13 @@ def _simulate_sampled(lpv, controller, time, W, F, ic, free, speed_resolution, i
             x = A @ x + B @ F[k, free]
             bar.update(1)
     bar.close()
-    return result(
-        time=time, speed=W,
-        outputs={outputs[i]: Y[:, i] for i in range(len(outputs))},
-        currents={inputs[ic[j]]: I[:, j] for j in range(len(ic))},
-        forces={inputs[i]: F[:, i] for i in free if np.any(F[:, i])}, **extra)
+    return result(time, W, Y, I, F, ic, inputs, outputs, **extra)
+
+
+def _response(time, W, Y, I, F, ic, inputs, outputs, *, scenario, info) -> TimeResponse:
+    """The :class:`TimeResponse` of readings ``Y`` (n, n_y), currents ``I`` (n, n_c) and
+    plant inputs ``F`` (n, n_u, zero where the controller drives them)."""
+    U = np.array(F, dtype=float).T
+    U[ic] = I.T
+    return TimeResponse(time, W, Y.T, outputs, U, inputs, current_names=[inputs[j] for j in ic],
+                        scenario=scenario, info=info)

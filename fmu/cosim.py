@@ -13,19 +13,39 @@ from __future__ import annotations
 
 import math
 import os
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
+
+from controllers.simulation import SignalResponse
 
 _ROLES = ("plant", "controller")
 #: Steps from which a progress bar is shown when ``progress=None``.
 _PROGRESS_STEPS = 20_000
 
 
-@dataclass
-class CosimResult:
-    """Sampled signals of a co-simulation.
+class CosimResult(SignalResponse):
+    """Sampled signals of a co-simulation, as a python-control time response.
+
+    A ``control.TimeResponseData`` (``to_pandas()``, ``control.time_response_plot``):
+    its inputs are the recorded free inputs (those given in ``inputs=``), its
+    outputs every other recorded variable, labelled in python-control's
+    spelling (``"plant_amb_a_x"``); the variables' own names
+    (``"plant.amb_a.x"``) are carried beside the labels (``output_names``,
+    ``input_names``) and index ``outputs``, ``inputs``, ``signals`` and the
+    result itself (``res["plant.amb_a.x"]``).
+
+    Parameters
+    ----------
+    time : array, shape (n + 1,)
+        Communication points [s].
+    signals : dict of str to array
+        Recorded variable -> its samples, in recording order.
+    engine : str
+    units : dict of str to str, optional
+    input_signals : sequence of str, optional
+        The recorded variables that were free inputs of the run.
 
     Attributes
     ----------
@@ -43,13 +63,39 @@ class CosimResult:
         (``"m"``, ``"A"``; ``""`` where the FMU declares none).
     """
 
-    time: np.ndarray
-    signals: dict = field(default_factory=dict)
-    engine: str = "fmpy"
-    units: dict = field(default_factory=dict)
+    def __init__(self, time, signals: dict | None = None, engine: str = "fmpy",
+                 units: dict | None = None, input_signals=()):
+        time = np.asarray(time, dtype=float)
+        signals = {str(k): np.asarray(v, dtype=float) for k, v in (signals or {}).items()}
+        for k in input_signals:
+            if k not in signals:
+                raise ValueError(f"CosimResult: input_signals has {k!r}, which is not among the "
+                                 f"signals {list(signals)}")
+        ins = [k for k in signals if k in set(input_signals)]
+        outs = [k for k in signals if k not in set(input_signals)]
+        stack = lambda names: np.array([signals[k] for k in names]).reshape(len(names), time.size)  # noqa: E731
+        super().__init__(time, stack(outs), outs, stack(ins) if ins else None, ins,
+                         title="co-simulation", sysname=engine)
+        self.engine = engine
+        self.units = dict(units or {})
+        self._order = tuple(signals)
 
-    def __getitem__(self, name: str) -> np.ndarray:
-        return self.signals[name]
+    @property
+    def signals(self) -> dict:
+        """Recorded variable name -> its samples, in recording order."""
+        rows = dict(zip(self.output_names, self.y))
+        if self.u is not None:
+            rows.update(zip(self.input_names, self.u))
+        return {k: rows[k] for k in self._order}
+
+    def __getitem__(self, name):
+        if isinstance(name, str):
+            try:
+                return self.signals[name]
+            except KeyError:
+                raise KeyError(f"CosimResult: no signal {name!r}; signals are "
+                               f"{list(self._order)}") from None
+        return super().__getitem__(name)     # python-control's legacy (time, outputs) indexing
 
     def to_dict(self) -> dict:
         """``{"time": [...], "<name>": [...], ...}`` of plain lists (for JSON)."""
@@ -207,8 +253,9 @@ def cosimulate(plant_fmu, controller_fmu, connections=None, *, t_end: float, ste
     else:
         time, values = _run_libcosim(owner, units, plan, n_steps, step, show)
     signal_units = {key: _unit_of(v) for key, (_, v) in zip(plan["record"], plan["lookup"])}
+    free = {f"{u.role}.{v.name}" for u, v, _ in plan["free"]}
     return CosimResult(time=time, signals=dict(zip(plan["record"], values.T)), engine=engine,
-                       units=signal_units)
+                       units=signal_units, input_signals=[k for k in plan["record"] if k in free])
 
 
 # -- validation ----------------------------------------------------------------

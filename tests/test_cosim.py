@@ -17,7 +17,7 @@ import pytest
 import control
 
 import controllers as ct
-from fmu._system import dotted_name
+from rotormodel.state_space import control_name
 from fmu.cosim import CosimResult, cosimulate
 from fmu.pythonfmu_export import export_pythonfmu
 
@@ -49,21 +49,25 @@ def loop(tmp_path_factory):
     g = ct.tune_pid(reduced, mass={"amb_a": m / 2, "amb_b": m / 2, "amb_z": m}, stiffness=1e6,
                     damping_ratio=0.4)
     plant = reduced.state_space(SPEED)
+    # the project's names of the plant outputs, carried (python-control's labels are their
+    # control_name spelling, checked here, never parsed back)
+    names = tuple(reduced.lpv().output_names)
+    assert [control_name(n) for n in names] == list(plant.output_labels)
     pid = ct.pid(plant, kp=g.kp, kd=g.kd, derivative_cutoff_hz=2000.0, dt=DT, name="pid")
     out = tmp_path_factory.mktemp("cosim")
-    return {"plant": plant, "pid": pid,
+    return {"plant": plant, "pid": pid, "names": names,
             "plant_fmu": export_pythonfmu(reduced, out / "rotor.fmu"),
             "pid_fmu": export_pythonfmu(pid, out / "pid.fmu")}
 
 
-def reference(plant, controller, x0, N, U=None):
+def reference(plant, names, controller, x0, N, U=None):
     # the plant FMU integrates the full reduced plant (speed is its input): compare with
     # the sampled loop of that plant, not of its residualized form
     cl = ct.close_loop(plant, jacobi_controller(controller), residualize=False)
     X0 = np.concatenate([x0, np.zeros(controller.nstates), plant.C @ x0])
     U = np.zeros((cl.ninputs, N)) if U is None else U
     res = control.forced_response(cl, T=np.arange(N) * controller.dt, U=U, X0=X0)
-    return {dotted_name(s): y for s, y in zip(plant.output_labels, np.atleast_2d(res.outputs))}
+    return dict(zip(names, np.atleast_2d(res.outputs)))
 
 
 @pytest.fixture(scope="module")
@@ -83,7 +87,7 @@ def test_closed_loop_equals_python_control(loop, runs, engine):
     assert res.engine == engine
     N = len(res.time)
     assert N == 201 and res.time[-1] == pytest.approx(0.02, rel=1e-12)
-    ref = reference(loop["plant"], loop["pid"], x0, N)
+    ref = reference(loop["plant"], loop["names"], loop["pid"], x0, N)
     scale = max(np.max(np.abs(y)) for y in ref.values())
     for name, y in ref.items():
         assert np.max(np.abs(res[f"plant.{name}"] - y)) <= RTOL * scale, name
@@ -170,6 +174,39 @@ def test_bad_arguments(loop, kwargs, match):
 def test_result_type():
     r = CosimResult(time=np.array([0.0, 1.0]), signals={"a": np.array([1.0, 2.0])})
     assert r.to_dict() == {"time": [0.0, 1.0], "a": [1.0, 2.0]}
+    # inputs and outputs in python-control's sense; signals keep the recording order
+    r = CosimResult(time=[0.0, 1.0], signals={"p.u": [3.0, 4.0], "p.y": [1.0, 2.0]},
+                    input_signals=["p.u"])
+    assert r.output_names == ("p.y",) and r.input_names == ("p.u",)
+    assert r.output_labels == ["p_y"] and r.input_labels == ["p_u"]
+    assert list(r.signals) == ["p.u", "p.y"]
+    np.testing.assert_array_equal(r.inputs["p.u"], [3.0, 4.0])
+    with pytest.raises(KeyError, match="no signal 'p.z'"):
+        r["p.z"]
+    with pytest.raises(ValueError, match="input_signals has 'q'"):
+        CosimResult(time=[0.0], signals={"a": [1.0]}, input_signals=["q"])
+
+
+def test_result_is_a_python_control_time_response(runs):
+    _, r = runs
+    res = r["fmpy"]
+    assert isinstance(res, control.TimeResponseData)
+    # the free input given in inputs= is the response's input, every FMU output an output
+    assert res.input_names == ("plant.speed",)
+    assert "plant.amb_a.x" in res.output_names and "controller.amb_a.i_x" in res.output_names
+    assert res.output_labels == [control_name(n) for n in res.output_names]
+    for name, label in zip(res.output_names, res.output_labels):
+        np.testing.assert_array_equal(res.outputs[name], res[name])
+        np.testing.assert_array_equal(res.outputs[label], res[name])
+    np.testing.assert_array_equal(res.inputs["plant.speed"], SPEED)
+    t, y = res                                  # python-control's legacy unpacking
+    np.testing.assert_array_equal(t, res.time)
+    assert y.shape == (len(res.output_names), len(res.time))
+    pd = pytest.importorskip("pandas")
+    df = res.to_pandas()
+    assert isinstance(df, pd.DataFrame)
+    assert list(df.columns) == ["time"] + res.input_labels + res.output_labels
+    np.testing.assert_array_equal(df["plant_amb_a_x"], res["plant.amb_a.x"])
 
 
 def test_fmi3_native_plant_gives_the_same_loop(tmp_path):

@@ -75,8 +75,8 @@ def test_step_response_matches_python_control(loop):
     ref = control.forced_response(cld, T=res.time, U=u)
     scale = np.max(np.abs(ref.outputs))    # relative to the largest response
     for k, name in enumerate(cl.output_labels):
-        y = {control_name(n): v for n, v in res.outputs.items()}[name]
-        np.testing.assert_allclose(y, ref.outputs[k], atol=1e-9 * scale)
+        # the result takes python-control's labels as well as the project's names
+        np.testing.assert_allclose(res.outputs[name], ref.outputs[k], atol=1e-9 * scale)
     # and the final value is the closed loop's static gain (python-control dcgain)
     g = cl.dcgain()[list(cl.output_labels).index("amb_a_x"), list(cl.input_labels).index("unbalance_f_x")]
     assert res.outputs["amb_a.x"][-1] == pytest.approx(20.0 * g, rel=1e-3)
@@ -133,6 +133,76 @@ def test_run_up_passes_through_and_plots(loop):
     assert a_run == pytest.approx(a_ss, rel=0.2)
     axes = res.plot()
     assert len(axes) == 2
+
+
+def test_response_is_a_python_control_time_response(loop):
+    import control
+
+    _, reduced, ctrl = loop
+    dt, n = 2e-5, 100
+    res = ct.simulate(reduced, ctrl, "step", speed=500.0, t_end=n * dt, dt=dt, step_force=20.0,
+                      step_input="unbalance.f_x")
+    assert isinstance(res, control.TimeResponseData)
+    plant = reduced.state_space(500.0)
+    lpv = reduced.lpv()
+    # the plant's signals, labelled as the plant labels them, the project's names carried beside
+    assert res.output_labels == list(plant.output_labels)
+    assert res.input_labels == list(plant.input_labels)
+    assert res.output_names == tuple(lpv.output_names)
+    assert res.input_names == tuple(lpv.input_names)
+    assert [control_name(n) for n in res.current_names] == list(ctrl.output_labels)
+    assert res.y.shape == (plant.noutputs, n + 1) and res.u.shape == (plant.ninputs, n + 1)
+    for name, label in zip(res.output_names, res.output_labels):
+        np.testing.assert_array_equal(res.outputs[name], res.outputs[label])
+        np.testing.assert_array_equal(res.outputs[name], dict(res.outputs.items())[name])
+    # the step force is the input row of its site; the other force inputs stay zero
+    np.testing.assert_array_equal(res.inputs["unbalance.f_x"], 20.0)
+    np.testing.assert_array_equal(res.inputs["unbalance_f_y"], 0.0)
+    assert list(res.forces) == ["unbalance.f_x"]
+    for name, i in res.currents.items():
+        np.testing.assert_array_equal(res.inputs[name], i)
+    # python-control's legacy unpacking and its plot of every input and output
+    t, y = res
+    np.testing.assert_array_equal(t, res.time)
+    np.testing.assert_array_equal(y, res.y)
+    # (inputs overlaid on the output axes: a row per signal index, every signal a line)
+    cplt = control.time_response_plot(res, plot_inputs="overlay")
+    assert cplt.axes.shape[0] == max(plant.noutputs, plant.ninputs)
+    assert sum(len(ax.lines) for ax in cplt.axes.flat) >= plant.noutputs + plant.ninputs
+    import matplotlib.pyplot as plt
+
+    plt.close(cplt.figure)
+    assert res.peak("currents").keys() == res.currents.keys()
+    with pytest.raises(ValueError, match="kind = 'states'"):
+        res.peak("states")
+
+
+def test_to_pandas_has_every_signal_and_the_speed(loop):
+    pd = pytest.importorskip("pandas")
+    _, reduced, ctrl = loop
+    res = ct.simulate(reduced, ctrl, "run-up", speeds=(0.0, 1000.0), t_end=2e-3, dt=2e-5)
+    df = res.to_pandas()
+    assert isinstance(df, pd.DataFrame)
+    assert list(df.columns) == ["time", "speed"] + res.input_labels + res.output_labels
+    np.testing.assert_array_equal(df["speed"], res.speed)
+    for name, label in zip(res.output_names, res.output_labels):
+        np.testing.assert_array_equal(df[label], res.outputs[name])
+
+
+def test_project_names_that_spell_alike_keep_their_own_rows():
+    # "a.b_c" and "a_b.c" are both "a_b_c" in python-control: the second label gets a suffix
+    # and each name still finds its own row (the mapping is carried, not parsed)
+    from controllers.simulation import SignalResponse
+
+    y = np.arange(8.0).reshape(2, 4)
+    r = SignalResponse(np.arange(4.0), y, ["a.b_c", "a_b.c"], np.ones((1, 4)), ["u.f"])
+    assert r.output_labels == ["a_b_c", "a_b_c__2"] and r.input_labels == ["u_f"]
+    np.testing.assert_array_equal(r.outputs["a.b_c"], y[0])
+    np.testing.assert_array_equal(r.outputs["a_b.c"], y[1])
+    np.testing.assert_array_equal(r.outputs["a_b_c__2"], y[1])
+    assert r.label("a_b.c") == "a_b_c__2"
+    with pytest.raises(ValueError, match="no signal 'nope'"):
+        r.label("nope")
 
 
 @pytest.mark.parametrize("kwargs, match", [
