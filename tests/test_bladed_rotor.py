@@ -36,6 +36,19 @@ def test_hub_held_rotor_reproduces_element_frequencies():
         ref = np.sort(blade_row_frequencies_hub_fixed(row, speed))[:12]
         np.testing.assert_allclose(np.sort(res.frequencies_hz), ref, rtol=1e-9)
         assert all(d.startswith("row1") for d in res.dominant)
+    # independent reference at rest: each blade is a clamped Euler-Bernoulli cantilever
+    # bending in its two principal planes (prismatic, uniform stagger: the planes decouple),
+    # f_k = (beta_k L)^2 / (2 pi L^2) sqrt(E I / (rho A)), each once per nodal diameter
+    # family (0 and the x, y pair of 1: three times). Observed 6.5e-6 on both fundamentals
+    # and 2.5e-4 on the second weak-plane mode (the 6-element mesh's discretization error).
+    f = np.sort(model.modes(0.0, n_modes=9).frequencies_hz)
+    length = 0.130 - 0.066
+    beta_l = np.array([1.8751040687, 4.6940911330])
+    weak, strong = ((beta_l**2 / (2 * np.pi * length**2) * np.sqrt(72e9 * i / (2800.0 * 16e-6)))
+                    for i in (I2, I3))
+    np.testing.assert_allclose(f[:3], weak[0], rtol=2e-5)
+    np.testing.assert_allclose(f[3:6], strong[0], rtol=2e-5)
+    np.testing.assert_allclose(f[6:9], weak[1], rtol=5e-4)
 
 
 def test_rigid_body_mass_and_inertia_of_the_row_are_in_M():
@@ -84,10 +97,27 @@ def test_bladed_rotor_real_and_complex_forms_agree(speed):
 @pytest.mark.parametrize("speed", [0.0, 2500.0])
 def test_bladed_rotor_projected_equals_dense(speed):
     model = _rotor([_row(stagger=0.6), _row(stagger=-0.2, node=5, n_blades=13)]).assemble()
+    import scipy.linalg as la
+
     d = model.modes(speed, 16, method="dense")
     p = model.modes(speed, 16, method="projected")
-    np.testing.assert_allclose(p.eigenvalues, d.eigenvalues, rtol=1e-6)
+    # observed 1.0e-10 relative; 1e-8 leaves 100x for eigen-solver and BLAS differences
+    np.testing.assert_allclose(p.eigenvalues, d.eigenvalues, rtol=1e-8)
     assert p.dominant == d.dominant
+    # independent reference for both: every flexible eigenvalue is one of the first-order
+    # form of the assembled M, D, K, mass-normalised by a Cholesky factor and solved densely
+    # here (observed 1.1e-11 at rest, 5.1e-12 at 2500 rad/s; 5e-10 leaves ~50x)
+    M, D, K = (X.toarray() for X in model.dynamic_matrices(speed))
+    L = la.cholesky(M, lower=True)
+    Kt, Dt = (la.solve_triangular(L, la.solve_triangular(L, X.T, lower=True).T, lower=True)
+              for X in (K, D))
+    n = M.shape[0]
+    s = la.eigvals(np.block([[np.zeros((n, n)), np.eye(n)], [-Kt, -Dt]]))
+    for res in (p, d):
+        got = np.asarray(res.eigenvalues)[~res.is_rigid_body]
+        assert got.size >= 14
+        err = np.abs(got[:, None] - s[None, :]).min(axis=1) / np.abs(got)
+        assert err.max() < 5e-10, err.max()
 
 
 def test_stagger_alone_couples_axial_and_torsional_motion():

@@ -38,6 +38,32 @@ def full_plant_eigenvalues(model, speed, n):
     return res
 
 
+def dense_full_eigenvalues(model, speed):
+    """Every eigenvalue of the full plant, by a dense generalized eigen-solve built here.
+
+    ``[[I, 0], [0, M]] s z = [[0, I], [-(K + K_amb), -D]] z`` from the model's
+    assembled matrices: it shares neither the modal solver nor the reduction with
+    the code under test.
+    """
+    M, D, K = (X.toarray() for X in model.dynamic_matrices(speed))
+    K = K + model.K_amb.toarray()
+    n = M.shape[0]
+    eye, zero = np.eye(n), np.zeros((n, n))
+    s = la.eigvals(np.block([[zero, eye], [-K, -D]]), np.block([[eye, zero], [zero, M]]))
+    return s[np.isfinite(s)]
+
+
+def reduced_vs_dense_error(model, red, speed, below_hz):
+    """Largest relative distance of a full-model eigenvalue (|s| below ``below_hz``,
+    upper half plane, rigid torsion |s| < 1 rad/s left out) to the nearest eigenvalue of
+    the reduced plant's state matrix; and how many were compared."""
+    s = dense_full_eigenvalues(model, speed)
+    s = s[(np.abs(s) / (2 * np.pi) <= below_hz) & (s.imag >= 0) & (np.abs(s) > 1.0)]
+    sr = la.eigvals(red.state_space(speed).A)
+    d = np.abs(s[:, None] - sr[None, :]).min(axis=1) / np.abs(s)
+    return float(d.max()), int(s.size)
+
+
 @pytest.mark.parametrize("method,max_speed", [("craig-bampton", None), ("modal", None), ("modal", 3000.0)])
 def test_reduced_eigenvalues_match_full_model_over_speed_range(method, max_speed):
     # Internal (docs/validation.md): the reduced plant's eigenvalues equal the full model's for
@@ -47,6 +73,12 @@ def test_reduced_eigenvalues_match_full_model_over_speed_range(method, max_speed
     chk = red.check(np.linspace(0.0, 3000.0, 4))
     assert np.all(chk.n_compared >= 10)
     assert chk.max_relative_error.max() < 5e-3
+    # independent reference beside the plant's own check: a dense eigen-solve of the full
+    # first-order system (observed 1.9e-3 Craig-Bampton, 1.6e-4 and 1.0e-3 modal at 3000
+    # rad/s, the same figures check() reports: 0.5 % is the requirement and leaves < 3x)
+    for w in np.linspace(0.0, 3000.0, 4):
+        err, count = reduced_vs_dense_error(model, red, w, 2500.0)
+        assert count >= 15 and err < 5e-3, (w, err)
     # rigid torsion, which no input excites and no output sees, is projected out and
     # reported; with a torsion probe it is observable and stays
     assert len(red.kept["removed"]) == 1 and "rigid" in red.kept["removed"][0]
@@ -123,8 +155,9 @@ def test_forced_response_equals_exact_first_order_hold_solution():
     # Independent reference (fast variant of the Radau test below): the FE equations'
     # exact solution for inputs linear between samples, by the matrix exponential of the
     # second-order system built in the test; python-control's forced_response of the
-    # full-order plant interpolates inputs the same way and must agree to 1e-9 of the peak
-    # (observed 9e-12; the same reference at 1400 instead of 1500 rad/s differs by 9e-3).
+    # full-order plant interpolates inputs the same way and must agree to 1e-10 of the peak
+    # (observed 5.7e-12 to 9e-12; 1e-10 leaves 10x for expm and BLAS differences; the same
+    # reference at 1400 instead of 1500 rad/s differs by 9e-3).
     model = amb_rotor(n=8, blades=False, springs=2e6).assemble()
     speed = 1500.0
     P = model.state_space(speed)
@@ -135,7 +168,7 @@ def test_forced_response_equals_exact_first_order_hold_solution():
     y = control.forced_response(P, T=t, U=u).outputs
     M, D, K = (X.toarray() for X in model.dynamic_matrices(speed))
     y_ref = _foh_response(M, D, K + model.K_amb.toarray(), model.B.toarray(), model.C_out.toarray(), t, u)
-    assert np.max(np.abs(y - y_ref)) < 1e-9 * np.max(np.abs(y_ref))
+    assert np.max(np.abs(y - y_ref)) < 1e-10 * np.max(np.abs(y_ref))
 
 
 @pytest.mark.slow
@@ -276,4 +309,12 @@ def test_guyan_on_auto_masters_keeps_low_modes():
     red = rm.reduce(model, "guyan")
     chk = red.check([0.0, 2000.0], below_hz=600.0)
     assert chk.max_relative_error.max() < 5e-3
+    # independent reference: the dense eigen-solve of the full plant. 0.5 % is the
+    # requirement (docs/validation.md); observed 5.4e-5 at rest and 5.0e-5 at 2000 rad/s,
+    # so a second bound of 2e-4 (4x margin for eigen-solver and BLAS differences)
+    for w in (0.0, 2000.0):
+        err, count = reduced_vs_dense_error(model, red, w, 600.0)
+        assert count >= 7 and err < 5e-3, (w, err)
+        assert err < 2e-4, (w, err)
+    assert chk.max_relative_error.max() < 2e-4
     assert "x_8" in red.coordinate_names
