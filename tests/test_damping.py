@@ -33,12 +33,15 @@ def test_free_rotor_modes_get_exactly_the_modal_damping_ratio():
     s = la.eigvals(red.lpv().A(0.0))
     mag = np.abs(s)
     flex = mag > 1e-3 * mag.max() ** 0.5
-    np.testing.assert_allclose(-s[flex].real / mag[flex], zeta, rtol=1e-8)   # eig round-off
+    # eig round-off: observed 4.8e-11; 1e-9 leaves 20x for BLAS differences
+    np.testing.assert_allclose(-s[flex].real / mag[flex], zeta, rtol=1e-9)
+    # the rigid-body zeros come out of defective blocks as ~sqrt(eps) scale: observed 4.8e-4
     assert np.all(np.abs(s[~flex]) < 1e-3)
     assert red.kept["modal_damping"] == zeta
     # without modal damping the same plant is undamped
     s0 = la.eigvals(rm.reduce(model, cutoff_hz=3000.0, rigid_torsion="keep").lpv().A(0.0))
-    assert np.max(np.abs(s0.real)) < 1e-6 * np.abs(s0).max()
+    # observed 3.8e-10 (round-off of the eigen-solve); 1e-8 leaves 25x
+    assert np.max(np.abs(s0.real)) < 1e-8 * np.abs(s0).max()
 
 
 def test_blade_modes_on_ambs_carry_about_the_structural_damping():
@@ -46,6 +49,8 @@ def test_blade_modes_on_ambs_carry_about_the_structural_damping():
     # the blade-dominated ones barely change shape: at rest their damping ratio stays
     # within 2 % of zeta. Spinning, centrifugal stiffening raises their frequency while
     # the damping matrix stays that of rest: zeta_eff ~ zeta omega_0 / omega (5 %).
+    # Observed on this rotor: 5.4e-5 and 4.5e-5; the second bounds (1e-3) hold the model
+    # to that, the first ones state the physics.
     model = _rotor().assemble()
     zeta = 1e-3
     red = rm.reduce(model, cutoff_hz=3000.0, modal_damping=zeta)
@@ -56,6 +61,7 @@ def test_blade_modes_on_ambs_carry_about_the_structural_damping():
     for f in blade0[:4]:
         k = int(np.argmin(np.abs(s.imag / (2 * np.pi) - f)))
         assert -s[k].real / abs(s[k]) == pytest.approx(zeta, rel=0.02)
+        assert -s[k].real / abs(s[k]) == pytest.approx(zeta, rel=1e-3)
     spin = model.modes(1000.0, n_modes=30)
     s = la.eigvals(red.lpv().A(1000.0))
     f0 = [f for f, d, fam in zip(rest.frequencies_hz, rest.dominant, rest.family)
@@ -64,6 +70,7 @@ def test_blade_modes_on_ambs_carry_about_the_structural_damping():
           if d.startswith("row1") and fam == "axial-torsional"][0]
     k = int(np.argmin(np.abs(s.imag / (2 * np.pi) - f1)))
     assert -s[k].real / abs(s[k]) == pytest.approx(zeta * f0 / f1, rel=0.05)
+    assert -s[k].real / abs(s[k]) == pytest.approx(zeta * f0 / f1, rel=1e-3)
 
 
 @pytest.mark.parametrize("bad", [-0.1, 1.5, float("nan")])

@@ -78,11 +78,12 @@ def test_blade_flap_is_damped_in_its_rotating_frame(speed):
     for shift in (+1, -1):
         ref = lam + 1j * shift * speed
         got = nearest(s, ref)
-        # match: the reduced plant's eigenvalues to 1e-6 relative (reduction error, measured ~1e-8)
+        # match: the reduced plant's eigenvalues (observed 4e-14 of max |ref|; 2e-12 leaves
+        # 50x for eigen-solver and BLAS differences)
         np.testing.assert_allclose(np.abs(got - np.where(np.sign(got.imag) == np.sign(ref.imag), ref,
-                                                         np.conj(ref))), 0.0, atol=1e-6 * np.abs(ref).max())
-        # decay rates equal to the rotating frame's (1e-4 relative)
-        np.testing.assert_allclose(got.real, lam.real, rtol=1e-4)
+                                                         np.conj(ref))), 0.0, atol=2e-12 * np.abs(ref).max())
+        # decay rates equal to the rotating frame's (observed 4.4e-11 relative; 2e-9)
+        np.testing.assert_allclose(got.real, lam.real, rtol=2e-9)
 
 
 def rotation(dofs):
@@ -132,8 +133,10 @@ def test_in_plane_row_past_zero_crossing_matches_the_rotating_frame_oscillator()
     s = red.eigenvalues(W)
     got = nearest(s, ref)
     same = np.where(np.sign(got.imag) == np.sign(ref.imag), ref, np.conj(ref))
-    np.testing.assert_allclose(got, same, rtol=1e-6)          # reduction error, measured ~1e-9
-    np.testing.assert_allclose(got.real, same.real, rtol=1e-3)  # decay rates
+    # reduction and round-off error: observed 2.9e-11 on the eigenvalues, 9.5e-9 on the decay
+    # rates (small real parts); the bounds leave 35x and 50x
+    np.testing.assert_allclose(got, same, rtol=1e-9)
+    np.testing.assert_allclose(got.real, same.real, rtol=5e-7)  # decay rates
     # the same damping in the fixed frame (no circulatory partner) is what goes unstable
     fixed = dataclasses.replace(red, K_c=np.zeros_like(red.K_c))
     assert fixed.eigenvalues(W).real.max() > 0
@@ -223,8 +226,7 @@ def test_loss_factor_decay_rate_is_eta_omega_over_two_for_every_mode_at_rest():
     # of a mode omega_j is s = i omega_j sqrt(1 + i eta), decay rate
     # omega_j Im sqrt(1 + i eta) = eta omega_j / 2 (1 - eta^2/8 + ...), the same damping
     # ratio for every mode whatever its frequency. Reference here: the full model's
-    # complex-stiffness eigenvalues (scipy, dense), free rotor at rest; tolerance 1e-4
-    # relative (eta^2/8 = 5e-7 plus the reduction error, measured 1e-6).
+    # complex-stiffness eigenvalues (scipy, dense), free rotor at rest; tolerances below.
     eta = 2e-3
     model = free_rotor().assemble()
     cutoff = 3000.0
@@ -238,8 +240,11 @@ def test_loss_factor_decay_rate_is_eta_omega_over_two_for_every_mode_at_rest():
     s = red.eigenvalues(0.0)
     got = nearest(s, s_ref)
     got = np.where(got.imag < 0, np.conj(got), got)
-    np.testing.assert_allclose(got.real, s_ref.real, rtol=1e-4)
-    np.testing.assert_allclose(-got.real / np.abs(got), eta / 2, rtol=1e-4)
+    # observed 5.2e-7 on the decay rates (eta^2 / 8 = 5e-7: the principal root against the
+    # plant's viscous equivalent), and 1.3e-12 on the plant's damping ratio, which is
+    # eta / 2 by construction (eigen-solve round-off only)
+    np.testing.assert_allclose(got.real, s_ref.real, rtol=1e-5)
+    np.testing.assert_allclose(-got.real / np.abs(got), eta / 2, rtol=5e-11)
     # the modal-damping model with zeta = eta / 2 is the same plant at rest
     same = rm.reduce(model, cutoff_hz=cutoff, modal_damping=eta / 2, rigid_torsion="keep")
     np.testing.assert_allclose(same.C, red.C, atol=1e-12 * np.abs(red.C).max())

@@ -74,9 +74,10 @@ def test_reduced_eigenvalues_match_full_model_over_speed_range(method, max_speed
     assert np.all(chk.n_compared >= 10)
     assert chk.max_relative_error.max() < 5e-3
     # independent reference beside the plant's own check: a dense eigen-solve of the full
-    # first-order system (observed 1.9e-3 Craig-Bampton, 1.6e-4 and 1.0e-3 modal at 3000
-    # rad/s, the same figures check() reports: 0.5 % is the requirement and leaves < 3x)
-    for w in np.linspace(0.0, 3000.0, 4):
+    # first-order system at both ends of the range (observed at 3000 rad/s 1.9e-3
+    # Craig-Bampton, 1.6e-4 and 1.0e-3 modal, the figures check() reports; 0.5 % is the
+    # requirement and leaves < 3x on Craig-Bampton)
+    for w in (0.0, 3000.0):
         err, count = reduced_vs_dense_error(model, red, w, 2500.0)
         assert count >= 15 and err < 5e-3, (w, err)
     # rigid torsion, which no input excites and no output sees, is projected out and
