@@ -197,9 +197,9 @@ def test_spinning_tapered_disc_with_rim_pull_against_rayleigh_ritz():
 def test_prestress_closed_form_and_ode(bore, pull):
     # Source: Timoshenko and Goodier sec. 32 (closed form, coded again in the
     # reference module) for a uniform disc; the element's ODE solution of a
-    # uniform disc must equal it (tolerance 1e-9, DOP853 at rtol 1e-12), and
-    # its boundary conditions hold: u(a) = 0 or sigma_r(a) = 0, sigma_r(b) =
-    # pull / (2 pi b h).
+    # uniform disc must equal it (tolerance 1e-11, DOP853 at rtol 1e-12: observed
+    # <= 3.1e-13), and its boundary conditions hold to round-off (observed <= 2.5e-16;
+    # 1e-14): u(a) = 0 or sigma_r(a) = 0, sigma_r(b) = pull / (2 pi b h).
     a, b, h = 0.05, 0.25, 0.003
     disc = Disc(0, a, b, h, STEEL, 4)
     r = np.linspace(a, b, 9)
@@ -207,28 +207,28 @@ def test_prestress_closed_form_and_ode(bore, pull):
     u2, s2, t2 = _prestress_ode(disc, pull, bore)(r)
     sr, st = ref.prestress_uniform(STEEL.E, STEEL.rho, STEEL.nu, a, b, h, r, pull, bore)
     for x, y in ((s1, s2), (t1, t2), (u1, u2), (s1, sr), (t1, st)):
-        assert np.abs(x - y).max() <= 1e-9 * np.abs(y).max()
+        assert np.abs(x - y).max() <= 1e-11 * np.abs(y).max()
     p = disc_prestress(disc, r, rim_pull=pull, bore=bore)
-    assert abs(p.sigma_r[-1] - pull / (2 * np.pi * b * h)) <= 1e-9 * np.abs(p.sigma_r).max()
+    assert abs(p.sigma_r[-1] - pull / (2 * np.pi * b * h)) <= 1e-14 * np.abs(p.sigma_r).max()
     if bore == "fixed":
-        assert abs(p.radial_displacement[0]) <= 1e-12 * np.abs(p.radial_displacement).max()
+        assert abs(p.radial_displacement[0]) <= 1e-14 * np.abs(p.radial_displacement).max()
         # fixed bore: eps_theta = 0 there, so sigma_theta = nu sigma_r
         assert p.sigma_theta[0] == pytest.approx(STEEL.nu * p.sigma_r[0], rel=1e-9)
     else:
-        assert abs(p.sigma_r[0]) <= 1e-9 * np.abs(p.sigma_r).max()
+        assert abs(p.sigma_r[0]) <= 1e-14 * np.abs(p.sigma_r).max()
 
 
 @pytest.mark.parametrize("pull", [0.0, 2.0])
 def test_tapered_prestress_against_ritz(pull):
     # Source: Ritz solution of the tapered rotating annulus (24 polynomials,
-    # converged to ~1e-9) vs the element's ODE: tolerance 1e-6.
+    # converged to ~1e-9) vs the element's ODE: tolerance 1e-7 (observed <= 3.6e-9).
     a, b = 0.05, 0.25
     disc = Disc(0, a, b, (0.004, 0.0015), STEEL, 4)
     r = np.linspace(a, b, 11)
     p = disc_prestress(disc, r, rim_pull=pull)
     sr, st = ref.prestress_ritz(STEEL.E, STEEL.rho, STEEL.nu, a, b, 0.004, 0.0015, r, pull)
-    assert np.abs(p.sigma_r - sr).max() <= 1e-6 * np.abs(sr).max()
-    assert np.abs(p.sigma_theta - st).max() <= 1e-6 * np.abs(st).max()
+    assert np.abs(p.sigma_r - sr).max() <= 1e-7 * np.abs(sr).max()
+    assert np.abs(p.sigma_theta - st).max() <= 1e-7 * np.abs(st).max()
 
 
 # ------------------------------------------------------- 3. in plane
@@ -301,10 +301,11 @@ def test_very_stiff_thick_disc_is_a_rigid_disc():
     assert rigid.transverse_inertia - uni.transverse_inertia == pytest.approx(
         uni.thickness_inertia, rel=1e-12)
     # (b) Its deformation frequencies go to infinity as sqrt(E): x 100 for
-    # E x 1e4, every family (1e-8: same matrices scaled).
+    # E x 1e4, every family (same matrices scaled: eigen-solve round-off, observed
+    # 6.1e-14; 3e-12 leaves 50x).
     soft = Disc(3, 0.04, 0.2, (0.08, 0.05), STEEL, 6)
     np.testing.assert_allclose(disc_frequencies_hub_fixed(disc, 0.0, 10),
-                               100 * disc_frequencies_hub_fixed(soft, 0.0, 10), rtol=1e-8)
+                               100 * disc_frequencies_hub_fixed(soft, 0.0, 10), rtol=3e-12)
 
 
 @pytest.mark.parametrize("speed", [0.0, 2000.0])
@@ -595,8 +596,8 @@ def test_matrices_match_finite_difference_hessian_of_exact_kinetic_energy(t):
     # W G = N - N^T, W^2 M_ni = H. Central differences (h = 1e-3, Richardson
     # with 2h: truncation ~1e-12, rounding ~1e-10) of the exact T of a
     # two-element tapered disc (radii of order 1 so the DOFs are of one
-    # scale) at two times t. Tolerance 1e-6 of each matrix's largest entry
-    # (observed <= 1.4e-9, the differencing error).
+    # scale) at two times t. Tolerance 5e-8 of each matrix's largest entry
+    # (observed <= 1.4e-9, the differencing error; 35x margin).
     disc = Disc(0, 0.4, 1.0, (0.05, 0.02), rm.Material(1e6, 3.0, 0.3), 2)
     speed = 2.0
     m = disc_matrices(disc)
@@ -606,7 +607,7 @@ def test_matrices_match_finite_difference_hessian_of_exact_kinetic_energy(t):
     for name, fd, ours in (("M", Hdd, m["M"]), ("G", (Hdq - Hdq.T) / speed, m["G"]),
                            ("M_ni", Hqq / speed ** 2, m["M_ni"])):
         err = np.abs(fd - ours).max() / np.abs(ours).max()
-        assert err < 1e-6, (name, err)
+        assert err < 5e-8, (name, err)
 
 
 # ---------------------------------------------------------------- convergence
@@ -682,11 +683,12 @@ def test_row_rim_pull_closed_form():
         20 * AL.rho * 16e-6 * ((R_RIM + 0.064) ** 2 - R_RIM ** 2) / 2, rel=1e-14)
     seg = BladeRow(10, 0.2, segments=[BladeSegment(0.1, (2e-4, 1e-4), 1e-9, 1e-9, 0, STEEL, 2),
                                       BladeSegment(0.05, 1e-4, 1e-9, 1e-9, 0, AL, 1)])
-    r = np.linspace(0.2, 0.3, 20001)
-    a = 2e-4 - 1e-4 * (r - 0.2) / 0.1
-    expected = 10 * (STEEL.rho * trapezoid(a * r, r)
-                     + AL.rho * 1e-4 * (0.35 ** 2 - 0.3 ** 2) / 2)
-    assert row_rim_pull(seg) == pytest.approx(expected, rel=1e-8)
+    # closed form: the tapered area a(r) = 4e-4 - 1e-3 r [m^2] on 0.2..0.3 m gives
+    # int a r dr = 2e-4 (0.3^2 - 0.2^2) - 1e-3 (0.3^3 - 0.2^3) / 3 (exact, so round-off
+    # only: 1e-12)
+    tapered = 2e-4 * (0.3 ** 2 - 0.2 ** 2) - 1e-3 * (0.3 ** 3 - 0.2 ** 3) / 3
+    expected = 10 * (STEEL.rho * tapered + AL.rho * 1e-4 * (0.35 ** 2 - 0.3 ** 2) / 2)
+    assert row_rim_pull(seg) == pytest.approx(expected, rel=1e-12)
 
 
 def test_transition_maps_rigid_rim_motions_to_rigid_blade_roots():
@@ -761,12 +763,14 @@ def test_row_on_very_stiff_disc_matches_rigid_hub(speed, stagger):
     # row's rim pull in the disc prestress, hub fixed, bore clamped: the first
     # 16 frequencies (all families: blades in and out of plane, zero and one
     # ND, forward and backward) equal those of the row clamped to a rigid hub
-    # at the rim radius. Tolerance 0.5 % (brief); observed <= 2.3e-5.
+    # at the rim radius. Tolerance 0.5 % (brief); observed <= 2.3e-5, which the
+    # second bound (1e-4, 4x margin) holds the model to.
     disc = _stiff(Disc(0, 0.02, R_RIM, 0.01, STEEL, 4), 1e4)
     row = paper_row(8, stagger)
     rigid = blade_row_frequencies_hub_fixed(row, speed, 16)
     got = combined_frequencies(disc, row, speed, 16)
     np.testing.assert_allclose(got, rigid, rtol=5e-3)
+    np.testing.assert_allclose(got, rigid, rtol=1e-4)
 
 
 def test_row_on_flexible_disc_is_softer_and_isotropic():
@@ -870,13 +874,15 @@ def test_dof_labels_families_and_properties():
     assert families[labels.index("d1.r1.beta_vy")] == rm.LATERAL
     assert len(pairs) == 4 * 3 and all(a >= 6 and b >= 6 for a, b, _ in pairs)
     np.testing.assert_allclose(disc.node_radii, [0.05, 0.15, 0.25], rtol=1e-15)
-    # closed forms of the linearly tapered annulus, 1e-12
+    # closed forms of the linearly tapered annulus h = c + s r (exact polynomial integrals:
+    # round-off only, 1e-12)
     a, b, h0, h1 = 0.05, 0.25, 0.004, 0.002
-    r = np.linspace(a, b, 200001)
-    h = h0 + (h1 - h0) * (r - a) / (b - a)
-    assert disc.mass == pytest.approx(TWO_PI * STEEL.rho * trapezoid(h * r, r), rel=1e-9)
-    assert disc.polar_inertia == pytest.approx(TWO_PI * STEEL.rho * trapezoid(h * r ** 3, r),
-                                               rel=1e-9)
+    slope = (h1 - h0) / (b - a)
+    c = h0 - slope * a
+    mass = TWO_PI * STEEL.rho * (c * (b ** 2 - a ** 2) / 2 + slope * (b ** 3 - a ** 3) / 3)
+    polar = TWO_PI * STEEL.rho * (c * (b ** 4 - a ** 4) / 4 + slope * (b ** 5 - a ** 5) / 5)
+    assert disc.mass == pytest.approx(mass, rel=1e-12)
+    assert disc.polar_inertia == pytest.approx(polar, rel=1e-12)
     assert disc.transverse_inertia == pytest.approx(disc.polar_inertia / 2, rel=1e-15)
     uni = Disc(0, a, b, 0.003, STEEL, 1)
     assert uni.mass == pytest.approx(STEEL.rho * np.pi * (b ** 2 - a ** 2) * 0.003, rel=1e-14)
