@@ -79,13 +79,13 @@ def test_blade_row_on_very_stiff_disc_equals_rigid_hub_row(speed):
     # prestress) against the same row on a rigid hub (node=, root_radius =
     # the rim) plus a RigidDisc of the disc's mass and inertia. First 16
     # frequencies (shaft, blade 0 and 1 ND, forward and backward). Tolerance
-    # 0.5 % (brief); observed <= 6.3e-7 (1e-4 asserted as well).
+    # 0.5 % (brief); observed <= 6.3e-7 (1e-5 asserted as well, 16x margin).
     disc = Disc(4, R_SHAFT, R_RIM, 0.02, _stiff(STEEL), 4)
     on_disc = _rotor([disc], [_row(disc=disc)]).assemble()
     on_hub = _rotor([_rigid_equivalent(disc)], [_row(node=4)]).assemble()
     res, ref = on_disc.modes(speed, 16), on_hub.modes(speed, 16)
     np.testing.assert_allclose(res.frequencies_hz, ref.frequencies_hz, rtol=5e-3)
-    assert np.abs(res.frequencies_hz / ref.frequencies_hz - 1).max() < 1e-4
+    assert np.abs(res.frequencies_hz / ref.frequencies_hz - 1).max() < 1e-5
     assert res.dominant == ref.dominant
 
 
@@ -221,14 +221,14 @@ def test_real_and_complex_forms_agree(speed):
 @pytest.mark.parametrize("speed", [0.0, 2500.0])
 def test_projected_equals_dense(speed):
     # Two solvers on the same matrices (257 DOFs; a row on the disc, an odd
-    # row on a rigid hub): eigenvalues 1e-6 (the projected solver's residual
-    # tolerance; observed 1.1e-10), same dominant components.
+    # row on a rigid hub): eigenvalues 1e-8 (the projected solver's residual
+    # tolerance is 1e-6; observed 1.1e-10 to 1.9e-10), same dominant components.
     disc = Disc(4, R_SHAFT, R_RIM, 0.006, STEEL, 3)
     model = _rotor([disc], [_row(disc=disc, stagger=0.6),
                             _row(node=6, n_blades=13, stagger=-0.2)]).assemble()
     d = model.modes(speed, 16, method="dense")
     p = model.modes(speed, 16, method="projected")
-    np.testing.assert_allclose(p.eigenvalues, d.eigenvalues, rtol=1e-6)
+    np.testing.assert_allclose(p.eigenvalues, d.eigenvalues, rtol=1e-8)
     assert p.dominant == d.dominant
 
 

@@ -18,10 +18,10 @@ def _blade_zeta(stagger, zeta_s, speeds=(0.0,)):
 def test_without_stagger_the_axial_loop_leaves_the_torsional_blade_mode_alone():
     # psi = 0: axial and torsional motion are exactly decoupled (I_vw = 0), so the
     # zero-nodal-diameter blade mode keeps exactly its structural damping at rest
-    # (modal damping zeta_s, 1e-6 relative).
+    # (modal damping zeta_s; observed 1.1e-12, eigen-solve round-off: 5e-11 relative).
     (f, z), = _blade_zeta(0.0, 1e-3)[0]
     assert 300.0 < f < 500.0
-    assert z == pytest.approx(1e-3, rel=1e-6)
+    assert z == pytest.approx(1e-3, rel=5e-11)
 
 
 def test_stagger_takes_damping_like_sin_squared_and_destabilizes_below_a_threshold():

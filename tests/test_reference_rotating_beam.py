@@ -21,11 +21,12 @@ BLADE = dict(E=210e9, rho=7850.0, area=4e-4, inertia=1.3e-9, length=0.5,
 @pytest.mark.parametrize("plane", ["out", "in"])
 def test_static_matches_closed_form(plane):
     # Source: classical Euler-Bernoulli cantilever, omega_n = (beta_n L)^2
-    # sqrt(EI/(rho A L^4)), beta_n L to 9 digits.  Tolerance 1e-6 relative.
+    # sqrt(EI/(rho A L^4)), beta_n L to 9 digits.  Tolerance 5e-8 relative
+    # (observed 1.4e-9, the Ritz series' truncation; 35x margin).
     ref = cantilever_frequencies(BLADE["E"], BLADE["rho"], BLADE["area"],
                                  BLADE["inertia"], BLADE["length"])
     got = rotating_cantilever_frequencies(**BLADE, speed=0.0, plane=plane)
-    np.testing.assert_allclose(got, ref, rtol=1e-6)
+    np.testing.assert_allclose(got, ref, rtol=5e-8)
 
 
 @pytest.mark.parametrize("speed, expected", [
@@ -60,18 +61,19 @@ def test_in_plane_softening_identity(tip_mass):
 def test_convergence_in_number_of_terms(plane):
     # Source: self-convergence of the Rayleigh-Ritz series (default vs. twice
     # as many terms), at a high speed (dimensionless 12) with a hub.
-    # Tolerance 1e-7 relative on the first five modes.
+    # Tolerance 3e-12 relative on the first five modes (observed 6e-14: the default
+    # series is converged to round-off; 50x margin).
     args = dict(**UNIT, hub_radius=0.5, speed=12.0, plane=plane)
     base = rotating_cantilever_frequencies(**args)
     fine = rotating_cantilever_frequencies(**args, n_terms=60)
-    np.testing.assert_allclose(base, fine, rtol=1e-7)
+    np.testing.assert_allclose(base, fine, rtol=3e-12)
 
 
 def test_static_tip_mass_closed_form():
     # Source: cantilever with tip mass ratio mu = m/(rho A L), characteristic
     # equation 1 + cos(b) cosh(b) + mu b (cos(b) sinh(b) - sin(b) cosh(b)) = 0
     # (e.g. Blevins, Formulas for Natural Frequency and Mode Shape, table 8-1),
-    # here divided by cosh(b).  Tolerance 1e-8 relative.
+    # here divided by cosh(b).  Tolerance 5e-12 relative (observed 1.7e-13; 30x).
     mu = 0.5
 
     def char(b):
@@ -84,7 +86,7 @@ def test_static_tip_mass_closed_form():
                      for i in sign_change])
     got = rotating_cantilever_frequencies(**UNIT, hub_radius=0.0, speed=0.0,
                                           tip_mass=mu)
-    np.testing.assert_allclose(got, beta ** 2, rtol=1e-8)
+    np.testing.assert_allclose(got, beta ** 2, rtol=5e-12)
 
 
 def test_profile_callables_match_constants():

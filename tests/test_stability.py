@@ -85,7 +85,8 @@ def test_loop_broken_at_one_axis_with_the_others_closed():
     G = np.array([fr(C, 2 * np.pi * fk) @ fr(Pr, 2 * np.pi * fk) for fk in f])
     for k in range(f.size):
         Sd = np.abs(np.diag(np.linalg.inv(np.eye(len(u)) - G[k])))
-        np.testing.assert_allclose([sens[a][k] for a in u], Sd, rtol=1e-8)
+        # observed 6.4e-12 (two dense evaluations of the same loop); 3e-10 leaves ~50x
+        np.testing.assert_allclose([sens[a][k] for a in u], Sd, rtol=3e-10)
 
 
 def test_stability_report_over_speed(tmp_path):
