@@ -73,7 +73,9 @@ class CosimResult(SignalResponse):
                                  f"signals {list(signals)}")
         ins = [k for k in signals if k in set(input_signals)]
         outs = [k for k in signals if k not in set(input_signals)]
-        stack = lambda names: np.array([signals[k] for k in names]).reshape(len(names), time.size)  # noqa: E731
+        def stack(names):
+            return np.array([signals[k] for k in names]).reshape(len(names), time.size)
+
         super().__init__(time, stack(outs), outs, stack(ins) if ins else None, ins,
                          title="co-simulation", sysname=engine)
         self.engine = engine

@@ -18,6 +18,11 @@ from rotormodel.elements.disc import (NODE_DOFS, Disc, disc_blade_transition,
                                       disc_frequencies_hub_fixed, disc_matrices,
                                       gyroscopic_frequencies, rim_indices, row_rim_pull)
 
+try:
+    from tests.reference import annular_plate as ref
+except ImportError:  # tests/ itself on sys.path (pytest rootdir insertion)
+    from reference import annular_plate as ref
+
 STEEL = rm.Material(E=211e9, rho=7810.0, nu=0.3)
 AL = rm.Material(E=72e9, rho=2800.0, nu=0.3)
 I2, I3 = 16 / 3 * 1e-12, 256 / 3 * 1e-12   # the paper's example-2 blades (tests/test_bladed_rotor.py)
@@ -143,8 +148,22 @@ def test_hub_held_rotor_reproduces_element_frequencies(speed):
     # (observed <= 5.2e-12).
     disc = Disc(4, R_SHAFT, R_RIM, 0.006, STEEL, 3)
     model = _held_shaft(_rotor([disc])).assemble()
-    got = model.modes(speed, 12).frequencies_hz
+    res = model.modes(speed, 12)
+    got = res.frequencies_hz
     np.testing.assert_allclose(got, disc_frequencies_hub_fixed(disc, speed, 12), rtol=1e-9)
+    if speed == 0:
+        # independent reference: the exact Bessel solution of the annular Kirchhoff plate
+        # clamped at the bore, free at the rim (tests/reference/annular_plate.py): the first
+        # zero and one nodal diameter frequencies within 1 % (docs/validation.md); observed
+        # 7.4e-4 and 1.1e-3 on these 3 elements, held to 3e-3 as well
+        h = 0.006
+        D = STEEL.E * h ** 3 / (12 * (1 - STEEL.nu ** 2))
+        to_hz = 1 / (2 * np.pi * R_RIM ** 2 * np.sqrt(STEEL.rho * h / D))
+        for n_d, tag in ((0, "disc1 (0 ND)"), (1, "disc1 (1 ND)")):
+            exact = ref.transverse_lambda2(R_SHAFT / R_RIM, n_d, STEEL.nu, 1, lambda_max=4.0)[0] * to_hz
+            first = min(f for f, d in zip(res.frequencies_hz, res.dominant) if d == tag)
+            assert first == pytest.approx(exact, rel=1e-2)
+            assert first == pytest.approx(exact, rel=3e-3)
 
     rows = [_row(disc=disc, n_el=3), _row(disc=disc, n_blades=12, stagger=-0.5, n_el=2)]
     model = _held_shaft(_rotor([disc], rows)).assemble()
