@@ -44,11 +44,16 @@ def test_shaft_element_invariants(name):
     R = _rigid_modes(e.length)
     np.testing.assert_allclose(K @ R, 0.0, atol=1e-9 * scale)    # six rigid-body modes
     assert np.sum(np.linalg.eigvalsh(K) < 1e-9 * scale) == 6
-    # total mass and polar inertia recovered from M
+    # total mass and polar inertia recovered from M, against the closed forms of the
+    # hollow circular section written here (not the element's own section properties):
+    # m = rho pi (Do^2 - Di^2) L / 4, Jp = rho pi (Do^4 - Di^4) L / 32
+    do, di, L = e.outer_diameter, e.inner_diameter, e.length
+    mass = STEEL.rho * np.pi * (do**2 - di**2) * L / 4
+    jp = STEEL.rho * np.pi * (do**4 - di**4) * L / 32
+    assert e.mass == pytest.approx(mass, rel=1e-14)
     tx, tz, rz = R[:, 0], R[:, 2], R[:, 3]
-    assert tx @ M @ tx == pytest.approx(e.mass, rel=1e-12)
-    assert tz @ M @ tz == pytest.approx(e.mass, rel=1e-12)
-    jp = STEEL.rho * e.polar_moment * e.length
+    assert tx @ M @ tx == pytest.approx(mass, rel=1e-12)
+    assert tz @ M @ tz == pytest.approx(mass, rel=1e-12)
     assert rz @ M @ rz == pytest.approx(jp, rel=1e-12)
     # gyroscopic: rigid tilts about X and Y couple through G with the element's Jp
     assert R[:, 5] @ G @ R[:, 4] == pytest.approx(jp, rel=1e-12)
@@ -60,8 +65,12 @@ def test_shaft_stiffness_equals_textbook_timoshenko(name):
     # exact Timoshenko beam stiffness, here for the XZ plane (x, ry) DOFs.
     e = SHAFTS[name]
     K = shaft_matrices([e])["K"][0]
-    L, E, I = e.length, STEEL.E, e.second_moment
-    phi = 12 * E * I / (e.shear_coefficient * STEEL.shear_modulus * e.area * L**2)
+    # section closed forms written here: I = pi (Do^4 - Di^4) / 64, A = pi (Do^2 - Di^2) / 4;
+    # the shear coefficient is checked against Cowper's limits in the next test
+    do, di = e.outer_diameter, e.inner_diameter
+    L, E, I = e.length, STEEL.E, np.pi * (do**4 - di**4) / 64
+    area = np.pi * (do**2 - di**2) / 4
+    phi = 12 * E * I / (e.shear_coefficient * STEEL.shear_modulus * area * L**2)
     ref = E * I / ((1 + phi) * L**3) * np.array([
         [12, 6 * L, -12, 6 * L],
         [6 * L, (4 + phi) * L**2, -6 * L, (2 - phi) * L**2],
@@ -75,9 +84,21 @@ def test_shaft_stiffness_equals_textbook_timoshenko(name):
     sgn = np.array([1, -1, 1, -1])
     np.testing.assert_allclose(K[np.ix_(idy, idy)] * np.outer(sgn, sgn), ref, rtol=1e-12,
                                atol=1e-12 * np.abs(ref).max())
-    # axial and torsional: EA/L and G Ip / L
-    assert K[2, 2] == pytest.approx(E * e.area / L, rel=1e-12)
-    assert K[5, 5] == pytest.approx(STEEL.shear_modulus * e.polar_moment / L, rel=1e-12)
+    # axial and torsional: EA/L and G Ip / L (Ip = 2 I)
+    assert K[2, 2] == pytest.approx(E * area / L, rel=1e-12)
+    assert K[5, 5] == pytest.approx(STEEL.shear_modulus * 2 * I / L, rel=1e-12)
+
+
+@pytest.mark.parametrize("nu", [0.0, 0.3, 0.45])
+def test_shear_coefficient_limits(nu):
+    # Cowper, J. Appl. Mech. 33 (1966), Table 1: solid circle 6 (1 + nu) / (7 + 6 nu),
+    # thin-walled tube 2 (1 + nu) / (4 + 3 nu) (the limit Di -> Do; observed 1.0e-7 at
+    # Di / Do = 0.9995, the limit approached like the squared wall thickness: 1e-6)
+    mat = rm.Material(E=2.1e11, rho=7800.0, nu=nu)
+    solid = rm.ShaftElement(0.1, 0.05, mat)
+    assert solid.shear_coefficient == pytest.approx(6 * (1 + nu) / (7 + 6 * nu), rel=1e-14)
+    thin = rm.ShaftElement(0.1, 0.05, mat, inner_diameter=0.05 * 0.9995)
+    assert thin.shear_coefficient == pytest.approx(2 * (1 + nu) / (4 + 3 * nu), rel=1e-6)
 
 
 def test_rigid_disc_matrices_and_geometry():
