@@ -5,8 +5,8 @@ plant discretized by zero-order hold and the discrete controller written in
 the realization the Jacobi master implements (see ``cosimulate``'s Notes):
 ``z = (x_c, y[k-1])``, ``z[k+1] = (A_c x_c + B_c y[k], y[k])``,
 ``u[k] = C_c x_c + D_c y[k-1]``, started from ``y[-1] = y[0]``. The FMU's
-Pade ``expm`` and scipy's agree to ~1e-15; with the loop's slow growth over
-the 20 ms run, 1e-9 relative to ``max |y|`` is the bound.
+Pade ``expm`` and scipy's agree to ~1e-15; over the 20 ms run the loop's
+trajectories differ by 1.3e-13 of ``max |y|`` (observed); 5e-12 is the bound.
 """
 
 from __future__ import annotations
@@ -23,7 +23,7 @@ from fmu.pythonfmu_export import export_pythonfmu
 
 pytestmark = pytest.mark.fmu
 
-RTOL = 1e-9
+RTOL = 5e-12       # observed 1.3e-13 (module docstring)
 DT = 1e-4          # controller sample time and communication step [s]
 SPEED = 1000.0     # [rad/s]
 

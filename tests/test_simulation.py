@@ -75,8 +75,9 @@ def test_step_response_matches_python_control(loop):
     ref = control.forced_response(cld, T=res.time, U=u)
     scale = np.max(np.abs(ref.outputs))    # relative to the largest response
     for k, name in enumerate(cl.output_labels):
-        # the result takes python-control's labels as well as the project's names
-        np.testing.assert_allclose(res.outputs[name], ref.outputs[k], atol=1e-9 * scale)
+        # the result takes python-control's labels as well as the project's names;
+        # observed 2.6e-14 of the largest response (two ZOH discretizations of one loop)
+        np.testing.assert_allclose(res.outputs[name], ref.outputs[k], rtol=0, atol=1e-12 * scale)
     # and the final value is the closed loop's static gain (python-control dcgain)
     g = cl.dcgain()[list(cl.output_labels).index("amb_a_x"), list(cl.input_labels).index("unbalance_f_x")]
     assert res.outputs["amb_a.x"][-1] == pytest.approx(20.0 * g, rel=1e-3)
@@ -95,8 +96,10 @@ def test_unbalance_amplitude_is_the_closed_loop_frequency_response(loop):
     # x response to (cos, sin) forcing: Re[(H_xx - i H_xy) e^{iWt}] U W^2
     amp = abs(H[io, ix] - 1j * H[io, iy]) * U * W**2
     tail = res.time > 0.15
-    # holding the force over each step delays it by dt / 2: amplitude error ~ (W dt)^2, 0.5 %
-    assert np.max(np.abs(res.outputs["amb_b.x"][tail])) == pytest.approx(amp, rel=5e-3)
+    # holding the force over each step scales its fundamental by sinc(W dt / 2) = 1 - 2.7e-6,
+    # the largest sample misses the crest by at most (W dt / 2)^2 / 2 = 8e-6 (and the start
+    # transient has decayed): observed 2.2e-6, bound 5e-5
+    assert np.max(np.abs(res.outputs["amb_b.x"][tail])) == pytest.approx(amp, rel=5e-5)
 
 
 def test_discrete_controller_is_the_sampled_data_loop(loop):
@@ -114,8 +117,9 @@ def test_discrete_controller_is_the_sampled_data_loop(loop):
     u[list(cl.input_labels).index("unbalance_f_y")] = 5.0
     ref = control.forced_response(cl, T=res.time, U=u)
     k = list(cl.output_labels).index("amb_a_y")
-    np.testing.assert_allclose(res.outputs["amb_a.y"], ref.outputs[k],
-                               atol=1e-9 * np.max(np.abs(ref.outputs[k])))
+    # observed 6e-15 of the largest reading
+    np.testing.assert_allclose(res.outputs["amb_a.y"], ref.outputs[k], rtol=0,
+                               atol=3e-13 * np.max(np.abs(ref.outputs[k])))
 
 
 def test_run_up_passes_through_and_plots(loop):
