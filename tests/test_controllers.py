@@ -100,7 +100,9 @@ def test_lq_gains_match_scalar_riccati_and_python_control():
     K3 = ct.lq(P3, integral_action=True)
     loop = ct.close_loop(P3, K3)
     assert np.all(loop.poles().real < 0)
-    assert abs(loop.dcgain()) < 1e-12 * abs(control.ss(ct.close_loop(P3, ct.pid(
+    # an integrator in the loop: zero static gain up to round-off (observed 7.8e-18 of the
+    # PD loop's; 1e-15 leaves 100x)
+    assert abs(loop.dcgain()) < 1e-15 * abs(control.ss(ct.close_loop(P3, ct.pid(
         P3, kp=KP, kd=KD, derivative_cutoff_hz=2e3))).dcgain())
 
 

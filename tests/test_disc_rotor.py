@@ -258,9 +258,9 @@ def test_campbell_of_flexible_disc_rotor_keeps_an_orthonormal_ritz_basis():
     # the Ritz basis already, and normalizing their round-off used to add
     # near-copies of basis vectors (a singular reduced M, NaN branches or a
     # LinAlgError, depending on the random start of eigsh). The basis stays
-    # M-orthonormal (1e-8) and each Campbell branch at the top speed is a
-    # mode of the dense solve (1e-6, the solver's residual tolerance;
-    # observed ~1e-9). (The projected solver may still warn that a residual is a few
+    # M-orthonormal (observed 2.6e-14; 1e-12) and each Campbell branch at the top
+    # speed is a mode of the dense solve (the solver's residual tolerance is 1e-6;
+    # observed 7.6e-11, the same on every run: 5e-9). (The projected solver may still warn that a residual is a few
     # 1e-6 on such models: its relative residual has a round-off floor there,
     # the normwise backward error is ~1e-12.)
     disc = Disc(8, R_SHAFT, R_RIM, 0.006, STEEL, 3)
@@ -271,10 +271,10 @@ def test_campbell_of_flexible_disc_rotor_keeps_an_orthonormal_ritz_basis():
     assert not np.isnan(camp.frequencies_hz).any()
     dense = model.modes(speeds[-1], 12, method="dense").frequencies_hz
     for f in camp.frequencies_hz[-1]:              # tracked branches may cross others
-        assert np.abs(dense / f - 1).min() < 1e-6, f
+        assert np.abs(dense / f - 1).min() < 5e-9, f
     solver = model._cache[("projected", 10)]
     Mr = solver.V.T @ (model.M @ solver.V)
-    assert np.abs(Mr - np.eye(Mr.shape[0])).max() < 1e-8
+    assert np.abs(Mr - np.eye(Mr.shape[0])).max() < 1e-12
     # a block already in the basis adds nothing
     n = solver.V.shape[1]
     assert solver._extend(solver.V[:, :4] @ np.arange(1.0, 17.0).reshape(4, 4)) == 0
