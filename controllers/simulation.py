@@ -179,24 +179,64 @@ class TimeResponse(SignalResponse):
     currents : dict of str to ndarray
         Control currents ``"amb_a.i_x"`` [A] (controller output, from bias).
     forces : dict of str to ndarray
-        Disturbance forces applied ``"unbalance.f_x"`` [N] (the non-zero ones).
+        Disturbance forces applied ``"unbalance.f_x"`` [N] (from :func:`simulate`: the
+        non-zero ones).
     output_names, input_names : tuple of str
         The project's names of the rows of ``outputs`` and ``inputs``.
-    current_names : tuple of str
-        The inputs driven by the controller.
+    current_names, force_names : tuple of str
+        The inputs driven by the controller, and those reported in ``forces``.
     scenario : str
     info : dict
         Step ``dt`` [s], ``discrete_controller``, and the scenario's settings.
+
+    Parameters
+    ----------
+    time, speed : array, shape (n,)
+        [s], [rad/s].
+    outputs : array, shape (n_outputs, n), or dict of str to array
+        Rows in the order of ``output_names``, or the rows by name.
+    output_names : sequence of str, optional
+        With an array ``outputs``.
+    inputs : array, shape (n_inputs, n), optional
+    input_names : sequence of str, optional
+    current_names : sequence of str, optional
+        Which inputs are control currents.
+    force_names : sequence of str, optional
+        Which inputs ``forces`` reports (default: every input that is not a current).
+    currents, forces : dict of str to array, optional
+        Instead of ``inputs``: the inputs by name, currents and forces apart.
+    scenario : str
+    info : dict, optional
     """
 
-    def __init__(self, time, speed, outputs, output_names, inputs, input_names, *,
-                 current_names, scenario: str, info: dict | None = None):
+    def __init__(self, time, speed, outputs, output_names=None, inputs=None, input_names=None, *,
+                 current_names=(), force_names=None, currents: dict | None = None,
+                 forces: dict | None = None, scenario: str, info: dict | None = None):
+        n = np.size(time)
+        if isinstance(outputs, dict):
+            output_names = list(outputs)
+            outputs = np.array([np.asarray(outputs[k], float) for k in output_names]).reshape(-1, n)
+        if output_names is None:
+            raise ValueError("TimeResponse: output_names is required with an array of outputs")
+        if currents is not None or forces is not None:
+            if inputs is not None:
+                raise ValueError("TimeResponse: give inputs= or currents=/forces=, not both")
+            currents, forces = dict(currents or {}), dict(forces or {})
+            current_names, force_names = list(currents), list(forces)
+            input_names = current_names + force_names
+            rows = {**currents, **forces}
+            inputs = np.array([np.asarray(rows[k], float) for k in input_names]).reshape(-1, n)
         title = {"unbalance": "unbalance response", "run-up": "run-up",
                  "step": "step disturbance"}.get(scenario, scenario)
-        super().__init__(time, outputs, output_names, inputs, input_names,
+        super().__init__(time, outputs, output_names, inputs, input_names or (),
                          title=f"closed loop: {title}", sysname="plant")
         self.speed = np.asarray(speed, dtype=float)
         self.current_names = tuple(current_names)
+        self.force_names = (tuple(k for k in self.input_names if k not in self.current_names)
+                            if force_names is None else tuple(force_names))
+        for k in self.current_names + self.force_names:
+            if k not in self.input_names:
+                raise ValueError(f"TimeResponse: {k!r} is not among the inputs {self.input_names}")
         self.scenario = scenario
         self.info = dict(info or {})
 
@@ -207,9 +247,8 @@ class TimeResponse(SignalResponse):
 
     @property
     def forces(self) -> dict:
-        """Non-zero disturbance forces by project name [N]."""
-        return {n: self.u[i] for i, n in enumerate(self.input_names)
-                if n not in self.current_names and np.any(self.u[i])}
+        """Disturbance (and other applied) forces by project name [N]."""
+        return {n: self.u[self.input_names.index(n)] for n in self.force_names}
 
     def peak(self, kind: str = "outputs") -> dict:
         """Largest absolute value per signal of ``outputs``, ``currents`` or ``forces``."""
@@ -510,5 +549,6 @@ def _response(time, W, Y, I, F, ic, inputs, outputs, *, scenario, info) -> TimeR
     plant inputs ``F`` (n, n_u, zero where the controller drives them)."""
     U = np.array(F, dtype=float).T
     U[ic] = I.T
+    applied = [inputs[i] for i in range(len(inputs)) if i not in ic and np.any(F[:, i])]
     return TimeResponse(time, W, Y.T, outputs, U, inputs, current_names=[inputs[j] for j in ic],
-                        scenario=scenario, info=info)
+                        force_names=applied, scenario=scenario, info=info)

@@ -209,6 +209,24 @@ def test_project_names_that_spell_alike_keep_their_own_rows():
         r.label("nope")
 
 
+def test_time_response_from_signals_by_name():
+    # the keyword form other simulators build (signals by name, currents and forces apart):
+    # the same python-control response, every force reported, zero or not
+    t = np.linspace(0.0, 1e-3, 5)
+    res = ct.TimeResponse(time=t, speed=np.full(5, 10.0), outputs={"amb_a.x": t, "amb_a.y": -t},
+                          currents={"amb_a.i_x": 2 * t}, forces={"f.f_x": 0 * t, "f.f_y": 1 + t},
+                          scenario="step", info={"dt": 2.5e-4})
+    assert res.output_labels == ["amb_a_x", "amb_a_y"]
+    assert res.input_labels == ["amb_a_i_x", "f_f_x", "f_f_y"]
+    assert list(res.forces) == ["f.f_x", "f.f_y"] and list(res.currents) == ["amb_a.i_x"]
+    np.testing.assert_array_equal(res.outputs["amb_a.y"], -t)
+    np.testing.assert_array_equal(res.inputs["f_f_y"], 1 + t)
+    assert res.peak("currents") == {"amb_a.i_x": 2e-3}
+    with pytest.raises(ValueError, match="not both"):
+        ct.TimeResponse(t, t, {"a.x": t}, inputs=np.zeros((1, 5)), input_names=["u"],
+                        currents={"u": t}, scenario="step")
+
+
 @pytest.mark.parametrize("kwargs, match", [
     (dict(scenario="spin"), "scenario = 'spin'"),
     (dict(scenario="unbalance", speed=float("nan")), "speed = nan"),
