@@ -18,6 +18,11 @@ from rotormodel.elements.disc import (NODE_DOFS, Disc, disc_blade_transition,
                                       disc_frequencies_hub_fixed, disc_matrices,
                                       gyroscopic_frequencies, rim_indices, row_rim_pull)
 
+try:
+    from tests.reference import annular_plate as ref
+except ImportError:  # tests/ itself on sys.path (pytest rootdir insertion)
+    from reference import annular_plate as ref
+
 STEEL = rm.Material(E=211e9, rho=7810.0, nu=0.3)
 AL = rm.Material(E=72e9, rho=2800.0, nu=0.3)
 I2, I3 = 16 / 3 * 1e-12, 256 / 3 * 1e-12   # the paper's example-2 blades (tests/test_bladed_rotor.py)
@@ -79,13 +84,13 @@ def test_blade_row_on_very_stiff_disc_equals_rigid_hub_row(speed):
     # prestress) against the same row on a rigid hub (node=, root_radius =
     # the rim) plus a RigidDisc of the disc's mass and inertia. First 16
     # frequencies (shaft, blade 0 and 1 ND, forward and backward). Tolerance
-    # 0.5 % (brief); observed <= 6.3e-7 (1e-4 asserted as well).
+    # 0.5 % (brief); observed <= 6.3e-7 (1e-5 asserted as well, 16x margin).
     disc = Disc(4, R_SHAFT, R_RIM, 0.02, _stiff(STEEL), 4)
     on_disc = _rotor([disc], [_row(disc=disc)]).assemble()
     on_hub = _rotor([_rigid_equivalent(disc)], [_row(node=4)]).assemble()
     res, ref = on_disc.modes(speed, 16), on_hub.modes(speed, 16)
     np.testing.assert_allclose(res.frequencies_hz, ref.frequencies_hz, rtol=5e-3)
-    assert np.abs(res.frequencies_hz / ref.frequencies_hz - 1).max() < 1e-4
+    assert np.abs(res.frequencies_hz / ref.frequencies_hz - 1).max() < 1e-5
     assert res.dominant == ref.dominant
 
 
@@ -143,8 +148,22 @@ def test_hub_held_rotor_reproduces_element_frequencies(speed):
     # (observed <= 5.2e-12).
     disc = Disc(4, R_SHAFT, R_RIM, 0.006, STEEL, 3)
     model = _held_shaft(_rotor([disc])).assemble()
-    got = model.modes(speed, 12).frequencies_hz
+    res = model.modes(speed, 12)
+    got = res.frequencies_hz
     np.testing.assert_allclose(got, disc_frequencies_hub_fixed(disc, speed, 12), rtol=1e-9)
+    if speed == 0:
+        # independent reference: the exact Bessel solution of the annular Kirchhoff plate
+        # clamped at the bore, free at the rim (tests/reference/annular_plate.py): the first
+        # zero and one nodal diameter frequencies within 1 % (docs/validation.md); observed
+        # 7.4e-4 and 1.1e-3 on these 3 elements, held to 3e-3 as well
+        h = 0.006
+        D = STEEL.E * h ** 3 / (12 * (1 - STEEL.nu ** 2))
+        to_hz = 1 / (2 * np.pi * R_RIM ** 2 * np.sqrt(STEEL.rho * h / D))
+        for n_d, tag in ((0, "disc1 (0 ND)"), (1, "disc1 (1 ND)")):
+            exact = ref.transverse_lambda2(R_SHAFT / R_RIM, n_d, STEEL.nu, 1, lambda_max=4.0)[0] * to_hz
+            first = min(f for f, d in zip(res.frequencies_hz, res.dominant) if d == tag)
+            assert first == pytest.approx(exact, rel=1e-2)
+            assert first == pytest.approx(exact, rel=3e-3)
 
     rows = [_row(disc=disc, n_el=3), _row(disc=disc, n_blades=12, stagger=-0.5, n_el=2)]
     model = _held_shaft(_rotor([disc], rows)).assemble()
@@ -221,14 +240,14 @@ def test_real_and_complex_forms_agree(speed):
 @pytest.mark.parametrize("speed", [0.0, 2500.0])
 def test_projected_equals_dense(speed):
     # Two solvers on the same matrices (257 DOFs; a row on the disc, an odd
-    # row on a rigid hub): eigenvalues 1e-6 (the projected solver's residual
-    # tolerance; observed 1.1e-10), same dominant components.
+    # row on a rigid hub): eigenvalues 1e-8 (the projected solver's residual
+    # tolerance is 1e-6; observed 1.1e-10 to 1.9e-10), same dominant components.
     disc = Disc(4, R_SHAFT, R_RIM, 0.006, STEEL, 3)
     model = _rotor([disc], [_row(disc=disc, stagger=0.6),
                             _row(node=6, n_blades=13, stagger=-0.2)]).assemble()
     d = model.modes(speed, 16, method="dense")
     p = model.modes(speed, 16, method="projected")
-    np.testing.assert_allclose(p.eigenvalues, d.eigenvalues, rtol=1e-6)
+    np.testing.assert_allclose(p.eigenvalues, d.eigenvalues, rtol=1e-8)
     assert p.dominant == d.dominant
 
 
@@ -239,9 +258,9 @@ def test_campbell_of_flexible_disc_rotor_keeps_an_orthonormal_ritz_basis():
     # the Ritz basis already, and normalizing their round-off used to add
     # near-copies of basis vectors (a singular reduced M, NaN branches or a
     # LinAlgError, depending on the random start of eigsh). The basis stays
-    # M-orthonormal (1e-8) and each Campbell branch at the top speed is a
-    # mode of the dense solve (1e-6, the solver's residual tolerance;
-    # observed ~1e-9). (The projected solver may still warn that a residual is a few
+    # M-orthonormal (observed 2.6e-14; 1e-12) and each Campbell branch at the top
+    # speed is a mode of the dense solve (the solver's residual tolerance is 1e-6;
+    # observed 7.6e-11, the same on every run: 5e-9). (The projected solver may still warn that a residual is a few
     # 1e-6 on such models: its relative residual has a round-off floor there,
     # the normwise backward error is ~1e-12.)
     disc = Disc(8, R_SHAFT, R_RIM, 0.006, STEEL, 3)
