@@ -44,3 +44,48 @@ class CooCollector:
         A = sp.coo_array((vals[keep], (rows[keep], cols[keep])), shape=(n_dofs, n_dofs)).tocsr()
         A.sum_duplicates()
         return A
+
+
+def place(n_nodes: int, parts) -> tuple["DofMap", list[np.ndarray]]:
+    """Number all DOFs: the shaft nodes', then each element's own DOFs in turn.
+
+    Parameters
+    ----------
+    n_nodes : int
+        Number of shaft nodes.
+    parts : sequence of (str or None, ElementDofs)
+        The name of each element (the ``components`` of its own DOFs) and its
+        DOFs (``rotormodel.elements.base.ElementDofs``), in numbering order.
+
+    Returns
+    -------
+    all_dofs : DofMap
+        Every DOF: shaft nodes first (component ``"shaft"``), then the own
+        DOFs of the elements (node ``-1``), with all complex pairs.
+    glob : list of ndarray
+        Per element, the global index of each of its local DOFs.
+    """
+    from .dofs import DofMap
+    from .elements.base import N_NODE_DOFS, NODE_FAMILIES, NODE_PAIRS, node_dofs
+
+    labels, families, components, nodes, pairs = [], [], [], [], []
+    for n in range(n_nodes):
+        labels += node_dofs(n)
+        families += NODE_FAMILIES
+        components += ["shaft"] * N_NODE_DOFS
+        nodes += [n] * N_NODE_DOFS
+    for n in range(n_nodes):
+        pairs += [(N_NODE_DOFS * n + a, N_NODE_DOFS * n + b, s) for a, b, s in NODE_PAIRS]
+    glob = []
+    for name, d in parts:
+        start = len(labels)
+        g = np.concatenate([N_NODE_DOFS * node + np.arange(N_NODE_DOFS) for node in d.nodes]
+                           + [start + np.arange(len(d.labels))])
+        labels += d.labels
+        families += d.families
+        components += [name] * len(d.labels)
+        nodes += [-1] * len(d.labels)
+        pairs += [(int(g[a]), int(g[b]), float(sg)) for a, b, sg in d.pairs]
+        glob.append(g)
+    return DofMap(tuple(labels), tuple(families), tuple(components), np.array(nodes),
+                  tuple(pairs)), glob

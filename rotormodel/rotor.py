@@ -2,23 +2,18 @@
 
 from __future__ import annotations
 
-import math
-import warnings
 from dataclasses import dataclass
 from typing import Sequence
 
 import numpy as np
 
 from . import _validate as check
-from .assembly import MATRIX_NAMES, CooCollector
-from .dofs import AXIAL_TORSIONAL, LATERAL, DofMap
+from .assembly import MATRIX_NAMES, CooCollector, place
+from .dofs import DofMap
 from .elements.disc import Disc
 from .elements.rigid_disc import RigidDisc
-from .elements.shaft import N_NODE_DOFS, NODE_DOFS, ShaftElement, shaft_matrices
+from .elements.shaft import ShaftElement
 from .elements.supports import Bearing, Constraint
-
-_SHAFT_FAMILY = {"x": LATERAL, "y": LATERAL, "rx": LATERAL, "ry": LATERAL,
-                 "z": AXIAL_TORSIONAL, "rz": AXIAL_TORSIONAL}
 
 
 @dataclass(frozen=True)
@@ -61,94 +56,67 @@ class Rotor:
     rotating_damping: object = None
 
     def __post_init__(self) -> None:
+        from .elements import registry
+
         for name in ("shaft", "discs", "blade_rows", "bearings", "constraints", "magnetic_bearings",
                      "force_inputs", "outputs"):
             object.__setattr__(self, name, tuple(getattr(self, name)))
         if not self.shaft:
             raise ValueError("Rotor.shaft = (): at least one ShaftElement is needed")
-        for i, e in enumerate(self.shaft):
-            if not isinstance(e, ShaftElement):
-                raise ValueError(f"Rotor.shaft[{i}] = {e!r}: expected a ShaftElement")
-        n_nodes = self.n_nodes
-        for i, item in enumerate(self.discs):
-            if not isinstance(item, (RigidDisc, Disc)):
-                raise ValueError(f"Rotor.discs[{i}] = {item!r}: expected a RigidDisc or a Disc")
+        for group in registry.groups() + tuple(g for g, _ in registry.SIGNAL_COMPONENTS):
+            accepted = registry.accepted(group)
+            for i, item in enumerate(getattr(self, group)):
+                if not isinstance(item, accepted):
+                    raise ValueError(f"Rotor.{group}[{i}] = {item!r}: expected a "
+                                     + " or a ".join(c.__name__ for c in accepted))
         from .elements.supports import RotatingDamping
 
         if self.rotating_damping is not None and not isinstance(self.rotating_damping, RotatingDamping):
             raise ValueError(f"Rotor.rotating_damping = {self.rotating_damping!r}: expected a "
                              "RotatingDamping or None")
-        for group in ("discs", "bearings", "constraints"):
-            for i, item in enumerate(getattr(self, group)):
-                check.node_index(f"Rotor.{group}[{i}] ({type(item).__name__})", item.node, n_nodes)
-        disc_names, k = [], 0
-        for i, item in enumerate(self.discs):
-            if isinstance(item, Disc):
-                k += 1
-                for j in range(i):
-                    if self.discs[j] is item:
-                        raise ValueError(f"Rotor.discs[{i}] is the same Disc object as "
-                                         f"Rotor.discs[{j}]; give each disc once")
-                disc_names.append(item.name or f"disc{k}")
-                self._check_bore(i, item, disc_names[-1])
-            else:
-                disc_names.append(None)
-        object.__setattr__(self, "_disc_names", tuple(disc_names))
-        from .elements.blade_row import BladeRow
+        object.__setattr__(self, "_names", {g: _default_names(getattr(self, g))
+                                            for g in registry.groups()})
+        self._check_elements(registry)
+        self._check_signal_components(registry)
 
-        names = []
-        for i, row in enumerate(self.blade_rows):
-            if not isinstance(row, BladeRow):
-                raise ValueError(f"Rotor.blade_rows[{i}] = {row!r}: expected a BladeRow")
-            if row.node is None:
-                raise ValueError(f"Rotor.blade_rows[{i}].node = None: give the shaft node of the "
-                                 "rigid hub (node=) or the flexible Disc that carries the row "
-                                 "(disc=)")
-            if row.disc is not None and not any(d is row.disc for d in self.discs):
-                raise ValueError(f"Rotor.blade_rows[{i}].disc: the Disc the row is attached to "
-                                 f"({row.disc!r}) is not in Rotor.discs; add that same Disc "
-                                 "object to discs=")
-            check.node_index(f"Rotor.blade_rows[{i}] (BladeRow)", row.node, n_nodes)
-            names.append(row.name or f"row{i + 1}")
-        if len(set(names)) != len(names):
-            raise ValueError(f"Rotor.blade_rows: names {names} are not unique")
-        owners = [n for n in disc_names if n is not None] + names
-        dup = sorted({n for n in owners if owners.count(n) > 1})
+    def _check_elements(self, registry) -> None:
+        """Each element's own checks in the rotor, its nodes, unique DOF-label names."""
+        n_nodes = self.n_nodes
+        for group in registry.groups():
+            if group in registry.BATCHED:
+                continue
+            for i, (item, name) in enumerate(zip(getattr(self, group), self._names[group])):
+                if hasattr(item, "check_in_rotor"):
+                    item.check_in_rotor(self, group, i, name)
+                for node in item.element_dofs(name).nodes:
+                    check.node_index(f"Rotor.{group}[{i}] ({type(item).__name__})", node, n_nodes)
+        named = {g: [n for n in names if n is not None] for g, names in self._names.items()}
+        for group, names in named.items():
+            dup = sorted({n for n in names if names.count(n) > 1})
+            if dup:
+                raise ValueError(f"Rotor.{group}: names {dup} are not unique")
+        owners = [(g, n) for g, names in named.items() for n in names]
+        dup = sorted({n for _, n in owners if [m for _, m in owners].count(n) > 1})
         if dup:
-            raise ValueError(f"Rotor: the names {dup} are used by more than one disc or blade "
-                             "row (DOF labels must be unique)")
-        object.__setattr__(self, "_row_names", tuple(names))
-        from .elements.magnetic_bearing import DisplacementOutput, ForceInput, MagneticBearing
+            kinds = " or ".join(dict.fromkeys(g.rstrip("s").replace("_", " ")
+                                              for g, n in owners if n in dup))
+            raise ValueError(f"Rotor: the names {dup} are used by more than one {kinds} "
+                             "(DOF labels must be unique)")
 
-        for group, cls in (("magnetic_bearings", MagneticBearing), ("force_inputs", ForceInput),
-                           ("outputs", DisplacementOutput)):
+    def _check_signal_components(self, registry) -> None:
+        """Nodes of the AMBs (and their sensors), inputs and outputs; unique names."""
+        n_nodes = self.n_nodes
+        for group, cls in registry.SIGNAL_COMPONENTS:
             for i, item in enumerate(getattr(self, group)):
-                if not isinstance(item, cls):
-                    raise ValueError(f"Rotor.{group}[{i}] = {item!r}: expected a {cls.__name__}")
-                check.node_index(f"Rotor.{group}[{i}] ({cls.__name__} {item.name!r})", item.node, n_nodes)
-                if group == "magnetic_bearings":
-                    check.node_index(f"Rotor.{group}[{i}] ({cls.__name__} {item.name!r}).sensor",
-                                     item.sensor_node, n_nodes)
+                what = f"Rotor.{group}[{i}] ({type(item).__name__} {item.name!r})"
+                check.node_index(what, item.node, n_nodes)
+                if hasattr(item, "sensor_node"):
+                    check.node_index(f"{what}.sensor", item.sensor_node, n_nodes)
         signal_owners = [m.name for m in self.magnetic_bearings] + [f.name for f in self.force_inputs] \
             + [o.name for o in self.outputs]
         dup = sorted({n for n in signal_owners if signal_owners.count(n) > 1})
         if dup:
             raise ValueError(f"Rotor: signal component names {dup} are used more than once")
-
-    def _check_bore(self, i: int, disc: Disc, name: str) -> None:
-        """Warn if a Disc's bore radius differs from the shaft radius at its node."""
-        n = disc.node
-        adjacent = [self.shaft[e] for e in (n - 1, n) if 0 <= e < len(self.shaft)]
-        r_shaft = max(e.outer_diameter for e in adjacent) / 2.0
-        if math.isclose(disc.inner_radius, r_shaft, rel_tol=1e-9):
-            return
-        diff = disc.inner_radius - r_shaft
-        warnings.warn(
-            f"Rotor.discs[{i}] (Disc {name!r}).inner_radius = {disc.inner_radius:.6g} m "
-            f"{'exceeds' if diff > 0 else 'is smaller than'} the shaft's outer radius "
-            f"{r_shaft:.6g} m at node {n} by {abs(diff) * 1e3:.4g} mm "
-            f"({abs(diff) / r_shaft * 100:.3g} %); the bore is still clamped rigidly to the "
-            "shaft section, as if the two met", UserWarning, stacklevel=4)
 
     @property
     def n_nodes(self) -> int:
@@ -163,13 +131,34 @@ class Rotor:
     @property
     def row_names(self) -> tuple[str, ...]:
         """Names of the blade rows (``name`` or ``row1``, ``row2``, ...)."""
-        return self._row_names
+        return self._names["blade_rows"]
 
     @property
     def disc_names(self) -> tuple[str | None, ...]:
         """Names of the discs, one per entry of ``discs``: ``Disc.name`` or
         ``disc1``, ``disc2``, ... for the flexible ones, None for RigidDiscs."""
-        return self._disc_names
+        return self._names["discs"]
+
+    def elements(self) -> list[tuple[str, object, str | None]]:
+        """The rotor's elements of the element protocol, in DOF-numbering order.
+
+        Returns
+        -------
+        list of (str, element, str or None)
+            The Rotor field, the element (``rotormodel.elements.base``: the
+            shaft line for ``shaft``, each item of the other fields) and the
+            name its own DOF labels carry.
+        """
+        from .elements import registry
+
+        out = []
+        for group in registry.groups():
+            items = getattr(self, group)
+            if group in registry.BATCHED:
+                out.append((group, registry.BATCHED[group](items), None))
+            else:
+                out += [(group, item, name) for item, name in zip(items, self._names[group])]
+        return out
 
     @property
     def mass(self) -> float:
@@ -216,17 +205,20 @@ class Rotor:
     def assemble(self) -> "Model":
         """Assemble the sparse matrices of the rotor.
 
-        All DOFs are numbered first (``Model.all_dofs``): the shaft nodes',
-        then each flexible Disc's own DOFs, then each blade row's. Three
-        kinds of DOFs are not independent:
+        Every element of :meth:`elements` gives its DOFs and its matrices
+        through the element protocol (``rotormodel.elements.base``). All DOFs
+        are numbered first (``Model.all_dofs``): the shaft nodes', then each
+        element's own DOFs (each flexible Disc's, then each blade row's).
+        Three kinds of DOFs are not independent:
 
         * fixed to zero: the DOFs of a ``Constraint``, the 12 bore DOFs of
           a Disc (the shaft-disc transition: the bore moves rigidly with the
           shaft section, the disc's deviations from the hub frame vanish
           there) and the 14 root DOFs of a row on a rigid hub;
         * dependent: the 14 root DOFs of a row on a Disc, ``q_root = T
-          q_rim`` (``disc_blade_transition``, ``q_rim`` the disc's rim-node
-          DOFs);
+          q_rim`` (the transition of the registry,
+          ``rotormodel.elements.transition``, ``q_rim`` the disc's rim-node
+          DOFs), whose centrifugal pull prestresses the disc;
         * free: the rest (``Model.free``, ``Model.dofs``).
 
         With the sparse transformation ``S`` (``Model.transformation``,
@@ -239,101 +231,41 @@ class Rotor:
         Model
             Matrices on the free DOFs.
         """
-        from .elements.blade_row import N_HUB_DOFS, N_NODE_DOFS as N_ROW_NODE_DOFS
-        from .elements.blade_row import blade_row_dofs, blade_row_matrices
-        from .elements.disc import (bore_indices, disc_blade_transition, disc_dofs,
-                                    disc_matrices, rim_indices, row_rim_pull)
-        from .model import Model
+        from .elements.base import Loads
+        from .elements.registry import SUMMATION_ORDER, TRANSITIONS
 
-        n_nodes = self.n_nodes
-        labels, families, components, nodes = [], [], [], []
-        for n in range(n_nodes):
-            for d in NODE_DOFS:
-                labels.append(f"{d}_{n}")
-                families.append(_SHAFT_FAMILY[d])
-                components.append("shaft")
-                nodes.append(n)
-        pairs = []
-        for n in range(n_nodes):
-            o = N_NODE_DOFS * n
-            pairs += [(o + 0, o + 1, 1.0), (o + 4, o + 3, -1.0)]  # x + i y, ry - i rx
-
-        def append_element(el_labels, el_families, el_pairs, node, name):
-            """Append an element's own DOFs (after its 6 hub DOFs); its global DOFs."""
-            start = len(labels)
-            n_own = len(el_labels) - N_HUB_DOFS
-            glob = np.concatenate([N_NODE_DOFS * node + np.arange(N_NODE_DOFS),
-                                   start + np.arange(n_own)])
-            labels.extend(el_labels[N_HUB_DOFS:])
-            families.extend(el_families[N_HUB_DOFS:])
-            components.extend([name] * n_own)
-            nodes.extend([-1] * n_own)
-            pairs.extend((int(glob[a]), int(glob[b]), float(sg)) for a, b, sg in el_pairs)
-            return glob
-
-        fixed = []
-        # flexible discs: hub DOFs are the shaft node's, the harmonic DOFs are
-        # new; the 12 bore DOFs are clamped to the shaft section (eliminated)
-        disc_glob = {}
-        for disc, name in zip(self.discs, self.disc_names):
-            if isinstance(disc, Disc):
-                glob = append_element(*disc_dofs(disc, name), disc.node, name)
-                disc_glob[id(disc)] = glob
-                fixed += glob[bore_indices(disc)].tolist()
-        # blade rows: hub DOFs are the shaft node's, the harmonic DOFs are new;
-        # the 14 root DOFs are clamped to the rigid hub (eliminated), or follow
-        # the rim of their disc through the transition (dependent)
-        row_blocks, dependent = [], []          # dependent: (root DOFs, rim DOFs, T)
-        for row, name in zip(self.blade_rows, self.row_names):
-            glob = append_element(*blade_row_dofs(row, name), row.node, name)
-            row_blocks.append((glob, blade_row_matrices(row)))
-            root = glob[N_HUB_DOFS:N_HUB_DOFS + N_ROW_NODE_DOFS]
-            if row.disc is None:
-                fixed += root.tolist()
-            else:
-                rim = disc_glob[id(row.disc)][rim_indices(row.disc)]
-                dependent.append((root, rim, disc_blade_transition(row.disc, row)))
-        all_dofs = DofMap(tuple(labels), tuple(families), tuple(components), np.array(nodes),
-                          tuple(pairs))
-        n_all = all_dofs.n_dofs
-
+        parts = self.elements()
+        dofs_of = [el.element_dofs(name) for _, el, name in parts]
+        all_dofs, glob = place(self.n_nodes, [(name, d) for (_, _, name), d in zip(parts, dofs_of)])
+        index = {id(el): k for k, (_, el, _) in enumerate(parts)}
+        loads = [Loads() for _ in parts]
+        fixed, dependent = [], []     # dependent: (DOFs, the carrier's DOFs they follow, T)
+        for k, ((_, el, _), d) in enumerate(zip(parts, dofs_of)):
+            fixed += glob[k][list(d.fixed)].tolist()
+            if d.carrier is not None:
+                c = index[id(d.carrier)]
+                tie = TRANSITIONS[type(d.carrier), type(el)](d.carrier, el)
+                loads[c] = loads[c] + tie.loads
+                dependent.append((glob[k][list(d.linked)], glob[c][tie.carrier_indices], tie.matrix))
         coo = CooCollector()
         structure = CooCollector()  # elastic stiffness of the spinning parts (rotating damping)
-        for glob, mats in row_blocks:
+        support = CooCollector()    # stationary stiffness alone, for modal damping at rest
+        rank = {g: i for i, g in enumerate(SUMMATION_ORDER)}
+        for k in sorted(range(len(parts)), key=lambda k: rank.get(parts[k][0], len(rank))):
+            el, blocks = parts[k][1], glob[k][dofs_of[k].block_dofs()]
+            mats = el.element_matrices(loads[k])
             for name, mat in mats.items():
-                coo.add(name, glob[None, :], mat[None])
-            structure.add("K", glob[None, :], mats["K"][None])
-        el = np.arange(len(self.shaft))
-        el_dofs = N_NODE_DOFS * el[:, None] + np.arange(2 * N_NODE_DOFS)[None, :]
-        sm = shaft_matrices(self.shaft)
-        for name in ("M", "G", "K"):
-            coo.add(name, el_dofs, sm[name])
-        structure.add("K", el_dofs, sm["K"])
-        disc_mats = {}                          # one disc_matrices call per disc
-        for disc in self.discs:
-            if isinstance(disc, Disc):
-                if id(disc) not in disc_mats:
-                    pull = sum(row_rim_pull(r) for r in self.blade_rows if r.disc is disc)
-                    disc_mats[id(disc)] = disc_matrices(disc, pull)
-                glob, mats = disc_glob[id(disc)], disc_mats[id(disc)]
-                for name, mat in mats.items():
-                    coo.add(name, glob[None, :], mat[None])
-                structure.add("K", glob[None, :], mats["K"][None])
-                continue
-            dofs = N_NODE_DOFS * disc.node + np.arange(N_NODE_DOFS)
-            for name, mat in disc.matrices().items():
-                coo.add(name, dofs, mat)
-        support = CooCollector()   # bearing stiffness alone, for modal damping at rest
-        for brg in self.bearings:
-            dofs = N_NODE_DOFS * brg.node + np.arange(N_NODE_DOFS)
-            for name, mat in brg.matrices().items():
-                coo.add(name, dofs, mat)
-            support.add("K", dofs, brg.matrices()["K"])
+                coo.add(name, blocks, mat)
+            if "K" in mats:
+                (structure if el.frame == "rotating" else support).add("K", blocks, mats["K"])
+        S, free = _transformation(all_dofs.n_dofs, fixed, dependent)
+        return self._model(all_dofs, free, S, coo, structure, support)
 
-        for c in self.constraints:
-            for d in c.dofs:
-                fixed.append(all_dofs.index(node=c.node, dof=d))
-        S, free = _transformation(n_all, fixed, dependent)
+    def _model(self, all_dofs: DofMap, free, S, coo, structure, support) -> "Model":
+        """The Model on the free DOFs: ``S^T X S`` of every matrix, rotating damping, signals."""
+        from .model import Model
+
+        n_all = all_dofs.n_dofs
         full = {name: coo.matrix(name, n_all) for name in MATRIX_NAMES}
         ST = S.T.tocsr()
         mats = {name: _clean(ST @ full[name] @ S) for name in MATRIX_NAMES}
@@ -390,6 +322,20 @@ class Rotor:
                              shape=(n, n))
         return {"K_amb": K_amb, "B": B, "C_out": Cq, "input_names": tuple(in_names),
                 "output_names": tuple(out_names)}
+
+
+def _default_names(items) -> tuple[str | None, ...]:
+    """``item.name``, or ``<name_stem><k>`` for the ``k``-th item of its class
+    (``disc1``, ``row2``); None for elements without own DOF labels."""
+    names, count = [], {}
+    for item in items:
+        stem = getattr(type(item), "name_stem", None)
+        if stem is None:
+            names.append(None)
+            continue
+        count[type(item)] = count.get(type(item), 0) + 1
+        names.append(getattr(item, "name", None) or f"{stem}{count[type(item)]}")
+    return tuple(names)
 
 
 def _rotation(dofs: DofMap):

@@ -1,8 +1,21 @@
-"""Pieces shared by the harmonic elements (blade rows and discs)."""
+"""The shared base of the harmonic elements (blade rows and discs).
+
+Both describe deviations from a rigid hub frame that follows one shaft node
+by zero and one nodal diameter coefficients on radial nodes, with the same
+kinematics (``rotating_frame_operators``), the same radial interpolation
+(linear and cubic Hermite, :func:`radial_shapes`), the same exact angle
+averages (:data:`N_ANGLES`) and the same DOF bookkeeping
+(:class:`HarmonicLayout`); they differ in their node DOFs and strain energy.
+"""
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
+
+from ..dofs import AXIAL_TORSIONAL, LATERAL
+from .base import N_NODE_DOFS, NODE_DOFS, NODE_FAMILIES, ElementDofs, node_dofs
 
 
 def rotating_frame_operators(S, S_th, cq, sq, rq, n_hub: int):
@@ -142,3 +155,215 @@ def gyroscopic_frequencies(M, D, K, n_modes=None):
         f = s.imag[s.imag > 0]
     f = np.sort(f) / (2 * np.pi)
     return f if n_modes is None else f[:n_modes]
+
+
+# ------------------------------------------------------- shared layout and base
+
+N_ANGLES = 8
+"""Trapezoid rule in the blade / disc angle: exact for harmonics below 8 (the
+energies of zero and one nodal diameter fields have harmonics <= 2)."""
+
+HUB_DOFS = NODE_DOFS
+"""Hub (shaft node) DOFs, first in the local DOF vector of a harmonic element."""
+N_HUB_DOFS = N_NODE_DOFS
+
+COS, SIN, ONE = "cos", "sin", "one"
+
+
+@dataclass(frozen=True)
+class HarmonicLayout:
+    """The local DOFs of a harmonic element (blade row or disc).
+
+    The local vector is the 6 hub DOFs, then ``node_dofs`` for each radial
+    node ``0`` (root or bore) ... ``n`` (tip or rim).
+
+    Attributes
+    ----------
+    node_dofs : tuple of str
+        Harmonic DOFs of one radial node, in local order.
+    zero_nd_dofs : tuple of str
+        The zero-nodal-diameter (axial-torsional) ones; the others are lateral.
+    lateral_pairs : tuple of (str, str, float)
+        Complex pairs ``(a, b, sign)``: ``a + i sign b`` whirls like ``x + i y``.
+    sub_families : dict
+        Named DOF subsets (``family=`` of the hub-fixed frequencies).
+    fields : tuple
+        ``(node DOF indices, "lin" | "her", component 0 = u, 1 = v, 2 = w,
+        (sign, "cos" | "sin" | "one"))`` per displacement coefficient.
+    """
+
+    node_dofs: tuple[str, ...]
+    zero_nd_dofs: tuple[str, ...]
+    lateral_pairs: tuple[tuple[str, str, float], ...]
+    sub_families: dict
+    fields: tuple
+
+    @property
+    def n_node_dofs(self) -> int:
+        return len(self.node_dofs)
+
+    def local_families(self, n_radial_nodes: int) -> list[str]:
+        """Family of every local DOF."""
+        node = [AXIAL_TORSIONAL if d in self.zero_nd_dofs else LATERAL for d in self.node_dofs]
+        return list(NODE_FAMILIES) + node * n_radial_nodes
+
+    def local_dofs(self, name: str, n_radial_nodes: int, hub_labels: tuple[str, ...]
+                   ) -> tuple[tuple[str, ...], tuple[str, ...], tuple[tuple[int, int, float], ...]]:
+        """Labels (``hub_labels``, then ``<name>.r<j>.<dof>``), families and pairs."""
+        labels = list(hub_labels)
+        pairs = []
+        pos = {d: k for k, d in enumerate(self.node_dofs)}
+        for j in range(n_radial_nodes):
+            base = N_HUB_DOFS + self.n_node_dofs * j
+            labels += [f"{name}.r{j}.{d}" for d in self.node_dofs]
+            pairs += [(base + pos[a], base + pos[b], s) for a, b, s in self.lateral_pairs]
+        return tuple(labels), tuple(self.local_families(n_radial_nodes)), tuple(pairs)
+
+    def node_indices(self, j: int) -> np.ndarray:
+        """Local indices of the DOFs of radial node ``j``."""
+        return N_HUB_DOFS + self.n_node_dofs * j + np.arange(self.n_node_dofs)
+
+    def hub_fixed_indices(self, n_radial_nodes: int, family: str | None = None) -> np.ndarray:
+        """Local indices left with the hub fixed and radial node 0 clamped.
+
+        ``family``: None for all, or a key of ``sub_families``.
+        """
+        if family is not None and family not in self.sub_families:
+            raise ValueError(f"family = {family!r}: expected None or one of "
+                             f"{sorted(self.sub_families)}")
+        keep = self.node_dofs if family is None else self.sub_families[family]
+        sel = np.array([d in keep for d in self.node_dofs])
+        mask = np.concatenate([np.zeros(N_HUB_DOFS + self.n_node_dofs, bool),
+                               np.tile(sel, n_radial_nodes - 1)])
+        return np.flatnonzero(mask)
+
+    def element_dofs(self, name: str, node: int, n_radial_nodes: int, *, fixed=(),
+                     carrier=None, linked=()) -> ElementDofs:
+        """The element-protocol DOFs of the element on shaft node ``node``."""
+        labels, families, pairs = self.local_dofs(name, n_radial_nodes, node_dofs(node))
+        return ElementDofs(nodes=(node,), labels=labels[N_HUB_DOFS:],
+                           families=families[N_HUB_DOFS:], pairs=pairs,
+                           fixed=tuple(int(i) for i in fixed), carrier=carrier,
+                           linked=tuple(int(i) for i in linked))
+
+    def scatter(self, el: dict) -> dict:
+        """Radial-element matrices summed into the element's matrices (:func:`scatter_elements`)."""
+        ne = el["M"].shape[0]
+        lat = np.array([f == LATERAL for f in self.local_families(ne + 1)])
+        return scatter_elements(el, N_HUB_DOFS, self.n_node_dofs, lat)
+
+
+def radial_shapes(xi: np.ndarray, dr: np.ndarray) -> dict[str, tuple]:
+    """Radial shape functions and r-derivatives at ``xi``, shape ``(n_el, n_q, k)``.
+
+    Linear ``[1 - xi, xi]`` (the paper's eq. 5) and cubic Hermite on (value,
+    d/dr) at both ends: ``{"lin": (f, f', f''), "her": (f, f', f'')}`` (the
+    linear ``f''`` is zero). (Eq. 6 of the scan prints B, C, D with the
+    opposite sign; the standard Hermite functions are used.)
+    """
+    x = np.broadcast_to(xi[None, :], (dr.size, xi.size))
+    h = dr[:, None]
+    lin = np.stack([1 - x, x], axis=-1)
+    lin_d = np.stack([-1 / h + 0 * x, 1 / h + 0 * x], axis=-1)
+    her = np.stack([1 - 3 * x**2 + 2 * x**3, h * (x - 2 * x**2 + x**3),
+                    3 * x**2 - 2 * x**3, h * (x**3 - x**2)], axis=-1)
+    her_d = np.stack([(-6 * x + 6 * x**2) / h, 1 - 4 * x + 3 * x**2,
+                      (6 * x - 6 * x**2) / h, 3 * x**2 - 2 * x], axis=-1)
+    her_dd = np.stack([(-6 + 12 * x) / h**2, (-4 + 6 * x) / h,
+                       (6 - 12 * x) / h**2, (6 * x - 2) / h], axis=-1)
+    return {"lin": (lin, lin_d, np.zeros_like(lin)), "her": (her, her_d, her_dd)}
+
+
+def angle_factor(kind: tuple[float, str], th: np.ndarray):
+    """``g(th)``, ``dg/dth``, ``d2g/dth2`` of a field's angular factor ``(sign, kind)``."""
+    sgn, f = kind
+    if f == COS:
+        return sgn * np.cos(th), -sgn * np.sin(th), -sgn * np.cos(th)
+    if f == SIN:
+        return sgn * np.sin(th), sgn * np.cos(th), -sgn * np.sin(th)
+    one = np.ones_like(th)
+    return one, 0 * one, 0 * one
+
+
+def element_fields(layout: HarmonicLayout, xi: np.ndarray, dr: np.ndarray, r: np.ndarray):
+    """Displacement fields of the radial elements and their velocity operators.
+
+    Parameters
+    ----------
+    layout : HarmonicLayout
+    xi : ndarray
+        Quadrature points on ``[0, 1]``.
+    dr : ndarray
+        Element lengths [m], ``(n_el,)``.
+    r : ndarray
+        Radii of the quadrature points [m], ``(n_el, n_q)``.
+
+    Returns
+    -------
+    F : dict
+        ``S`` (the deviation ``(u, v, w)`` per element DOF), its derivatives
+        ``S_t`` (d/dth), ``S_tt``, ``S_r``, ``S_rr``, ``S_rt``: arrays
+        ``(3, n_el, n_q, n_th, 6 + 2 n_node)``.
+    rq : ndarray
+        ``r`` broadcast to ``(n_el, n_q, n_th)``.
+    A, B, D : ndarray
+        :func:`rotating_frame_operators` at those points.
+    """
+    ne, nq = r.shape
+    sh = radial_shapes(xi, dr)
+    th = 2 * np.pi * np.arange(N_ANGLES) / N_ANGLES
+    n_node = layout.n_node_dofs
+    shp = (ne, nq, th.size, N_HUB_DOFS + 2 * n_node)
+    names = ("S", "S_t", "S_tt", "S_r", "S_rr", "S_rt")
+    F = {k: np.zeros((3,) + shp) for k in names}
+    for idx, interp, comp, kind in layout.fields:
+        g, g_t, g_tt = (a[None, None, :, None] for a in angle_factor(kind, th))
+        f, f_d, f_dd = (a[:, :, None, :] for a in sh[interp])
+        cols = [N_HUB_DOFS + node * n_node + k for node in (0, 1) for k in idx]
+        F["S"][comp][..., cols] += g * f
+        F["S_t"][comp][..., cols] += g_t * f
+        F["S_tt"][comp][..., cols] += g_tt * f
+        F["S_r"][comp][..., cols] += g * f_d
+        F["S_rr"][comp][..., cols] += g * f_dd
+        F["S_rt"][comp][..., cols] += g_t * f_d
+    rq = np.broadcast_to(r[:, :, None], (ne, nq, th.size))
+    cq = np.broadcast_to(np.cos(th), rq.shape)
+    sq = np.broadcast_to(np.sin(th), rq.shape)
+    A, B, D = rotating_frame_operators(F["S"], F["S_t"], cq, sq, rq, N_HUB_DOFS)
+    return F, rq, A, B, D
+
+
+def kinetic_matrices(A, B, D, mass_weight: np.ndarray, r: np.ndarray) -> dict[str, np.ndarray]:
+    """``M``, ``G``, ``M_ni`` of the radial elements from the velocity operators.
+
+    ``M = <A^T A>``, ``G = <A^T B + r D> - transpose``, ``M_ni = <B^T B>``
+    (:func:`rotating_frame_operators`); ``mass_weight`` ``(n_el, n_q)`` is the
+    mass per quadrature point and angle sample (weights included) [kg].
+    """
+    M = np.einsum("eq,eqtci,eqtcj->eij", mass_weight, A, A)
+    Nm = np.einsum("eq,eqtci,eqtcj->eij", mass_weight, A, B)
+    Nm[:, :N_HUB_DOFS, :] += np.einsum("eq,eqtij->eij", mass_weight * r, D)
+    G = Nm - np.swapaxes(Nm, 1, 2)
+    M_ni = np.einsum("eq,eqtci,eqtcj->eij", mass_weight, B, B)
+    return {"M": M, "G": G, "M_ni": M_ni}
+
+
+def frequencies_hub_fixed(m: dict, free: np.ndarray, keep: np.ndarray, speed: float,
+                          n_modes: int | None, family: str | None, coupled: str) -> np.ndarray:
+    """Frequencies [Hz] of a harmonic element on a fixed hub, on the DOFs ``keep``.
+
+    ``free`` are all DOFs left with the hub fixed and radial node 0 clamped,
+    ``keep`` the subset of ``family``: it must be decoupled from the rest
+    (relative 1e-12 in ``M``, ``speed G`` and the effective stiffness),
+    otherwise a ``ValueError`` ending in ``coupled`` says through what.
+    """
+    other = np.setdiff1d(free, keep)
+    Keff = m["K"] + speed ** 2 * (m["K_w"] - m["M_ni"])
+    if other.size:
+        for nm, X in (("M", m["M"]), ("G", speed * m["G"]), ("K", Keff)):
+            scale = np.abs(X[np.ix_(free, free)]).max(initial=0.0)
+            if np.abs(X[np.ix_(keep, other)]).max(initial=0.0) > 1e-12 * scale:
+                raise ValueError(f"family = {family!r}: these DOFs are coupled to the rest of "
+                                 f"{coupled.format(nm=nm)}; use a wider family")
+    ix = np.ix_(keep, keep)
+    return gyroscopic_frequencies(m["M"][ix], speed * m["G"][ix], Keff[ix], n_modes)

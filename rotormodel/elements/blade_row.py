@@ -68,15 +68,16 @@ from typing import Sequence
 import numpy as np
 
 from .. import _validate as check
-from ..dofs import AXIAL_TORSIONAL, LATERAL
 from ..materials import Material
 from ..quadrature import gauss01
-from ._harmonic import gyroscopic_frequencies, rotating_frame_operators, scatter_elements
+from ._harmonic import COS as _COS
+from ._harmonic import HUB_DOFS, N_HUB_DOFS, HarmonicLayout, element_fields, kinetic_matrices  # noqa: F401
+from ._harmonic import N_ANGLES as _N_ANGLES
+from ._harmonic import ONE as _ONE
+from ._harmonic import SIN as _SIN
+from ._harmonic import frequencies_hub_fixed as _frequencies_hub_fixed
+from .base import ElementDofs, Loads, node_dofs
 from .disc import Disc
-
-HUB_DOFS = ("x", "y", "z", "rx", "ry", "rz")
-"""Hub (shaft node) DOFs, first in the local DOF vector of a row."""
-N_HUB_DOFS = 6
 
 NODE_DOFS = ("ux", "uy", "vx", "beta_wx", "vy", "beta_wy", "wx", "beta_vx",
              "wy", "beta_vy", "v0", "beta_w0", "w0", "beta_v0")
@@ -106,8 +107,7 @@ SUB_FAMILIES = {
 """DOF subsets of :func:`blade_row_frequencies_hub_fixed` (``family=``)."""
 
 # Coefficient fields: (node DOF indices, interpolation, displacement component
-# 0 = u, 1 = v, 2 = w, angular factor g(th), its derivative dg/dth), eq. (3).
-_COS, _SIN, _ONE = "cos", "sin", "one"
+# 0 = u, 1 = v, 2 = w, angular factor g(th) = sign * cos | sin | 1), eq. (3).
 _FIELDS = (
     ((0,), "lin", 0, (+1.0, _COS)),       # ux:  u += ux cos th
     ((1,), "lin", 0, (+1.0, _SIN)),       # uy:  u += uy sin th
@@ -118,8 +118,7 @@ _FIELDS = (
     ((10, 11), "her", 1, (+1.0, _ONE)),   # v0
     ((12, 13), "her", 2, (+1.0, _ONE)),   # w0
 )
-_N_ANGLES = 8  # trapezoid rule in th: exact for harmonics below 8 (T has <= 2)
-_N_EL_DOFS = N_HUB_DOFS + 2 * N_NODE_DOFS
+_LAYOUT = HarmonicLayout(NODE_DOFS, ZERO_ND_DOFS, LATERAL_PAIRS, SUB_FAMILIES, _FIELDS)
 
 
 def _profile(owner: str, name: str, value, unit: str, *, positive: bool):
@@ -394,6 +393,35 @@ class BladeRow:
         """
         return 0.5 * self.polar_inertia
 
+    # -- element protocol (rotormodel.elements.base) -----------------------
+
+    frame = "rotating"
+    name_stem = "row"
+
+    def check_in_rotor(self, rotor, group: str, index: int, name: str) -> None:
+        """The row's hub node is given and its disc is one of the rotor's."""
+        where = f"Rotor.{group}[{index}]"
+        if self.node is None:
+            raise ValueError(f"{where}.node = None: give the shaft node of the rigid hub (node=) "
+                             "or the flexible Disc that carries the row (disc=)")
+        if self.disc is not None and not any(d is self.disc for d in rotor.discs):
+            raise ValueError(f"{where}.disc: the Disc the row is attached to ({self.disc!r}) is "
+                             "not in Rotor.discs; add that same Disc object to discs=")
+
+    def element_dofs(self, name: str) -> ElementDofs:
+        """Hub DOFs of its node, then its harmonic DOFs; the 14 root DOFs are
+        clamped to the rigid hub, or follow the rim of its Disc (the
+        disc-blade transition, ``rotormodel.elements.transition``)."""
+        root = _LAYOUT.node_indices(0)
+        if self.disc is None:
+            return _LAYOUT.element_dofs(name, self.node, self.n_radial_nodes, fixed=root)
+        return _LAYOUT.element_dofs(name, self.node, self.n_radial_nodes, carrier=self.disc,
+                                    linked=root)
+
+    def element_matrices(self, loads: Loads) -> dict[str, np.ndarray]:
+        """:func:`blade_row_matrices` (nothing loads a row)."""
+        return blade_row_matrices(self)
+
 
 def _element_data(row: BladeRow) -> dict[str, np.ndarray]:
     """Per-element arrays: radii, lengths, material and end section values."""
@@ -419,68 +447,16 @@ def _element_data(row: BladeRow) -> dict[str, np.ndarray]:
     return {k: np.concatenate(v) for k, v in cols.items()}
 
 
-def _shape(xi: np.ndarray, dr: np.ndarray) -> dict[str, np.ndarray]:
-    """Radial shape functions and r-derivatives at ``xi``, shape ``(n_el, n_q, k)``.
-
-    Linear ``[1 - xi, xi]`` (eq. 5) and cubic Hermite on (value, d/dr) at both
-    ends. (Eq. 6 of the scan prints B, C, D with the opposite sign; the
-    standard Hermite functions are used.)
-    """
-    x = np.broadcast_to(xi[None, :], (dr.size, xi.size))
-    h = dr[:, None]
-    lin = np.stack([1 - x, x], axis=-1)
-    lin_d = np.stack([-1 / h + 0 * x, 1 / h + 0 * x], axis=-1)
-    her = np.stack([1 - 3 * x**2 + 2 * x**3, h * (x - 2 * x**2 + x**3),
-                    3 * x**2 - 2 * x**3, h * (x**3 - x**2)], axis=-1)
-    her_d = np.stack([(-6 * x + 6 * x**2) / h, 1 - 4 * x + 3 * x**2,
-                      (6 * x - 6 * x**2) / h, 3 * x**2 - 2 * x], axis=-1)
-    her_dd = np.stack([(-6 + 12 * x) / h**2, (-4 + 6 * x) / h,
-                       (6 - 12 * x) / h**2, (6 * x - 2) / h], axis=-1)
-    return {"lin": (lin, lin_d, None), "her": (her, her_d, her_dd)}
-
-
-def _angle_factor(kind: tuple[float, str], th: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    sgn, f = kind
-    if f == _COS:
-        return sgn * np.cos(th), -sgn * np.sin(th)
-    if f == _SIN:
-        return sgn * np.sin(th), sgn * np.cos(th)
-    return np.ones_like(th), np.zeros_like(th)
-
-
 def _element_matrices(row: BladeRow, n_gauss: int) -> dict[str, np.ndarray]:
     """Element matrices ``(n_el, 34, 34)`` on (hub, inner node, outer node)."""
     e = _element_data(row)
     ne = e["r0"].size
     xi, wq = gauss01(n_gauss)
-    sh = _shape(xi, e["dr"])
-    th = 2 * np.pi * np.arange(_N_ANGLES) / _N_ANGLES
-    c, s = np.cos(th), np.sin(th)
-
-    # Displacement s = (u, v, w), its th-derivative and r-derivatives, per
-    # component: arrays (n_el, n_q, n_th, 34) over the element DOFs.
-    shp = (ne, xi.size, th.size, _N_EL_DOFS)
-    S = np.zeros((3,) + shp)
-    S_th = np.zeros((3,) + shp)
-    S_r = np.zeros((3,) + shp)
-    S_rr = np.zeros((3,) + shp)
-    for idx, interp, comp, kind in _FIELDS:
-        g, g_th = _angle_factor(kind, th)
-        f, f_d, f_dd = sh[interp]
-        cols = [N_HUB_DOFS + node * N_NODE_DOFS + k for node in (0, 1) for k in idx]
-        S[comp][..., cols] += g[None, None, :, None] * f[:, :, None, :]
-        S_th[comp][..., cols] += g_th[None, None, :, None] * f[:, :, None, :]
-        S_r[comp][..., cols] += g[None, None, :, None] * f_d[:, :, None, :]
-        if f_dd is not None:
-            S_rr[comp][..., cols] += g[None, None, :, None] * f_dd[:, :, None, :]
-
     r = e["r0"][:, None] + e["dr"][:, None] * xi[None, :]                  # (n_el, n_q)
-    rq = np.broadcast_to(r[:, :, None], (ne, xi.size, th.size))
-    cq = np.broadcast_to(c, rq.shape)
-    sq = np.broadcast_to(s, rq.shape)
-
-    # V1 = A q' + speed B q and V0 . V2 = speed r q'^T D q (blade frame)
-    A, B, D = rotating_frame_operators(S, S_th, cq, sq, rq, N_HUB_DOFS)
+    # Displacement s = (u, v, w) and its derivatives per element DOF, and
+    # V1 = A q' + speed B q, V0 . V2 = speed r q'^T D q (blade frame)
+    F, _, A, B, D = element_fields(_LAYOUT, xi, e["dr"], r)
+    S_r, S_rr = F["S_r"], F["S_rr"]
 
     # Section properties at the Gauss points (linear in each element).
     lin = lambda a, b: a[:, None] + (b - a)[:, None] * xi[None, :]  # noqa: E731
@@ -500,11 +476,7 @@ def _element_matrices(row: BladeRow, n_gauss: int) -> dict[str, np.ndarray]:
     tension = tension_primitive(one) - tension_primitive(xi[None, :]) + outer[:, None]
 
     wl = wq[None, :] * e["dr"][:, None] * row.n_blades / _N_ANGLES          # (n_el, n_q)
-    M = np.einsum("eq,eqtci,eqtcj->eij", wl * rho_a, A, A)
-    Nm = np.einsum("eq,eqtci,eqtcj->eij", wl * rho_a, A, B)
-    Nm[:, :N_HUB_DOFS, :] += np.einsum("eq,eqtij->eij", wl * rho_a * r, D)
-    G = Nm - np.swapaxes(Nm, 1, 2)
-    M_ni = np.einsum("eq,eqtci,eqtcj->eij", wl * rho_a, B, B)
+    kin = kinetic_matrices(A, B, D, wl * rho_a, r)
 
     cp, sp = np.cos(psi)[:, :, None, None], np.sin(psi)[:, :, None, None]
     s2 = cp * S_rr[1] + sp * S_rr[2]
@@ -515,7 +487,7 @@ def _element_matrices(row: BladeRow, n_gauss: int) -> dict[str, np.ndarray]:
          + np.einsum("eq,eqti,eqtj->eij", wl * E * i3, s3, s3))
     K_w = (np.einsum("eq,eqti,eqtj->eij", wl * tension, S_r[1], S_r[1])
            + np.einsum("eq,eqti,eqtj->eij", wl * tension, S_r[2], S_r[2]))
-    return {"M": M, "G": G, "K": K, "K_w": K_w, "M_ni": M_ni}
+    return {"M": kin["M"], "G": kin["G"], "K": K, "K_w": K_w, "M_ni": kin["M_ni"]}
 
 
 def blade_row_matrices(row: BladeRow, *, n_gauss: int = 6) -> dict[str, np.ndarray]:
@@ -544,17 +516,7 @@ def blade_row_matrices(row: BladeRow, *, n_gauss: int = 6) -> dict[str, np.ndarr
         raise ValueError(f"blade_row_matrices: row = {row!r}: expected a BladeRow")
     if isinstance(n_gauss, bool) or not isinstance(n_gauss, (int, np.integer)) or n_gauss < 4:
         raise ValueError(f"blade_row_matrices: n_gauss = {n_gauss!r}: expected an integer >= 4")
-    el = _element_matrices(row, int(n_gauss))
-    ne = el["M"].shape[0]
-    lat = np.array([f == LATERAL for f in _local_families(ne + 1)])
-    out = scatter_elements(el, N_HUB_DOFS, N_NODE_DOFS, lat)
-    return out
-
-
-def _local_families(n_radial_nodes: int) -> list[str]:
-    hub = [LATERAL, LATERAL, AXIAL_TORSIONAL, LATERAL, LATERAL, AXIAL_TORSIONAL]
-    node = [AXIAL_TORSIONAL if d in ZERO_ND_DOFS else LATERAL for d in NODE_DOFS]
-    return hub + node * n_radial_nodes
+    return _LAYOUT.scatter(_element_matrices(row, int(n_gauss)))
 
 
 def blade_row_dofs(row: BladeRow, name: str) -> tuple[tuple[str, ...], tuple[str, ...],
@@ -585,18 +547,8 @@ def blade_row_dofs(row: BladeRow, name: str) -> tuple[tuple[str, ...], tuple[str
     """
     if not isinstance(name, str) or not name:
         raise ValueError(f"blade_row_dofs: name = {name!r}: expected a non-empty string")
-    if row.node is not None:
-        labels = [f"{d}_{row.node}" for d in HUB_DOFS]
-    else:
-        labels = [f"{name}.hub.{d}" for d in HUB_DOFS]
-    families = _local_families(row.n_radial_nodes)
-    pairs = []
-    pos = {d: k for k, d in enumerate(NODE_DOFS)}
-    for j in range(row.n_radial_nodes):
-        base = N_HUB_DOFS + N_NODE_DOFS * j
-        labels += [f"{name}.r{j}.{d}" for d in NODE_DOFS]
-        pairs += [(base + pos[a], base + pos[b], s) for a, b, s in LATERAL_PAIRS]
-    return tuple(labels), tuple(families), tuple(pairs)
+    hub = node_dofs(row.node) if row.node is not None else tuple(f"{name}.hub.{d}" for d in HUB_DOFS)
+    return _LAYOUT.local_dofs(name, row.n_radial_nodes, hub)
 
 
 def hub_fixed_indices(row: BladeRow, family: str | None = None) -> np.ndarray:
@@ -608,13 +560,7 @@ def hub_fixed_indices(row: BladeRow, family: str | None = None) -> np.ndarray:
     family : str, optional
         None for all, or a key of :data:`SUB_FAMILIES`.
     """
-    if family is not None and family not in SUB_FAMILIES:
-        raise ValueError(f"family = {family!r}: expected None or one of {sorted(SUB_FAMILIES)}")
-    keep_dofs = NODE_DOFS if family is None else SUB_FAMILIES[family]
-    sel = np.array([d in keep_dofs for d in NODE_DOFS])
-    n = row.n_radial_nodes
-    mask = np.concatenate([np.zeros(N_HUB_DOFS + N_NODE_DOFS, bool), np.tile(sel, n - 1)])
-    return np.flatnonzero(mask)
+    return _LAYOUT.hub_fixed_indices(row.n_radial_nodes, family)
 
 
 def blade_row_frequencies_hub_fixed(row: BladeRow, speed: float, n_modes: int | None = None,
@@ -653,18 +599,8 @@ def blade_row_frequencies_hub_fixed(row: BladeRow, speed: float, n_modes: int | 
         Frequencies [Hz], ascending (positive imaginary parts / 2 pi).
     """
     speed = check.finite("blade_row_frequencies_hub_fixed", "speed", speed, "rad/s")
-    m = blade_row_matrices(row, n_gauss=n_gauss)
-    free = hub_fixed_indices(row)
     keep = hub_fixed_indices(row, family)
-    other = np.setdiff1d(free, keep)
-    Keff = m["K"] + speed**2 * (m["K_w"] - m["M_ni"])
-    if other.size:
-        for nm, X in (("M", m["M"]), ("G", speed * m["G"]), ("K", Keff)):
-            scale = np.abs(X[np.ix_(free, free)]).max(initial=0.0)
-            if np.abs(X[np.ix_(keep, other)]).max(initial=0.0) > 1e-12 * scale:
-                raise ValueError(f"family = {family!r}: these DOFs are coupled to the rest of "
-                                 f"the row through {nm} (e.g. by stagger); use a wider family")
-    ix = np.ix_(keep, keep)
-    return gyroscopic_frequencies(m["M"][ix], speed * m["G"][ix], Keff[ix], n_modes)
+    return _frequencies_hub_fixed(blade_row_matrices(row, n_gauss=n_gauss), hub_fixed_indices(row),
+                                  keep, speed, n_modes, family, "the row through {nm} (e.g. by stagger)")
 
 

@@ -63,19 +63,23 @@ deflections): the rigid-disc equivalent has ``Jt = Jp / 2``.
 
 from __future__ import annotations
 
+import math
+import warnings
 from dataclasses import dataclass
 
 import numpy as np
 
 from .. import _validate as check
-from ..dofs import AXIAL_TORSIONAL, LATERAL
 from ..materials import Material
 from ..quadrature import gauss01
-from ._harmonic import gyroscopic_frequencies, rotating_frame_operators, scatter_elements  # noqa: F401
-
-HUB_DOFS = ("x", "y", "z", "rx", "ry", "rz")
-"""Hub (shaft node) DOFs, first in the local DOF vector of a disc."""
-N_HUB_DOFS = 6
+from ._harmonic import COS as _COS
+from ._harmonic import HUB_DOFS, N_HUB_DOFS, HarmonicLayout, element_fields, kinetic_matrices  # noqa: F401
+from ._harmonic import N_ANGLES as _N_ANGLES
+from ._harmonic import ONE as _ONE
+from ._harmonic import SIN as _SIN
+from ._harmonic import frequencies_hub_fixed as _frequencies_hub_fixed
+from ._harmonic import gyroscopic_frequencies  # noqa: F401  (public here since the first release)
+from .base import ElementDofs, Loads, node_dofs
 
 NODE_DOFS = ("ux", "uy", "vx", "vy", "wx", "beta_vx", "wy", "beta_vy",
              "u0", "v0", "w0", "beta_v0")
@@ -112,7 +116,6 @@ When spinning, ``v0`` and ``u0`` are coupled (Coriolis): use
 
 BORES = ("fixed", "free")
 
-_COS, _SIN, _ONE = "cos", "sin", "one"
 # Coefficient fields: (node DOF indices, interpolation, displacement component
 # 0 = u, 1 = v, 2 = w, angular factor).
 _FIELDS = (
@@ -126,8 +129,7 @@ _FIELDS = (
     ((9,), "lin", 1, (+1.0, _ONE)),       # v0
     ((10, 11), "her", 2, (+1.0, _ONE)),   # w0
 )
-_N_ANGLES = 8  # trapezoid rule in th: exact for harmonics below 8 (energies have <= 2)
-_N_EL_DOFS = N_HUB_DOFS + 2 * N_NODE_DOFS
+_LAYOUT = HarmonicLayout(NODE_DOFS, ZERO_ND_DOFS, LATERAL_PAIRS, SUB_FAMILIES, _FIELDS)
 
 
 def _thickness(value):
@@ -257,6 +259,44 @@ class Disc:
         kinematics omits (``m h^2 / 12`` for a uniform disc).
         """
         return self._radial_moment(1, power=3) / 12.0
+
+    # -- element protocol (rotormodel.elements.base) -----------------------
+
+    frame = "rotating"
+    name_stem = "disc"
+
+    def check_in_rotor(self, rotor, group: str, index: int, name: str) -> None:
+        """Given once (rows find their disc by identity); warn if the bore
+        radius differs from the shaft radius at the disc's node."""
+        items = getattr(rotor, group)
+        for j in range(index):
+            if items[j] is self:
+                raise ValueError(f"Rotor.{group}[{index}] is the same Disc object as "
+                                 f"Rotor.{group}[{j}]; give each disc once")
+        n = self.node
+        adjacent = [rotor.shaft[e] for e in (n - 1, n) if 0 <= e < len(rotor.shaft)]
+        if not adjacent:
+            return                       # off the shaft: the node check says so
+        r_shaft = max(e.outer_diameter for e in adjacent) / 2.0
+        if math.isclose(self.inner_radius, r_shaft, rel_tol=1e-9):
+            return
+        diff = self.inner_radius - r_shaft
+        warnings.warn(
+            f"Rotor.{group}[{index}] (Disc {name!r}).inner_radius = {self.inner_radius:.6g} m "
+            f"{'exceeds' if diff > 0 else 'is smaller than'} the shaft's outer radius "
+            f"{r_shaft:.6g} m at node {n} by {abs(diff) * 1e3:.4g} mm "
+            f"({abs(diff) / r_shaft * 100:.3g} %); the bore is still clamped rigidly to the "
+            "shaft section, as if the two met", UserWarning, stacklevel=4)
+
+    def element_dofs(self, name: str) -> ElementDofs:
+        """Hub DOFs of its node, then its harmonic DOFs; the 12 bore DOFs are
+        clamped to the shaft section (the shaft-disc transition)."""
+        return _LAYOUT.element_dofs(name, self.node, self.n_radial_nodes,
+                                    fixed=bore_indices(self))
+
+    def element_matrices(self, loads: Loads) -> dict[str, np.ndarray]:
+        """:func:`disc_matrices` prestressed by the pull of the rows on its rim."""
+        return disc_matrices(self, loads.rim_pull)
 
 
 # ---------------------------------------------------------------- prestress
@@ -419,33 +459,6 @@ def disc_prestress(disc: Disc, radius=None, *, rim_pull: float = 0.0,
 
 # ---------------------------------------------------------------- matrices
 
-def _shape(xi: np.ndarray, dr: np.ndarray) -> dict[str, tuple]:
-    """Radial shape functions and r-derivatives at ``xi``, shape ``(n_el, n_q, k)``."""
-    x = np.broadcast_to(xi[None, :], (dr.size, xi.size))
-    h = dr[:, None]
-    lin = np.stack([1 - x, x], axis=-1)
-    lin_d = np.stack([-1 / h + 0 * x, 1 / h + 0 * x], axis=-1)
-    her = np.stack([1 - 3 * x**2 + 2 * x**3, h * (x - 2 * x**2 + x**3),
-                    3 * x**2 - 2 * x**3, h * (x**3 - x**2)], axis=-1)
-    her_d = np.stack([(-6 * x + 6 * x**2) / h, 1 - 4 * x + 3 * x**2,
-                      (6 * x - 6 * x**2) / h, 3 * x**2 - 2 * x], axis=-1)
-    her_dd = np.stack([(-6 + 12 * x) / h**2, (-4 + 6 * x) / h,
-                       (6 - 12 * x) / h**2, (6 * x - 2) / h], axis=-1)
-    zero = np.zeros_like(lin)
-    return {"lin": (lin, lin_d, zero), "her": (her, her_d, her_dd)}
-
-
-def _angle_factor(kind, th):
-    """``g(th)``, ``dg/dth``, ``d2g/dth2`` of a field's angular factor."""
-    sgn, f = kind
-    if f == _COS:
-        return sgn * np.cos(th), -sgn * np.sin(th), -sgn * np.cos(th)
-    if f == _SIN:
-        return sgn * np.sin(th), sgn * np.cos(th), -sgn * np.sin(th)
-    one = np.ones_like(th)
-    return one, 0 * one, 0 * one
-
-
 def _n_gauss(r0: np.ndarray, dr: np.ndarray) -> int:
     """Gauss points per element for the ``1/r`` factors of polar coordinates.
 
@@ -464,48 +477,18 @@ def _element_matrices(disc: Disc, rim_pull: float, bore: str) -> dict[str, np.nd
     """Element matrices ``(n_el, 30, 30)`` on (hub, inner node, outer node)."""
     radii = disc.node_radii
     r0, dr = radii[:-1], np.diff(radii)
-    ne = r0.size
     xi, wq = gauss01(_n_gauss(r0, dr))
-    nq = xi.size
-    sh = _shape(xi, dr)
-    th = 2 * np.pi * np.arange(_N_ANGLES) / _N_ANGLES
-    c, s = np.cos(th), np.sin(th)
-
-    # Displacement (u, v, w) and its derivatives in th and r, per component:
-    # arrays (n_el, n_q, n_th, 30) over the element DOFs.
-    shp = (ne, nq, th.size, _N_EL_DOFS)
-    names = ("S", "S_t", "S_tt", "S_r", "S_rr", "S_rt")
-    F = {k: np.zeros((3,) + shp) for k in names}
-    for idx, interp, comp, kind in _FIELDS:
-        g, g_t, g_tt = (a[None, None, :, None] for a in _angle_factor(kind, th))
-        f, f_d, f_dd = (a[:, :, None, :] for a in sh[interp])
-        cols = [N_HUB_DOFS + node * N_NODE_DOFS + k for node in (0, 1) for k in idx]
-        F["S"][comp][..., cols] += g * f
-        F["S_t"][comp][..., cols] += g_t * f
-        F["S_tt"][comp][..., cols] += g_tt * f
-        F["S_r"][comp][..., cols] += g * f_d
-        F["S_rr"][comp][..., cols] += g * f_dd
-        F["S_rt"][comp][..., cols] += g_t * f_d
-    S, S_t, S_tt, S_r, S_rr, S_rt = (F[k] for k in names)
-
     r = r0[:, None] + dr[:, None] * xi[None, :]                              # (n_el, n_q)
-    rq = np.broadcast_to(r[:, :, None], (ne, nq, th.size))
-    cq = np.broadcast_to(c, rq.shape)
-    sq = np.broadcast_to(s, rq.shape)
-
-    # Kinetic energy, as the blade row: V1 = A q' + speed B q (rotating frame)
-    A, B, D = rotating_frame_operators(S, S_t, cq, sq, rq, N_HUB_DOFS)
+    # Displacement (u, v, w) and its derivatives in th and r per element DOF,
+    # and the kinetic energy as the blade row's: V1 = A q' + speed B q
+    F, rq, A, B, D = element_fields(_LAYOUT, xi, dr, r)
+    S, S_t, S_tt, S_r, S_rr, S_rt = (F[k] for k in ("S", "S_t", "S_tt", "S_r", "S_rr", "S_rt"))
 
     mat = disc.material
     E, rho, nu = mat.E, mat.rho, mat.nu
     h = disc.thickness_at(r)
     wl = wq[None, :] * dr[:, None] * r * (2 * np.pi / _N_ANGLES)              # r dr dphi
-    rho_h = rho * h
-    M = np.einsum("eq,eqtci,eqtcj->eij", wl * rho_h, A, A)
-    Nm = np.einsum("eq,eqtci,eqtcj->eij", wl * rho_h, A, B)
-    Nm[:, :N_HUB_DOFS, :] += np.einsum("eq,eqtij->eij", wl * rho_h * r, D)
-    G = Nm - np.swapaxes(Nm, 1, 2)
-    M_ni = np.einsum("eq,eqtci,eqtcj->eij", wl * rho_h, B, B)
+    kin = kinetic_matrices(A, B, D, wl * (rho * h), r)
 
     def form(coef, X, Y):
         return np.einsum("eq,eqti,eqtj->eij", wl * coef, X, Y)
@@ -533,13 +516,7 @@ def _element_matrices(disc: Disc, rim_pull: float, bore: str) -> dict[str, np.nd
            + form(h * s_t, (S_t[0] - S[1]) / rr, (S_t[0] - S[1]) / rr)
            + form(h * s_t, (S_t[1] + S[0]) / rr, (S_t[1] + S[0]) / rr)
            + form(h * s_t, S_t[2] / rr, S_t[2] / rr))
-    return {"M": M, "G": G, "K": K, "K_w": K_w, "M_ni": M_ni}
-
-
-def _local_families(n_radial_nodes: int) -> list[str]:
-    hub = [LATERAL, LATERAL, AXIAL_TORSIONAL, LATERAL, LATERAL, AXIAL_TORSIONAL]
-    node = [AXIAL_TORSIONAL if d in ZERO_ND_DOFS else LATERAL for d in NODE_DOFS]
-    return hub + node * n_radial_nodes
+    return {"M": kin["M"], "G": kin["G"], "K": K, "K_w": K_w, "M_ni": kin["M_ni"]}
 
 
 def disc_matrices(disc: Disc, rim_pull: float = 0.0, *, bore: str = "fixed"
@@ -572,11 +549,7 @@ def disc_matrices(disc: Disc, rim_pull: float = 0.0, *, bore: str = "fixed"
         raise ValueError(f"disc_matrices: disc = {disc!r}: expected a Disc")
     rim_pull = _check_rim_pull("disc_matrices", rim_pull)
     bore = _check_bore("disc_matrices", bore)
-    el = _element_matrices(disc, rim_pull, bore)
-    ne = el["M"].shape[0]
-    lat = np.array([f == LATERAL for f in _local_families(ne + 1)])
-    out = scatter_elements(el, N_HUB_DOFS, N_NODE_DOFS, lat)
-    return out
+    return _LAYOUT.scatter(_element_matrices(disc, rim_pull, bore))
 
 
 def disc_dofs(disc: Disc, name: str) -> tuple[tuple[str, ...], tuple[str, ...],
@@ -607,24 +580,17 @@ def disc_dofs(disc: Disc, name: str) -> tuple[tuple[str, ...], tuple[str, ...],
         raise ValueError(f"disc_dofs: disc = {disc!r}: expected a Disc")
     if not isinstance(name, str) or not name:
         raise ValueError(f"disc_dofs: name = {name!r}: expected a non-empty string")
-    labels = [f"{d}_{disc.node}" for d in HUB_DOFS]
-    pairs = []
-    pos = {d: k for k, d in enumerate(NODE_DOFS)}
-    for j in range(disc.n_radial_nodes):
-        base = N_HUB_DOFS + N_NODE_DOFS * j
-        labels += [f"{name}.r{j}.{d}" for d in NODE_DOFS]
-        pairs += [(base + pos[a], base + pos[b], s) for a, b, s in LATERAL_PAIRS]
-    return tuple(labels), tuple(_local_families(disc.n_radial_nodes)), tuple(pairs)
+    return _LAYOUT.local_dofs(name, disc.n_radial_nodes, node_dofs(disc.node))
 
 
 def bore_indices(disc: Disc) -> np.ndarray:
     """Local indices of the 12 bore-node DOFs (zero for a disc clamped at the bore)."""
-    return N_HUB_DOFS + np.arange(N_NODE_DOFS)
+    return _LAYOUT.node_indices(0)
 
 
 def rim_indices(disc: Disc) -> np.ndarray:
     """Local indices of the 12 rim-node DOFs (the columns of the transition)."""
-    return N_HUB_DOFS + N_NODE_DOFS * disc.n_elements + np.arange(N_NODE_DOFS)
+    return _LAYOUT.node_indices(disc.n_elements)
 
 
 def hub_fixed_indices(disc: Disc, family: str | None = None) -> np.ndarray:
@@ -636,13 +602,7 @@ def hub_fixed_indices(disc: Disc, family: str | None = None) -> np.ndarray:
     family : str, optional
         None for all, or a key of :data:`SUB_FAMILIES`.
     """
-    if family is not None and family not in SUB_FAMILIES:
-        raise ValueError(f"family = {family!r}: expected None or one of {sorted(SUB_FAMILIES)}")
-    keep = NODE_DOFS if family is None else SUB_FAMILIES[family]
-    sel = np.array([d in keep for d in NODE_DOFS])
-    mask = np.concatenate([np.zeros(N_HUB_DOFS + N_NODE_DOFS, bool),
-                           np.tile(sel, disc.n_elements)])
-    return np.flatnonzero(mask)
+    return _LAYOUT.hub_fixed_indices(disc.n_radial_nodes, family)
 
 
 def disc_frequencies_hub_fixed(disc: Disc, speed: float, n_modes: int | None = None,
@@ -676,107 +636,25 @@ def disc_frequencies_hub_fixed(disc: Disc, speed: float, n_modes: int | None = N
         Frequencies [Hz], ascending.
     """
     speed = check.finite("disc_frequencies_hub_fixed", "speed", speed, "rad/s")
-    m = disc_matrices(disc, rim_pull)
-    free = hub_fixed_indices(disc)
     keep = hub_fixed_indices(disc, family)
-    other = np.setdiff1d(free, keep)
-    Keff = m["K"] + speed ** 2 * (m["K_w"] - m["M_ni"])
-    if other.size:
-        for nm, X in (("M", m["M"]), ("G", speed * m["G"]), ("K", Keff)):
-            scale = np.abs(X[np.ix_(free, free)]).max(initial=0.0)
-            if np.abs(X[np.ix_(keep, other)]).max(initial=0.0) > 1e-12 * scale:
-                raise ValueError(f"family = {family!r}: these DOFs are coupled to the rest of "
-                                 f"the disc through {nm} (e.g. u0 and v0 by Coriolis when "
-                                 "spinning); use a wider family")
-    ix = np.ix_(keep, keep)
-    return gyroscopic_frequencies(m["M"][ix], speed * m["G"][ix], Keff[ix], n_modes)
+    return _frequencies_hub_fixed(disc_matrices(disc, rim_pull), hub_fixed_indices(disc), keep,
+                                  speed, n_modes, family, "the disc through {nm} (e.g. u0 and v0 "
+                                  "by Coriolis when spinning)")
 
 
-# ---------------------------------------------------------------- transition
+# ------------------------------------------- names moved to elements.transition
 
-def row_rim_pull(row) -> float:
-    """Centrifugal pull of a blade row on its root per unit speed^2 [kg m].
-
-    ``N int_root^tip rho A r dr`` (exact for the linear area of each segment):
-    the ``rim_pull`` of the disc that carries the row (the paper's
-    ``P_rw(root)`` of eq. (26), times the number of blades).
-    """
-    from .blade_row import BladeRow   # local: blade_row imports disc
-
-    if not isinstance(row, BladeRow):
-        raise ValueError(f"row_rim_pull: row = {row!r}: expected a BladeRow")
-    xi, w = gauss01(2)
-    total, r0 = 0.0, row.root_radius
-    for seg in row.blade_segments:
-        a0, a1 = seg.area if isinstance(seg.area, tuple) else (seg.area, seg.area)
-        r = r0 + seg.length * xi
-        total += seg.material.rho * seg.length * np.sum(w * (a0 + (a1 - a0) * xi) * r)
-        r0 += seg.length
-    return float(row.n_blades * total)
+_MOVED = ("row_rim_pull", "disc_blade_transition")
 
 
-def disc_blade_transition(disc: Disc, row) -> np.ndarray:
-    """The disc-blade transition (Genta and Tonoli 1997, sec. 5) as a constraint.
+def __getattr__(name: str):
+    """The disc-blade coupling moved to :mod:`rotormodel.elements.transition`."""
+    if name in _MOVED:
+        import warnings
 
-    The blade root section is clamped to the rim material point at its angle:
-    ``q_root = T q_rim``, with ``q_root`` the 14 DOFs of radial node 0 of the
-    row (``blade_row.NODE_DOFS`` order) and ``q_rim`` the 12 rim-node DOFs of
-    the disc (:data:`NODE_DOFS` order, local indices :func:`rim_indices`).
-    Both elements describe deviations from the same rigid hub frame at the
-    same angle ``th``, so the hub DOFs are shared as they are and do not
-    enter ``T``. With ``b`` the rim radius:
+        from . import transition   # at attribute access: both modules are loaded by then
 
-    * displacement continuity, harmonic by harmonic: ``ux, uy, vx, vy, v0``
-      and ``wx, wy, w0`` of the root equal those of the rim;
-    * out-of-plane slope continuity: ``beta_v* = d w*/dr`` equal;
-    * in-plane rotation (the paper's eq. 35, "blades remain perpendicular to
-      the disc outer radius even if it is subject to a tangential
-      displacement field"): the blade axis stays normal to the deformed rim,
-      i.e. the root turns about the axis with the rim tangent, by ``(v -
-      du/dth) / b``: ``beta_w0 = v0 / b``, ``beta_wx = (vx - ux) / b``,
-      ``beta_wy = (vy - uy) / b``. A rigid rotation of the rim turns the
-      blade roots rigidly; a rigid translation (``ux = vx``) does not turn
-      them. (The scan's ``beta = 0`` would shear the blades against a
-      rigidly rotating rim.)
-    * the paper's eq. (36), ``phi_y - i phi_x = (w_y - i w_x) / r``,
-      ``phi_z = v0 / r``, converts the rotation-type rim coordinates of its
-      disc element [13] into the blade's displacement coefficients; here both
-      elements use displacement coefficients, so it is the identity above.
-    * the disc's breathing ``u0`` does not drive the blades: the blade
-      element has no zero-harmonic radial term (its column of ``T`` is zero).
-
-    Parameters
-    ----------
-    disc : Disc
-    row : BladeRow
-        With ``root_radius == disc.outer_radius`` (relative 1e-9) and
-        ``node`` None or ``disc.node``.
-
-    Returns
-    -------
-    numpy.ndarray
-        ``T``, shape ``(14, 12)``.
-    """
-    from .blade_row import NODE_DOFS as ROW_DOFS, BladeRow
-
-    if not isinstance(disc, Disc):
-        raise ValueError(f"disc_blade_transition: disc = {disc!r}: expected a Disc")
-    if not isinstance(row, BladeRow):
-        raise ValueError(f"disc_blade_transition: row = {row!r}: expected a BladeRow")
-    b = disc.outer_radius
-    if abs(row.root_radius - b) > 1e-9 * b:
-        raise ValueError(f"disc_blade_transition: row.root_radius = {row.root_radius!r} must "
-                         f"equal disc.outer_radius = {b!r} [m] (the blades are clamped at the rim)")
-    if row.node is not None and row.node != disc.node:
-        raise ValueError(f"disc_blade_transition: row.node = {row.node!r} differs from "
-                         f"disc.node = {disc.node!r}")
-    d = {k: i for i, k in enumerate(NODE_DOFS)}
-    T = np.zeros((len(ROW_DOFS), N_NODE_DOFS))
-    for i, k in enumerate(ROW_DOFS):
-        if k in d:                                  # ux uy vx vy wx wy beta_v* v0 w0
-            T[i, d[k]] = 1.0
-    rows = {k: i for i, k in enumerate(ROW_DOFS)}
-    T[rows["beta_w0"], d["v0"]] = 1.0 / b
-    T[rows["beta_wx"], d["vx"]], T[rows["beta_wx"], d["ux"]] = 1.0 / b, -1.0 / b
-    T[rows["beta_wy"], d["vy"]], T[rows["beta_wy"], d["uy"]] = 1.0 / b, -1.0 / b
-    return T
+        warnings.warn(f"rotormodel.elements.disc.{name} moved to "
+                      f"rotormodel.elements.transition.{name}", DeprecationWarning, stacklevel=2)
+        return getattr(transition, name)
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

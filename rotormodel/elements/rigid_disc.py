@@ -8,6 +8,7 @@ import numpy as np
 
 from .. import _validate as check
 from ..materials import Material
+from .base import ElementDofs, Loads
 
 
 @dataclass(frozen=True)
@@ -80,3 +81,13 @@ class RigidDisc:
         G[3, 4] = self.polar_inertia
         G[4, 3] = -self.polar_inertia
         return {"M": M, "G": G}
+
+    # -- element protocol (rotormodel.elements.base) -----------------------
+
+    frame = "rotating"
+
+    def element_dofs(self, name: str | None = None) -> ElementDofs:
+        return ElementDofs(nodes=(self.node,))
+
+    def element_matrices(self, loads: Loads) -> dict[str, np.ndarray]:
+        return self.matrices()

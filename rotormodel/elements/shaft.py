@@ -23,9 +23,7 @@ import numpy as np
 from .. import _validate as check
 from ..materials import Material
 from ..quadrature import gauss01
-
-N_NODE_DOFS = 6
-NODE_DOFS = ("x", "y", "z", "rx", "ry", "rz")
+from .base import N_NODE_DOFS, NODE_DOFS, ElementDofs, Loads
 
 
 @dataclass(frozen=True)
@@ -219,3 +217,31 @@ def shaft_matrices(elements: Sequence[ShaftElement], n_gauss: int = 4) -> dict[s
          + np.einsum("eq,eqi,eqj->eij", wl * kga[:, None], gam_y, gam_y)
          + form(E * A, "z_d", "z_d") + form(G * Ip, "rz_d", "rz_d"))
     return {"M": M, "G": Gm, "K": K}
+
+
+@dataclass(frozen=True)
+class ShaftLine:
+    """The shaft elements from node 0 to node ``n`` as one element of the protocol.
+
+    One element rather than ``n``: the beam matrices are computed in one
+    vectorized pass (:func:`shaft_matrices`), one block of 12 DOFs (node
+    ``i`` then node ``i + 1``) per beam element. Its local DOF vector is the
+    DOFs of every shaft node, which it owns.
+
+    Parameters
+    ----------
+    elements : tuple of ShaftElement
+        ``Rotor.shaft``.
+    """
+
+    elements: tuple[ShaftElement, ...]
+
+    frame = "rotating"
+
+    def element_dofs(self, name: str | None = None) -> ElementDofs:
+        n = len(self.elements)
+        blocks = N_NODE_DOFS * np.arange(n)[:, None] + np.arange(2 * N_NODE_DOFS)[None, :]
+        return ElementDofs(nodes=tuple(range(n + 1)), blocks=blocks)
+
+    def element_matrices(self, loads: Loads) -> dict[str, np.ndarray]:
+        return shaft_matrices(self.elements)

@@ -7,7 +7,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .. import _validate as check
-from .shaft import NODE_DOFS
+from .base import NODE_DOFS, ElementDofs, Loads
 
 
 @dataclass(frozen=True)
@@ -58,6 +58,16 @@ class Bearing:
         C[:3, :3] = np.diag([self.cxx, self.cyy, self.czz])
         return {"K": K, "C": C}
 
+    # -- element protocol (rotormodel.elements.base) -----------------------
+
+    frame = "stationary"
+
+    def element_dofs(self, name: str | None = None) -> ElementDofs:
+        return ElementDofs(nodes=(self.node,))
+
+    def element_matrices(self, loads: Loads) -> dict[str, np.ndarray]:
+        return self.matrices()
+
 
 @dataclass(frozen=True)
 class Constraint:
@@ -81,6 +91,17 @@ class Constraint:
         if bad or not dofs:
             raise ValueError(f"Constraint.dofs = {self.dofs!r}: each must be one of {NODE_DOFS}")
         object.__setattr__(self, "dofs", dofs)
+
+    # -- element protocol (rotormodel.elements.base) -----------------------
+
+    frame = "stationary"
+
+    def element_dofs(self, name: str | None = None) -> ElementDofs:
+        """Its node's DOFs, those of ``dofs`` fixed to zero."""
+        return ElementDofs(nodes=(self.node,), fixed=tuple(NODE_DOFS.index(d) for d in self.dofs))
+
+    def element_matrices(self, loads: Loads) -> dict[str, np.ndarray]:
+        return {}
 
 
 @dataclass(frozen=True)
