@@ -203,33 +203,14 @@ class Rotor:
                                    outputs=())
 
     def assemble(self) -> "Model":
-        """Assemble the sparse matrices of the rotor.
+        """Assemble the sparse matrices of the rotor on its free DOFs.
 
-        Every element of :meth:`elements` gives its DOFs and its matrices
-        through the element protocol (``rotormodel.elements.base``). All DOFs
-        are numbered first (``Model.all_dofs``): the shaft nodes', then each
-        element's own DOFs (each flexible Disc's, then each blade row's).
-        Three kinds of DOFs are not independent:
-
-        * fixed to zero: the DOFs of a ``Constraint``, the 12 bore DOFs of
-          a Disc (the shaft-disc transition: the bore moves rigidly with the
-          shaft section, the disc's deviations from the hub frame vanish
-          there) and the 14 root DOFs of a row on a rigid hub;
-        * dependent: the 14 root DOFs of a row on a Disc, ``q_root = T
-          q_rim`` (the transition of the registry,
-          ``rotormodel.elements.transition``, ``q_rim`` the disc's rim-node
-          DOFs), whose centrifugal pull prestresses the disc;
-        * free: the rest (``Model.free``, ``Model.dofs``).
-
-        With the sparse transformation ``S`` (``Model.transformation``,
-        ``q_all = S q``: unit rows at the free DOFs, zero rows at the fixed
-        ones, the rows of ``T`` at the dependent ones) every matrix on the
-        free DOFs is ``S^T X S`` of the one assembled on all DOFs.
-
-        Returns
-        -------
-        Model
-            Matrices on the free DOFs.
+        Each element of :meth:`elements` gives its DOFs and matrices by the
+        element protocol (docs/architecture.md). All DOFs are numbered
+        (``Model.all_dofs``); the ones an element fixes (a Constraint, a
+        clamped bore or blade root) are removed, the ones a transition ties
+        to a carrier (``q_root = T q_rim``) follow it: ``q_all = S q``
+        (``Model.transformation``) and every matrix is ``S^T X S``.
         """
         from .elements.base import Loads
         from .elements.registry import SUMMATION_ORDER, TRANSITIONS

@@ -22,9 +22,9 @@ from rotormodel.elements.blade_row import NODE_DOFS as ROW_DOFS
 from rotormodel.elements.blade_row import (BladeRow, BladeSegment, blade_row_frequencies_hub_fixed,
                                            blade_row_matrices)
 from rotormodel.elements.disc import (
-    HUB_DOFS, LATERAL_PAIRS, NODE_DOFS, Disc, bore_indices, disc_blade_transition, disc_dofs,
-    disc_frequencies_hub_fixed, disc_matrices, disc_prestress, gyroscopic_frequencies,
-    hub_fixed_indices, rim_indices, row_rim_pull)
+    HUB_DOFS, LATERAL_PAIRS, NODE_DOFS, Disc, bore_indices, disc_dofs, disc_frequencies_hub_fixed,
+    disc_matrices, disc_prestress, gyroscopic_frequencies, hub_fixed_indices, rim_indices)
+from rotormodel.elements.transition import disc_blade_transition, row_rim_pull
 from rotormodel.elements.disc import _prestress_closed_form, _prestress_ode
 
 try:

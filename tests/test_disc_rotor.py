@@ -14,9 +14,9 @@ import scipy.linalg as la
 import rotormodel as rm
 from rotormodel.elements.blade_row import NODE_DOFS as ROW_DOFS
 from rotormodel.elements.blade_row import BladeRow, blade_row_matrices
-from rotormodel.elements.disc import (NODE_DOFS, Disc, disc_blade_transition,
-                                      disc_frequencies_hub_fixed, disc_matrices,
-                                      gyroscopic_frequencies, rim_indices, row_rim_pull)
+from rotormodel.elements.disc import (NODE_DOFS, Disc, disc_frequencies_hub_fixed, disc_matrices,
+                                      gyroscopic_frequencies, rim_indices)
+from rotormodel.elements.transition import disc_blade_transition, row_rim_pull
 
 STEEL = rm.Material(E=211e9, rho=7810.0, nu=0.3)
 AL = rm.Material(E=72e9, rho=2800.0, nu=0.3)

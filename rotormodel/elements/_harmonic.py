@@ -14,6 +14,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .. import _validate as check
 from ..dofs import AXIAL_TORSIONAL, LATERAL
 from .base import N_NODE_DOFS, NODE_DOFS, NODE_FAMILIES, ElementDofs, node_dofs
 
@@ -209,7 +210,21 @@ class HarmonicLayout:
 
     def local_dofs(self, name: str, n_radial_nodes: int, hub_labels: tuple[str, ...]
                    ) -> tuple[tuple[str, ...], tuple[str, ...], tuple[tuple[int, int, float], ...]]:
-        """Labels (``hub_labels``, then ``<name>.r<j>.<dof>``), families and pairs."""
+        """Labels, families and complex pairs of the local DOFs.
+
+        Returns
+        -------
+        labels : tuple of str
+            ``hub_labels`` (6), then ``<name>.r<j>.<dof>`` for radial node
+            ``j`` and each of ``node_dofs``.
+        families : tuple of str
+            ``"lateral"`` or ``"axial-torsional"`` per local DOF.
+        pairs : tuple of (int, int, float)
+            Complex pairs ``(a, b, sign)`` of the element's own lateral DOFs,
+            local indices: ``q[a] + i sign q[b]`` whirls like ``x + i y`` of
+            the hub. The hub pairs ``(x, y, +1)``, ``(ry, rx, -1)`` belong to
+            the shaft and are not repeated.
+        """
         labels = list(hub_labels)
         pairs = []
         pos = {d: k for k, d in enumerate(self.node_dofs)}
@@ -348,15 +363,53 @@ def kinetic_matrices(A, B, D, mass_weight: np.ndarray, r: np.ndarray) -> dict[st
     return {"M": M, "G": G, "M_ni": M_ni}
 
 
-def frequencies_hub_fixed(m: dict, free: np.ndarray, keep: np.ndarray, speed: float,
-                          n_modes: int | None, family: str | None, coupled: str) -> np.ndarray:
-    """Frequencies [Hz] of a harmonic element on a fixed hub, on the DOFs ``keep``.
+def hub_fixed_indices(element, family: str | None = None) -> np.ndarray:
+    """Local indices of the DOFs left with the hub fixed and radial node 0 clamped.
 
-    ``free`` are all DOFs left with the hub fixed and radial node 0 clamped,
-    ``keep`` the subset of ``family``: it must be decoupled from the rest
-    (relative 1e-12 in ``M``, ``speed G`` and the effective stiffness),
-    otherwise a ``ValueError`` ending in ``coupled`` says through what.
+    Parameters
+    ----------
+    element : BladeRow or Disc
+        Radial node 0 is the blade root or the disc's bore.
+    family : str, optional
+        None for all, or a key of the element's ``SUB_FAMILIES``.
     """
+    return element.layout.hub_fixed_indices(element.n_radial_nodes, family)
+
+
+def frequencies_hub_fixed(element, m: dict, speed: float, n_modes: int | None,
+                          family: str | None, coupled: str, *, owner: str) -> np.ndarray:
+    """Frequencies [Hz] of a harmonic element on a fixed hub, radial node 0 clamped.
+
+    The hub DOFs and those of radial node 0 (blade root, disc bore) are
+    eliminated; the frequencies are the positive imaginary parts of the
+    eigenvalues of ``M q'' + speed G q' + (K + speed^2 (K_w - M_ni)) q = 0``
+    (:func:`gyroscopic_frequencies`), in the inertial frame.
+
+    Parameters
+    ----------
+    element : BladeRow or Disc
+    m : dict
+        Its matrices (``M``, ``G``, ``K``, ``K_w``, ``M_ni``).
+    speed : float
+        Spin speed [rad/s].
+    n_modes : int or None
+        Number of frequencies returned (None: all).
+    family : str or None
+        Restrict to a DOF subset, a key of the element's ``SUB_FAMILIES``. It
+        must be decoupled from the rest (relative 1e-12 in ``M``, ``speed G``
+        and the effective stiffness), otherwise a ``ValueError`` says through
+        what (``coupled``, formatted with ``nm``).
+    owner : str
+        The public function, for the message on a bad ``speed``.
+
+    Returns
+    -------
+    numpy.ndarray
+        Frequencies [Hz], ascending.
+    """
+    speed = check.finite(owner, "speed", speed, "rad/s")
+    free = hub_fixed_indices(element)
+    keep = hub_fixed_indices(element, family)
     other = np.setdiff1d(free, keep)
     Keff = m["K"] + speed ** 2 * (m["K_w"] - m["M_ni"])
     if other.size:

@@ -76,6 +76,7 @@ from ._harmonic import N_ANGLES as _N_ANGLES
 from ._harmonic import ONE as _ONE
 from ._harmonic import SIN as _SIN
 from ._harmonic import frequencies_hub_fixed as _frequencies_hub_fixed
+from ._harmonic import hub_fixed_indices
 from .base import ElementDofs, Loads, node_dofs
 from .disc import Disc
 
@@ -397,6 +398,7 @@ class BladeRow:
 
     frame = "rotating"
     name_stem = "row"
+    layout = _LAYOUT
 
     def check_in_rotor(self, rotor, group: str, index: int, name: str) -> None:
         """The row's hub node is given and its disc is one of the rotor's."""
@@ -523,44 +525,17 @@ def blade_row_dofs(row: BladeRow, name: str) -> tuple[tuple[str, ...], tuple[str
                                                        tuple[tuple[int, int, float], ...]]:
     """Labels, families and complex pairs of the local DOFs of a row.
 
-    Parameters
-    ----------
-    row : BladeRow
-    name : str
-        Row name used in the labels.
-
-    Returns
-    -------
-    labels : tuple of str
-        One per local DOF of :func:`blade_row_matrices` (``6 + 14 n``). The
-        first six are the hub DOFs, labelled as the shaft's ``x_<node>`` ...
-        ``rz_<node>`` when ``row.node`` is set (``<name>.hub.x`` otherwise);
-        then ``<name>.r<j>.<dof>`` for radial node ``j`` and each of
-        :data:`NODE_DOFS`, e.g. ``"row1.r2.w0"``.
-    families : tuple of str
-        ``"lateral"`` or ``"axial-torsional"`` per local DOF.
-    pairs : tuple of (int, int, float)
-        Complex pairs ``(a, b, sign)`` of the row's own lateral DOFs, in local
-        indices: ``q[a] + i sign q[b]`` whirls like ``x + i y`` of the hub.
-        The hub pairs ``(x, y, +1)``, ``(ry, rx, -1)`` belong to the shaft and
-        are not repeated.
+    As :meth:`~rotormodel.elements._harmonic.HarmonicLayout.local_dofs`, one
+    per local DOF of :func:`blade_row_matrices` (``6 + 14 n``): the hub DOFs,
+    labelled as the shaft's ``x_<node>`` ... ``rz_<node>`` when ``row.node``
+    is set (``<name>.hub.x`` ... otherwise), then ``<name>.r<j>.<dof>`` for
+    radial node ``j`` (0 = root) and each of :data:`NODE_DOFS`, e.g.
+    ``"row1.r2.w0"``.
     """
     if not isinstance(name, str) or not name:
         raise ValueError(f"blade_row_dofs: name = {name!r}: expected a non-empty string")
     hub = node_dofs(row.node) if row.node is not None else tuple(f"{name}.hub.{d}" for d in HUB_DOFS)
     return _LAYOUT.local_dofs(name, row.n_radial_nodes, hub)
-
-
-def hub_fixed_indices(row: BladeRow, family: str | None = None) -> np.ndarray:
-    """Local indices of the DOFs left with the hub fixed and the root clamped.
-
-    Parameters
-    ----------
-    row : BladeRow
-    family : str, optional
-        None for all, or a key of :data:`SUB_FAMILIES`.
-    """
-    return _LAYOUT.hub_fixed_indices(row.n_radial_nodes, family)
 
 
 def blade_row_frequencies_hub_fixed(row: BladeRow, speed: float, n_modes: int | None = None,
@@ -578,29 +553,17 @@ def blade_row_frequencies_hub_fixed(row: BladeRow, speed: float, n_modes: int | 
     inertial frame (the rotating-frame blade frequency ``lambda`` appears as
     ``lambda + speed`` and ``|lambda - speed|``).
 
-    Parameters
-    ----------
-    row : BladeRow
-    speed : float
-        Spin speed [rad/s].
-    n_modes : int, optional
-        Number of frequencies returned (default all).
-    family : str, optional
-        Restrict to a DOF subset of :data:`SUB_FAMILIES`: ``"axial-torsional"``
-        (zero nodal diameter), ``"lateral"`` (one nodal diameter), or the
-        finer ``"axial"`` (``w0``), ``"torsional"`` (``v0``),
-        ``"lateral-in-plane"`` (``u``, ``v``), ``"lateral-out-of-plane"``
-        (``w``). The subset must be decoupled from the rest of the row;
-        otherwise a ``ValueError`` says so (stagger couples ``v`` and ``w``).
-
-    Returns
-    -------
-    numpy.ndarray
-        Frequencies [Hz], ascending (positive imaginary parts / 2 pi).
+    ``speed`` [rad/s], ``n_modes`` and ``family`` are those of
+    :func:`~rotormodel.elements._harmonic.frequencies_hub_fixed`: ``family``
+    a key of :data:`SUB_FAMILIES` (``"axial-torsional"``, ``"lateral"``, the
+    finer ``"axial"`` (``w0``), ``"torsional"`` (``v0``),
+    ``"lateral-in-plane"`` (``u``, ``v``), ``"lateral-out-of-plane"``
+    (``w``)), decoupled from the rest of the row (stagger couples ``v`` and
+    ``w``); ``n_gauss`` that of :func:`blade_row_matrices`. Returns the
+    frequencies [Hz], ascending (positive imaginary parts / 2 pi).
     """
-    speed = check.finite("blade_row_frequencies_hub_fixed", "speed", speed, "rad/s")
-    keep = hub_fixed_indices(row, family)
-    return _frequencies_hub_fixed(blade_row_matrices(row, n_gauss=n_gauss), hub_fixed_indices(row),
-                                  keep, speed, n_modes, family, "the row through {nm} (e.g. by stagger)")
+    return _frequencies_hub_fixed(row, blade_row_matrices(row, n_gauss=n_gauss), speed, n_modes,
+                                  family, "the row through {nm} (e.g. by stagger)",
+                                  owner="blade_row_frequencies_hub_fixed")
 
 

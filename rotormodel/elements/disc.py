@@ -78,6 +78,7 @@ from ._harmonic import N_ANGLES as _N_ANGLES
 from ._harmonic import ONE as _ONE
 from ._harmonic import SIN as _SIN
 from ._harmonic import frequencies_hub_fixed as _frequencies_hub_fixed
+from ._harmonic import hub_fixed_indices
 from ._harmonic import gyroscopic_frequencies  # noqa: F401  (public here since the first release)
 from .base import ElementDofs, Loads, node_dofs
 
@@ -264,6 +265,7 @@ class Disc:
 
     frame = "rotating"
     name_stem = "disc"
+    layout = _LAYOUT
 
     def check_in_rotor(self, rotor, group: str, index: int, name: str) -> None:
         """Given once (rows find their disc by identity); warn if the bore
@@ -556,25 +558,10 @@ def disc_dofs(disc: Disc, name: str) -> tuple[tuple[str, ...], tuple[str, ...],
                                               tuple[tuple[int, int, float], ...]]:
     """Labels, families and complex pairs of the local DOFs of a disc.
 
-    Parameters
-    ----------
-    disc : Disc
-    name : str
-        Disc name used in the labels.
-
-    Returns
-    -------
-    labels : tuple of str
-        One per local DOF of :func:`disc_matrices` (``6 + 12 (n + 1)``): the
-        shaft's ``x_<node>`` ... ``rz_<node>``, then ``<name>.r<j>.<dof>``
-        for radial node ``j`` (0 = bore) and each of :data:`NODE_DOFS`, e.g.
-        ``"disc1.r3.w0"``.
-    families : tuple of str
-        ``"lateral"`` or ``"axial-torsional"`` per local DOF.
-    pairs : tuple of (int, int, float)
-        Complex pairs ``(a, b, sign)`` of the disc's own lateral DOFs, local
-        indices: ``q[a] + i sign q[b]`` whirls like ``x + i y`` of the hub.
-        The hub pairs ``(x, y, +1)``, ``(ry, rx, -1)`` belong to the shaft.
+    As :meth:`~rotormodel.elements._harmonic.HarmonicLayout.local_dofs`, one
+    per local DOF of :func:`disc_matrices` (``6 + 12 (n + 1)``): the shaft's
+    ``x_<node>`` ... ``rz_<node>``, then ``<name>.r<j>.<dof>`` for radial node
+    ``j`` (0 = bore) and each of :data:`NODE_DOFS`, e.g. ``"disc1.r3.w0"``.
     """
     if not isinstance(disc, Disc):
         raise ValueError(f"disc_dofs: disc = {disc!r}: expected a Disc")
@@ -593,18 +580,6 @@ def rim_indices(disc: Disc) -> np.ndarray:
     return _LAYOUT.node_indices(disc.n_elements)
 
 
-def hub_fixed_indices(disc: Disc, family: str | None = None) -> np.ndarray:
-    """Local indices of the DOFs left with the hub fixed and the bore clamped.
-
-    Parameters
-    ----------
-    disc : Disc
-    family : str, optional
-        None for all, or a key of :data:`SUB_FAMILIES`.
-    """
-    return _LAYOUT.hub_fixed_indices(disc.n_radial_nodes, family)
-
-
 def disc_frequencies_hub_fixed(disc: Disc, speed: float, n_modes: int | None = None,
                                family: str | None = None, rim_pull: float = 0.0
                                ) -> np.ndarray:
@@ -616,30 +591,16 @@ def disc_frequencies_hub_fixed(disc: Disc, speed: float, n_modes: int | None = N
     the inertial frame: a rotating-frame frequency ``lambda`` appears as
     ``lambda + speed`` (forward) and ``|lambda - speed|`` (backward).
 
-    Parameters
-    ----------
-    disc : Disc
-    speed : float
-        Spin speed [rad/s].
-    n_modes : int, optional
-        Number of frequencies returned (default all).
-    family : str, optional
-        A DOF subset of :data:`SUB_FAMILIES` (``"axial"``: ``w0``;
-        ``"lateral-out-of-plane"``: ``wx, wy``; ...). It must be decoupled
-        from the rest of the disc, otherwise a ``ValueError`` says so.
-    rim_pull : float, optional
-        Radial rim pull per speed^2 [kg m] (:func:`disc_matrices`).
-
-    Returns
-    -------
-    numpy.ndarray
-        Frequencies [Hz], ascending.
+    ``speed`` [rad/s], ``n_modes`` and ``family`` (a key of
+    :data:`SUB_FAMILIES`: ``"axial"`` is ``w0``, ``"lateral-out-of-plane"``
+    ``wx, wy``, ...) are those of
+    :func:`~rotormodel.elements._harmonic.frequencies_hub_fixed`;
+    ``rim_pull`` [kg m] is the radial rim pull per speed^2 of
+    :func:`disc_matrices`. Returns the frequencies [Hz], ascending.
     """
-    speed = check.finite("disc_frequencies_hub_fixed", "speed", speed, "rad/s")
-    keep = hub_fixed_indices(disc, family)
-    return _frequencies_hub_fixed(disc_matrices(disc, rim_pull), hub_fixed_indices(disc), keep,
-                                  speed, n_modes, family, "the disc through {nm} (e.g. u0 and v0 "
-                                  "by Coriolis when spinning)")
+    return _frequencies_hub_fixed(disc, disc_matrices(disc, rim_pull), speed, n_modes, family,
+                                  "the disc through {nm} (e.g. u0 and v0 by Coriolis when "
+                                  "spinning)", owner="disc_frequencies_hub_fixed")
 
 
 # ------------------------------------------- names moved to elements.transition
