@@ -55,3 +55,32 @@ def node_index(owner: str, value: Any, n_nodes: int | None = None) -> int:
 
 def _unit(unit: str) -> str:
     return f" [{unit}]" if unit else ""
+
+
+def _parameters(obj, path: str):
+    """``(path, value)`` of every number in a (nested) rotor description."""
+    import dataclasses
+    import numbers
+
+    if isinstance(obj, bool) or obj is None or isinstance(obj, str):
+        return
+    if isinstance(obj, numbers.Real):
+        yield path, float(obj)
+    elif dataclasses.is_dataclass(obj):
+        for f in dataclasses.fields(obj):
+            yield from _parameters(getattr(obj, f.name), f"{path}.{f.name}" if path else f.name)
+    elif isinstance(obj, (tuple, list)):
+        for i, x in enumerate(obj):
+            yield from _parameters(x, f"{path}[{i}]")
+
+
+def extreme_parameter(rotor) -> str:
+    """``"path = value"`` of the rotor parameter furthest from unity in magnitude.
+
+    Named in the errors of absurd but finite data, whose products overflow the
+    assembled matrices or break the eigen-solvers.
+    """
+    params = [(p, v) for p, v in _parameters(rotor, "") if v != 0.0 and math.isfinite(v)]
+    worst = max(params, key=lambda pv: abs(math.log10(abs(pv[1]))), default=None)
+    return f"{worst[0]} = {worst[1]!r}" if worst else "a parameter"
+

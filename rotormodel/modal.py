@@ -853,7 +853,7 @@ def _refuse_absurd(model):
         with np.errstate(over="raise", invalid="raise", divide="ignore", under="ignore"):
             yield
     except _NUMERICAL_FAILURES as exc:
-        from .model import extreme_parameter
+        from ._validate import extreme_parameter
 
         rotor = getattr(model, "rotor", None)
         culprit = extreme_parameter(rotor) if rotor is not None else "a parameter"

@@ -280,29 +280,6 @@ class Model:
 _MATRIX_NAMES = ("M", "C", "G", "K", "K_w", "M_ni", "K_c", "K_amb", "B", "C_out")
 
 
-def _parameters(obj, path: str):
-    """``(path, value)`` of every number in a (nested) rotor description."""
-    import dataclasses
-
-    if isinstance(obj, bool) or obj is None or isinstance(obj, str):
-        return
-    if isinstance(obj, (int, float, np.floating, np.integer)):
-        yield path, float(obj)
-    elif dataclasses.is_dataclass(obj):
-        for f in dataclasses.fields(obj):
-            yield from _parameters(getattr(obj, f.name), f"{path}.{f.name}" if path else f.name)
-    elif isinstance(obj, (tuple, list)):
-        for i, x in enumerate(obj):
-            yield from _parameters(x, f"{path}[{i}]")
-
-
-def extreme_parameter(rotor) -> str:
-    """``"path = value"`` of the rotor parameter furthest from unity in magnitude."""
-    params = [(p, v) for p, v in _parameters(rotor, "") if v != 0.0 and np.isfinite(v)]
-    worst = max(params, key=lambda pv: abs(np.log10(abs(pv[1]))), default=None)
-    return f"{worst[0]} = {worst[1]!r}" if worst else "a parameter"
-
-
 LARGEST_ENTRY = 1e150
 """Largest accepted magnitude of a matrix entry (SI units). Physical rotors
 stay far below (a 1 um steel element gives stiffness entries near 1e30);
@@ -327,7 +304,7 @@ def _check_finite(model) -> None:
             bad.append(name)
     if not bad:
         return
-    culprit = extreme_parameter(model.rotor)
+    culprit = check.extreme_parameter(model.rotor)
     raise ValueError(f"Rotor: {culprit} makes the assembled {', '.join(bad)} matrices overflow "
                      f"(entries not finite or above {LARGEST_ENTRY:g}); allowed: physical SI values, whose "
                      "masses, inertias and stiffnesses stay well below that")
