@@ -118,7 +118,7 @@ class _Unit:
 def cosimulate(plant_fmu, controller_fmu, connections=None, *, t_end: float, step: float,
                inputs: dict | None = None, parameters: dict | None = None,
                start_values: dict | None = None, outputs=None, engine: str = "fmpy",
-               progress: bool | None = None) -> CosimResult:
+               progress: bool | None = None, components: dict | None = None) -> CosimResult:
     """Co-simulate a plant FMU and a controller FMU with a fixed-step Jacobi master.
 
     Parameters
@@ -156,6 +156,12 @@ def cosimulate(plant_fmu, controller_fmu, connections=None, *, t_end: float, ste
         level to warnings (a process-wide setting of libcosim).
     progress : bool, optional
         Show a tqdm progress bar; default only for runs of 20000 steps or more.
+    components : dict of str to path, optional
+        More FMUs in the loop, by instance name (``{"amplifier": "amp.fmu"}``):
+        their variables carry the prefix ``"<name>."``, they step with the
+        others, and ``connections`` must then be given (the default pairing by
+        name is for a plant and a controller alone). A name is an identifier
+        other than ``"plant"`` and ``"controller"``.
 
     Returns
     -------
@@ -198,7 +204,17 @@ def cosimulate(plant_fmu, controller_fmu, connections=None, *, t_end: float, ste
         raise ValueError(f"{owner}: t_end = {t_end!r} s: expected a whole number of steps of "
                          f"{step!r} s (e.g. {n_steps * step!r} s)")
 
-    units = [_load(owner, role, p) for role, p in zip(_ROLES, (plant_fmu, controller_fmu))]
+    extra = dict(components or {})
+    for role in extra:
+        if not (isinstance(role, str) and role.isidentifier()) or role in _ROLES:
+            raise ValueError(f"{owner}: components key {role!r}: expected an identifier other "
+                             f"than {_ROLES}")
+    if extra and connections is None:
+        raise ValueError(f"{owner}: components = {sorted(extra)}: pass connections=[(source, "
+                         "target), ...] (the default pairing by name covers a plant and a "
+                         "controller only)")
+    units = [_load(owner, role, p) for role, p in
+             zip(_ROLES + tuple(extra), (plant_fmu, controller_fmu, *extra.values()))]
     plan = _plan(owner, units, connections, inputs or {}, parameters or {}, start_values or {},
                  outputs)
     show = n_steps >= _PROGRESS_STEPS if progress is None else bool(progress)
@@ -250,8 +266,8 @@ def _resolve(owner, units, name, what, accept, available):
     if len(hits) == 1:
         return hits[0]
     if len(hits) > 1:
-        raise ValueError(f"{owner}: {what} {name!r} is ambiguous (both FMUs have it); write "
-                         f"'plant.{name}' or 'controller.{name}'")
+        raise ValueError(f"{owner}: {what} {name!r} is ambiguous (several FMUs have it); "
+                         "write it with its FMU's prefix, e.g. " + repr(f"plant.{name}"))
     raise ValueError(f"{owner}: {what} {name!r} is not known; available: {available}")
 
 
@@ -261,7 +277,7 @@ def _plan(owner, units, connections, inputs, parameters, start_values, outputs) 
 
     is_in = lambda v: v.causality == "input" and _is_real(v)      # noqa: E731
     is_out = lambda v: v.causality == "output" and _is_real(v)    # noqa: E731
-    plant, ctrl = units
+    plant, ctrl = units[:2]
     if connections is None:
         pairs = []
         for src, dst in ((plant, ctrl), (ctrl, plant)):
@@ -319,7 +335,7 @@ def _plan(owner, units, connections, inputs, parameters, start_values, outputs) 
     lookup = []
     for key in record:
         role, local = key.split(".", 1)
-        u = units[_ROLES.index(role)]
+        u = next(w for w in units if w.role == role)
         lookup.append((u, u.variables[local]))
     return {"pairs": pairs, "free": free, "settings": settings, "record": record, "lookup": lookup}
 
