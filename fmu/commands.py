@@ -8,11 +8,21 @@ from pathlib import Path
 
 #: Sample time of an exported controller when --dt is not given [s].
 DEFAULT_DT = 5e-5
+#: Stop time of the default experiment of an SSP system when --t-end is not given [s].
+DEFAULT_T_END = 0.1
 
 
 def _export_options(args) -> tuple[str, ...]:
     """The roles to export; options that contradict each other are bad input."""
     what = ("plant", "controller") if args.what == "both" else (args.what,)
+    if getattr(args, "system", False):
+        if args.what != "both" or args.kind != "native" or args.fmi_version not in (None, "2.0"):
+            raise ValueError("--system writes the plant and the controller as native FMI 2.0 "
+                             "FMUs in one SSP file: it takes neither --what, --kind pythonfmu "
+                             "nor --fmi-version 3.0")
+        return ("system",)
+    if getattr(args, "t_end", None) is not None:
+        raise ValueError("--t-end sets the SSP's default experiment: it needs --system")
     if args.fmi_version == "3.0" and args.kind != "native":
         raise ValueError(f"--fmi-version 3.0 with --kind {args.kind}: pythonfmu writes FMI 2.0 only; "
                          "use --kind native for FMI 3.0")
@@ -28,6 +38,8 @@ def _export_options(args) -> tuple[str, ...]:
 
 def _targets(out: Path, stem: str, what, kind: str) -> list[tuple[str, str, Path]]:
     """(role, kind, path) of every FMU the export writes."""
+    if tuple(what) == ("system",):
+        return [("system", "ssp", out / f"{stem}_system.ssp")]
     kinds = ("native", "pythonfmu") if kind == "both" else (kind,)
     return [(role, k, out / f"{stem}_{role}{'' if k == 'native' else '_pythonfmu'}.fmu")
             for role in what for k in kinds]
@@ -72,12 +84,14 @@ def cmd_export(args) -> int:
     _check_out_folder(out, targets, args.force)
     fmi_version = args.fmi_version or "2.0"
     settings = None
-    if "controller" in what:
+    if "controller" in what or "system" in what:
         # checked before any work: a missing or mismatched [controller] is a clear error
         settings = dict(controller_settings(case, args.controller),
                         dt=args.dt if args.dt is not None else DEFAULT_DT)
     reduced = reduce_case(case)
     systems = {}
+    if "system" in what:
+        return _export_system(args, case, reduced, settings, out, targets[0][2])
     if "plant" in what:
         systems["plant"] = reduced if args.speed is None else reduced.state_space(args.speed)
     if settings is not None:
@@ -104,6 +118,37 @@ def cmd_export(args) -> int:
     else:
         for p in written:
             print(f"written {p}")
+    return 0
+
+
+def _export_system(args, case, reduced, settings, out: Path, path: Path) -> int:
+    """``export-fmu --system``: one SSP file (:func:`fmu.ssp.export_system`)."""
+    from controllers.settings import design
+
+    from .ssp import export_system
+
+    ctrl = design(reduced, settings, rotor=case.rotor, name="controller")
+    speed = args.speed if args.speed is not None else float(settings.get("design_speed", 0.0))
+    t_end = args.t_end if args.t_end is not None else DEFAULT_T_END
+    dt = float(settings["dt"])
+    created = [p for p in reversed((out, *out.parents)) if not p.exists()]
+    out.mkdir(parents=True, exist_ok=True)
+    try:
+        sx = export_system(reduced, ctrl, path, speed=speed,
+                           t_end=max(1, round(t_end / dt)) * dt, overwrite=args.force)
+    except BaseException:
+        for folder in reversed(created):
+            if folder.is_dir() and not any(folder.iterdir()):
+                folder.rmdir()
+        raise
+    if args.json:
+        print(json.dumps({"files": [str(sx.path)], "components": list(sx.components),
+                          "connections": [list(c) for c in sx.connections],
+                          "step": sx.step, "t_end": sx.t_end,
+                          "n_states_plant": reduced.n_states}, indent=2))
+    else:
+        print(f"written {sx.path}: {', '.join(sx.components)}, step {sx.step:g} s, "
+              f"stop time {sx.t_end:g} s")
     return 0
 
 
@@ -151,6 +196,14 @@ def register(sub, add_case_arguments) -> None:
                     help=f"sample time of the exported controller [s] (default {DEFAULT_DT:g})")
     sp.add_argument("--speed", type=SPEED_ARG, default=None,
                     help="export the plant at this speed [rad/s] instead of the LPV plant")
+    sp.add_argument("--system", action="store_true",
+                    help="write one SSP file (<name>_system.ssp): drive (speed source), LPV "
+                         "plant, controller and its analog ends as native FMI 2.0 FMUs, their "
+                         "connections, the parameter set 'default' and a default experiment, "
+                         "plus OspSystemStructure.xml; --speed is then the drive's speed")
+    sp.add_argument("--t-end", type=float_arg(gt=0.0, unit="s"), default=None,
+                    help=f"stop time of the SSP's default experiment [s] (with --system; "
+                         f"default {DEFAULT_T_END:g})")
     sp.add_argument("--out", default="fmus", help="output folder (default: fmus)")
     sp.add_argument("--force", action="store_true", help="overwrite FMUs that exist")
     sp.set_defaults(func=cmd_export)

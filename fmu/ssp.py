@@ -422,6 +422,9 @@ def export_system(reduced, controller, path, *, speed: float, acceleration: floa
         raise ValueError(f"{_OWNER}: path = {str(path)!r}: expected a file name ending in '.ssp'")
     if path.exists() and not overwrite:
         raise ValueError(f"{_OWNER}: {str(path)!r} already exists; pass overwrite=True to replace it")
+    if not path.parent.is_dir():
+        raise ValueError(f"{_OWNER}: path = {str(path)!r}: its folder {str(path.parent)!r} "
+                         "does not exist")
     if not isinstance(reduced, ReducedModel):
         raise ValueError(f"{_OWNER}: reduced = {type(reduced).__name__}: expected a "
                          "rotormodel ReducedModel (rotormodel.reduce)")

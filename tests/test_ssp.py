@@ -10,6 +10,12 @@ References, each independent of the code that writes the file:
 - the SSP 1.0 XSDs of the Modelica Association and the OSP system-structure XSD
   (shipped in ``tests/reference/ssp``, see its README) validate the XML with
   lxml; a mutated document must fail them (the validator can say no).
+- an independent formulation in numpy: the Jacobi master's linear map over
+  one step, built here from the plant (``reduced.state_space`` at the speed
+  the drive holds over the step), the discrete controller and its analog
+  blocks, each advanced by scipy's ``expm`` zero-order hold, the held inputs
+  as states. The FMUs' Pade ``expm`` agrees with scipy's to ~1e-15 per step;
+  with the loop's slow growth over 150 steps, 1e-9 relative to ``max |y|``.
 - the drive's speed ramp is compared with its closed form ``w0 + a t``.
 - ``fmpy validate`` on every FMU.
 """
@@ -35,6 +41,7 @@ DT = 1e-4          # controller sample time and communication step [s]
 SPEED = 1000.0     # [rad/s]
 ACCEL = 2000.0     # [rad/s^2]
 N = 150            # steps compared
+X0 = {1: 2e-5, 4: -1e-5, 9: 5e-6}   # plant initial state: FMU parameter x0[k] -> value
 XSD = Path(__file__).parent / "reference" / "ssp"
 # the staggered example rotor's signals, written out: the wiring the test expects
 SENSORS = ("amb_a.x", "amb_a.y", "amb_b.x", "amb_b.y", "amb_z.z")
@@ -62,7 +69,7 @@ def design():
 
 def _export(design, folder, analog):
     reduced, pid = design
-    x0 = {f"plant.x0[{k}]": v for k, v in ((1, 2e-5), (4, -1e-5), (9, 5e-6))}
+    x0 = {f"plant.x0[{k}]": v for k, v in X0.items()}
     sx = export_system(reduced, pid, folder / f"pump_{analog}.ssp", speed=SPEED,
                        acceleration=ACCEL, t_end=N * DT, parameters=x0, analog=analog)
     return sx, sx.extract(folder / analog)
@@ -152,18 +159,84 @@ def _libcosim(execution, folder):
     return out
 
 
-def _close(a, b):
+def _close(a, b, rtol=RTOL):
     scale = np.max(np.abs(b))
     assert scale > 1e-7                 # the run moves: a comparison of zeros proves nothing
-    assert np.max(np.abs(a - b)) <= RTOL * scale, np.max(np.abs(a - b)) / scale
+    assert np.max(np.abs(a - b)) <= rtol * scale, np.max(np.abs(a - b)) / scale
+
+
+def _zoh(A, B, h):
+    from scipy.linalg import expm
+
+    n, m = B.shape
+    M = expm(np.block([[A, B], [np.zeros((m, n + m))]]) * h)
+    return M[:n, :n], M[:n, n:]
+
+
+def _blocks(table, keys):
+    """Block-diagonal (A, B, C) of the SISO analog blocks in the order of ``keys``."""
+    from scipy.linalg import block_diag
+
+    return [block_diag(*[np.atleast_2d(np.asarray(getattr(table[k], M), float)) for k in keys])
+            for M in "ABC"]
+
+
+def _jacobi(design, x0, analog: bool):
+    """Plant outputs of the system as the Jacobi master runs it, from its linear map.
+
+    State: the FMU states and the inputs each FMU holds over the step (the
+    values read after the previous step). Per step every FMU advances from
+    its state with its held inputs; then each held input becomes the new
+    output of its source (the controller's output uses its new state and the
+    input it held over the step: its feedthrough sees the previous sample).
+    """
+    reduced, pid = design
+    p0 = reduced.state_space(SPEED)
+    iu = [list(p0.input_labels).index(u) for u in pid.output_labels]
+    iy = [list(p0.output_labels).index(y) for y in pid.input_labels]
+    Ac, Bc, Cc, Dc = (np.asarray(m, float) for m in (pid.A, pid.B, pid.C, pid.D))
+    Cp = np.asarray(p0.C, float)[iy]
+    if analog:
+        Aa, Ba, Ca = _blocks(pid.analog.actuator, pid.output_labels)
+        As, Bs, Cs = _blocks(pid.analog.sensor, pid.input_labels)
+        Pa, Ga = _zoh(Aa, Ba, DT)
+        Ps, Gs = _zoh(As, Bs, DT)
+    xp, xc = np.asarray(x0, float), np.zeros(Ac.shape[0])
+    y = Cp @ xp
+    if analog:
+        xa, xs = np.zeros(Aa.shape[0]), np.zeros(As.shape[0])
+        # initialization passes: sensor, amplifier and controller outputs from zero states
+        vs, vc = y, Cs @ xs
+        va = Cc @ xc + Dc @ vc
+        vp = Ca @ xa
+    else:
+        vc = y
+        vp = Cc @ xc + Dc @ vc
+    out = [y]
+    for k in range(N):
+        plant = reduced.state_space(SPEED + ACCEL * k * DT)   # the speed held over step k
+        P, G = _zoh(np.asarray(plant.A, float), np.asarray(plant.B, float)[:, iu], DT)
+        xp, xc_new = P @ xp + G @ vp, Ac @ xc + Bc @ vc
+        if analog:
+            xa, xs = Pa @ xa + Ga @ va, Ps @ xs + Gs @ vs
+            vp, va, vs, vc = Ca @ xa, Cc @ xc_new + Dc @ vc, Cp @ xp, Cs @ xs
+        else:
+            vp, vc = Cc @ xc_new + Dc @ vc, Cp @ xp
+        xc = xc_new
+        out.append(Cp @ xp)
+    return np.array(out)
 
 
 @pytest.mark.parametrize("which", ["omitted", pytest.param("full", marks=pytest.mark.slow)])
-def test_ecos_runs_the_ssp_as_cosimulate(which, request):
+def test_ecos_runs_the_ssp_as_cosimulate(which, request, design):
     sx, fmus = request.getfixturevalue(which)
     ref = _reference(sx, fmus, which == "full")
     got = _ecos(sx.path)
     _close(got[:, :-1], np.column_stack([ref[f"plant.{y}"] for y in SENSORS]))
+    x0 = np.zeros(design[0].n_states)
+    for k, value in X0.items():
+        x0[k - 1] = value
+    _close(got[:, :-1], _jacobi(design, x0, which == "full"), rtol=1e-9)
     # the drive ramps the speed as its closed form w0 + a t (to rounding of the ZOH sum)
     t = np.arange(N + 1) * DT
     assert np.allclose(got[:, -1], SPEED + ACCEL * t, rtol=1e-13, atol=0.0)
@@ -293,6 +366,7 @@ def test_bad_input(design, tmp_path):
     kw = dict(speed=SPEED, t_end=10 * DT)
     cases = [
         (dict(path=tmp_path / "a.zip"), "path = .*'.ssp'"),
+        (dict(path=tmp_path / "no" / "a.ssp"), "does not exist"),
         (dict(speed=float("nan")), "speed = nan"),
         (dict(speed=2900.0, acceleration=1e6), "beyond the plant's max_speed"),
         (dict(step=1.5 * DT), "step = .*whole number"),
