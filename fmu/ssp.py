@@ -38,9 +38,11 @@ The components:
     from ``command_<amb>.i_<axis>`` [A] to ``<amb>.i_<axis>`` [A], ``sensor``
     from ``<amb>.<axis>`` [m] to ``filtered_<amb>.<axis>`` [m]. Only present
     when the controller carries them.
-actuators
-    FMUs given through ``actuators=`` (one per magnetic bearing, e.g. a
-    nonlinear AMB actuator model), with the connections the caller gives.
+``actuator_<bearing>``
+    With ``actuators=``: one nonlinear AMB actuator FMU per magnetic bearing
+    (:func:`fmu.export_actuator`: magnet force law, amplifier limits,
+    touchdown bearing) between the controller's command and a plant with
+    force inputs, connected by name (see :func:`export_system`).
 
 Exchange order. Every engine that reads the file runs it as a fixed-step
 Jacobi master: all components step from ``t_k`` to ``t_k + h`` with the
@@ -336,6 +338,45 @@ def _osp(comps, connections, parameters, step, t_end) -> str:
 
 # -- the export ----------------------------------------------------------------
 
+_FIXED = ("drive", "plant", "controller", "amplifier", "sensor")
+
+
+def _export_actuator():
+    """:func:`fmu.export_actuator`, or a ValueError where this installation has none."""
+    try:
+        from .actuator import export_actuator
+    except ImportError:
+        raise ValueError(f"{_OWNER}: actuators: actuator FMU not available (no "
+                         "fmu.export_actuator); pass FMU files instead") from None
+    return export_actuator
+
+
+def _actuator_table(actuators) -> dict:
+    """Component name -> Actuator or FMU path, checked."""
+    if actuators is None:
+        return {}
+    if isinstance(actuators, dict):
+        table = dict(actuators)
+    else:
+        table = {}
+        for a in actuators:
+            name = getattr(a, "name", None)
+            if not isinstance(name, str):
+                raise ValueError(f"{_OWNER}: actuators item {a!r}: expected a "
+                                 "controllers.actuators.Actuator (with a name)")
+            table[f"actuator_{name}"] = a
+    for key, item in table.items():
+        if not (isinstance(key, str) and key.isidentifier()) or key in _FIXED:
+            raise ValueError(f"{_OWNER}: actuators key {key!r}: expected an identifier other "
+                             f"than {_FIXED}")
+        if isinstance(item, (str, os.PathLike)):
+            if not Path(os.fspath(item)).is_file():
+                raise ValueError(f"{_OWNER}: actuators[{key!r}] = {str(item)!r}: no such file")
+        else:
+            _export_actuator()
+    return table
+
+
 def export_system(reduced, controller, path, *, speed: float, acceleration: float = 0.0,
                   actuators: dict | None = None, plant_fmu=None, analog: str = "fmu",
                   t_end: float = 0.1, step: float | None = None,
@@ -362,16 +403,22 @@ def export_system(reduced, controller, path, *, speed: float, acceleration: floa
         Spin acceleration [rad/s^2] (the drive's input ``acceleration``):
         ``speed(t) = speed + acceleration t``; the speed must stay within the
         plant's range up to ``t_end`` (the plant FMU refuses it beyond).
-    actuators : dict of str to path, optional
-        More FMI 2.0 co-simulation FMUs by component name (identifiers), e.g.
-        nonlinear AMB actuators. Their inputs are connected from the output of
-        the same name of the plant, the controller or the drive (one of
-        them), and their outputs to the plant's inputs of the same name. An
-        actuator models its amplifier: with ``actuators`` the controller's
-        outputs go to the actuators, not to an ``amplifier`` component.
+    actuators : sequence of controllers.actuators.Actuator, or dict, optional
+        Nonlinear AMB actuators (magnet force law, amplifier limits,
+        touchdown bearing), one FMU each (:func:`fmu.export_actuator`), as
+        the components ``actuator_<bearing>``; or a dict of component name
+        (an identifier) to an ``Actuator`` or to an FMI 2.0 co-simulation FMU
+        file. With actuators the plant is exported with force inputs
+        (``export_native(reduced, force_inputs=True)``: inputs ``<amb>.f_x``
+        [N], extra outputs ``<amb>.actuator_x``, ``<amb>.actuator_v_x``), the
+        actuator models the amplifier (no ``amplifier`` component), and the
+        connections go by name: each actuator input from the one output of
+        that name among the plant, the controller and the drive (an input
+        no component outputs, such as ``<amb>.levitation``, keeps its start
+        value or the value given in ``parameters``), each actuator output to
+        the plant input of that name.
     plant_fmu : str or os.PathLike, optional
-        A plant FMU to use instead of the export of ``reduced`` (e.g. a plant
-        driven by actuator forces).
+        A plant FMU to use instead of the export of ``reduced``.
     analog : {"fmu", "omit"}
         ``"fmu"``: the controller's analog ends as the components
         ``amplifier`` and ``sensor``; ``"omit"``: leave them out (the loop
@@ -454,14 +501,7 @@ def export_system(reduced, controller, path, *, speed: float, acceleration: floa
         raise ValueError(f"{_OWNER}: speed = {speed!r} rad/s, acceleration = {acceleration!r} "
                          f"rad/s^2: the speed reaches {top!r} rad/s by t_end = {t_end!r} s, "
                          f"beyond the plant's max_speed = {float(limit)!r} rad/s")
-    actuators = dict(actuators or {})
-    fixed = ("drive", "plant", "controller", "amplifier", "sensor")
-    for key, fmu_file in actuators.items():
-        if not (isinstance(key, str) and key.isidentifier()) or key in fixed:
-            raise ValueError(f"{_OWNER}: actuators key {key!r}: expected an identifier other "
-                             f"than {fixed}")
-        if not Path(os.fspath(fmu_file)).is_file():
-            raise ValueError(f"{_OWNER}: actuators[{key!r}] = {str(fmu_file)!r}: no such file")
+    actuators = _actuator_table(actuators)
     if plant_fmu is not None and not Path(os.fspath(plant_fmu)).is_file():
         raise ValueError(f"{_OWNER}: plant_fmu = {str(plant_fmu)!r}: no such file")
 
@@ -485,8 +525,9 @@ def export_system(reduced, controller, path, *, speed: float, acceleration: floa
         res.mkdir()
         fmus = {"drive": export_native(_drive(), res / "drive.fmu", step_size=step)}
         if plant_fmu is None:
+            extra = {"force_inputs": True} if actuators else {}
             fmus["plant"] = export_native(reduced, res / "plant.fmu", speed=speed,
-                                          max_speed=max_speed, step_size=step)
+                                          max_speed=max_speed, step_size=step, **extra)
         else:
             fmus["plant"] = Path(shutil.copyfile(plant_fmu, res / "plant.fmu"))
         fmus["controller"] = export_native(controller, res / "controller.fmu", step_size=step)
@@ -496,8 +537,11 @@ def export_system(reduced, controller, path, *, speed: float, acceleration: floa
         if ends.sensor:
             sen = _diagonal(ends.sensor, "", "filtered_", "sensor")
             fmus["sensor"] = export_native(sen, res / "sensor.fmu", step_size=step)
-        for key, fmu_file in actuators.items():
-            fmus[key] = Path(shutil.copyfile(fmu_file, res / f"{key}.fmu"))
+        for key, item in actuators.items():
+            if isinstance(item, (str, os.PathLike)):
+                fmus[key] = Path(shutil.copyfile(item, res / f"{key}.fmu"))
+            else:
+                fmus[key] = _export_actuator()(item, res / f"{key}.fmu", step_size=step)
         variables = {c: _variables(p) for c, p in fmus.items()}
 
         # connections, built from the controller's own signal labels
@@ -520,12 +564,11 @@ def export_system(reduced, controller, path, *, speed: float, acceleration: floa
             for v, (causality, _, _) in variables[key].items():
                 if causality == "input":
                     found = [c for c in sources if variables[c].get(v, ("",))[0] == "output"]
-                    if len(found) != 1:
-                        raise ValueError(
-                            f"{_OWNER}: actuator {key!r} input {v!r}: "
-                            + ("no output of that name in " if not found else "outputs of that name in ")
-                            + f"{list(found) or list(sources)}; one component must drive it")
-                    conns.append(((found[0], v), (key, v)))
+                    if len(found) > 1:
+                        raise ValueError(f"{_OWNER}: actuator {key!r} input {v!r}: outputs of "
+                                         f"that name in {found}; one component must drive it")
+                    if found:
+                        conns.append(((found[0], v), (key, v)))
                 elif causality == "output" and variables["plant"].get(v, ("",))[0] == "input":
                     conns.append(((key, v), ("plant", v)))
         for (sc, sv), (dc, dv) in conns:

@@ -389,9 +389,63 @@ def test_bad_input(design, tmp_path):
     assert not list(tmp_path.iterdir())      # nothing written
 
 
+# the staggered rotor's bearings and axes, written out
+BEARINGS = {"amb_a": ("x", "y"), "amb_b": ("x", "y"), "amb_z": ("z",)}
+
+
+def _actuator_wiring():
+    """Connections of the system with actuator FMUs (docs/fmu.md, Actuator FMU), by hand."""
+    pairs = [("drive.speed", "plant.speed")] + [(f"plant.{y}", f"controller.{y}")
+                                                for y in SENSORS]
+    for amb, axes in BEARINGS.items():
+        comp = f"actuator_{amb}"
+        pairs.append(("drive.speed", f"{comp}.speed"))
+        for a in axes:
+            pairs += [(f"controller.{amb}.i_{a}", f"{comp}.{amb}.i_{a}"),
+                      (f"plant.{amb}.actuator_{a}", f"{comp}.{amb}.actuator_{a}"),
+                      (f"plant.{amb}.actuator_v_{a}", f"{comp}.{amb}.actuator_v_{a}"),
+                      (f"{comp}.{amb}.f_{a}", f"plant.{amb}.f_{a}")]
+    return pairs
+
+
+@pytest.mark.slow
 def test_actuator_fmus_join_the_system(design, tmp_path):
-    """Actuator FMUs (nonlinear AMB force, amplifier, touchdown) in place of the amplifier."""
-    export_actuator = getattr(fmu, "export_actuator", None)
-    if export_actuator is None:
+    """Nonlinear actuator FMUs in place of the linear force law: ecos = cosimulate."""
+    if getattr(fmu, "export_actuator", None) is None:
         pytest.skip("actuator FMU not available (fmu.export_actuator)")
-    pytest.skip("actuator FMU not available: the system test awaits its variables")
+    from controllers.actuators import actuators_for
+
+    reduced, pid = design
+    acts = actuators_for(reduced, air_gap=5e-4)
+    sx = export_system(reduced, pid, tmp_path / "nonlinear.ssp", speed=SPEED, acceleration=ACCEL,
+                       t_end=N * DT, actuators=acts, analog="omit",
+                       parameters={f"plant.x0[{k}]": v for k, v in X0.items()})
+    assert set(sx.components) == {"drive", "plant", "controller", *(f"actuator_{a}"
+                                                                     for a in BEARINGS)}
+    assert sorted(sx.connections) == sorted(_actuator_wiring())
+    fmus = sx.extract(tmp_path / "x")
+    others = {k: v for k, v in fmus.items() if k not in ("plant", "controller")}
+    params = {k: v for k, v in sx.parameters.items() if k != "drive.acceleration"}
+    ref = cosimulate(fmus["plant"], fmus["controller"], _actuator_wiring(), t_end=N * DT,
+                     step=DT, inputs={"drive.acceleration": ACCEL}, parameters=params,
+                     outputs=[f"plant.{y}" for y in SENSORS], components=others)
+    got = _ecos(sx.path)
+    _close(got[:, :-1], np.column_stack([ref[f"plant.{y}"] for y in SENSORS]))
+    from fmpy.validation import validate_fmu
+
+    for name, path in fmus.items():
+        assert validate_fmu(str(path)) == [], name
+
+
+def test_actuators_without_the_actuator_fmu_are_refused(design, tmp_path):
+    """Actuator objects need fmu.export_actuator; where it is missing, a clear error."""
+    if getattr(fmu, "export_actuator", None) is not None:
+        pytest.skip("the actuator FMU is available here")
+    reduced, pid = design
+
+    class Stand:        # an object that is not an FMU file: it needs the export
+        name = "amb_a"
+
+    with pytest.raises(ValueError, match="actuator FMU not available"):
+        export_system(reduced, pid, tmp_path / "s.ssp", speed=SPEED, t_end=10 * DT,
+                      actuators=[Stand()])
