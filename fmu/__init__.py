@@ -5,7 +5,11 @@
 - :func:`export_pythonfmu`: an FMI 2.0 co-simulation FMU built with pythonfmu
   (the host process needs a Python with numpy).
 - :func:`cosimulate`: a fixed-step master for a plant FMU and a controller
-  FMU, through fmpy or the Open Simulation Platform's libcosim (libcosimpy).
+  FMU (and more FMUs), through fmpy or the Open Simulation Platform's libcosim
+  (libcosimpy).
+- :func:`export_system`: the plant, the controller, its analog ends and a
+  speed source as one SSP 1.0 system (with the OSP's
+  ``OspSystemStructure.xml``) that ecos, OMSimulator and libcosim open.
 
 ``system`` is a ``control.StateSpace`` (a plant at one speed, a continuous or
 discrete controller) or a ``rotormodel.ReducedModel``, whose FMU takes the
@@ -19,5 +23,7 @@ Depends on ``rotormodel`` and ``controllers``; neither depends on it.
 from .cosim import CosimResult, cosimulate
 from .native import export_native
 from .pythonfmu_export import export_pythonfmu
+from .ssp import SystemExport, export_system
 
-__all__ = ["CosimResult", "cosimulate", "export_native", "export_pythonfmu"]
+__all__ = ["CosimResult", "SystemExport", "cosimulate", "export_native", "export_pythonfmu",
+           "export_system"]
