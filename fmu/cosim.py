@@ -1,7 +1,7 @@
-"""Fixed-step co-simulation of a plant FMU and a controller FMU.
+"""Fixed-step co-simulation of a plant FMU and a controller FMU (and more FMUs).
 
-:func:`cosimulate` runs two co-simulation FMUs (FMI 2.0 or 3.0) side by side
-with a Jacobi master: every communication step both FMUs step from the same
+:func:`cosimulate` runs co-simulation FMUs (FMI 2.0 or 3.0) side by side
+with a Jacobi master: every communication step all FMUs step from the same
 time, then the outputs are read and copied to the connected inputs. The same
 algorithm runs either in this process through fmpy (``engine="fmpy"``) or in
 the Open Simulation Platform's libcosim through libcosimpy

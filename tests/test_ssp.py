@@ -22,6 +22,7 @@ References, each independent of the code that writes the file:
 
 from __future__ import annotations
 
+import re
 import zipfile
 from pathlib import Path
 
@@ -449,3 +450,43 @@ def test_actuators_without_the_actuator_fmu_are_refused(design, tmp_path):
     with pytest.raises(ValueError, match="actuator FMU not available"):
         export_system(reduced, pid, tmp_path / "s.ssp", speed=SPEED, t_end=10 * DT,
                       actuators=[Stand()])
+
+
+def _cli(*args):
+    import subprocess
+    import sys
+
+    return subprocess.run([sys.executable, "-m", "rotormodel.cli", "export-fmu", *args],
+                          capture_output=True, text=True)
+
+
+def test_cli_system_refuses_contradicting_options(tmp_path):
+    for extra, match in ((["--system", "--kind", "pythonfmu"], "--system writes"),
+                         (["--t-end", "0.1"], "--t-end .* needs --system")):
+        r = _cli("--example", "staggered", "--out", str(tmp_path / "o"), *extra)
+        assert r.returncode == 2, (extra, r.stderr)
+        assert len(r.stderr.strip().splitlines()) == 1 and re.search(match, r.stderr)
+    assert not (tmp_path / "o").exists()
+
+
+@pytest.mark.slow
+def test_cli_system_writes_a_running_ssp(tmp_path):
+    import json
+
+    r = _cli("--example", "staggered", "--system", "--out", str(tmp_path / "o"), "--t-end",
+             "0.002", "--json")
+    assert r.returncode == 0, r.stderr
+    info = json.loads(r.stdout)
+    path = Path(info["files"][0])
+    assert path.name.endswith("_system.ssp") and path.is_file()
+    assert info["components"][:3] == ["drive", "plant", "controller"]
+    assert info["t_end"] == pytest.approx(0.002, rel=1e-12)
+    from ecospy import EcosSimulation
+
+    with EcosSimulation(ssp_path=str(path), step_size=info["step"]) as sim:
+        sim.init(parameter_set=PARAMETER_SET)
+        assert sim.step(round(info["t_end"] / info["step"])) == pytest.approx(info["t_end"])
+        assert np.isfinite(sim.get_real("plant::amb_a.x"))
+        sim.terminate()
+    r = _cli("--example", "staggered", "--system", "--out", str(tmp_path / "o"))
+    assert r.returncode != 0 and "exist" in r.stderr        # no overwrite without --force
