@@ -343,11 +343,12 @@ _FIXED = ("drive", "plant", "controller", "amplifier", "sensor")
 
 def _export_actuator():
     """:func:`fmu.export_actuator`, or a ValueError where this installation has none."""
-    try:
-        from .actuator import export_actuator
-    except ImportError:
+    import importlib
+
+    export_actuator = getattr(importlib.import_module(__package__), "export_actuator", None)
+    if export_actuator is None:
         raise ValueError(f"{_OWNER}: actuators: actuator FMU not available (no "
-                         "fmu.export_actuator); pass FMU files instead") from None
+                         "fmu.export_actuator); pass FMU files instead")
     return export_actuator
 
 

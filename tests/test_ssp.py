@@ -328,6 +328,16 @@ def test_the_xml_validates_against_the_ssp_and_osp_schemas(omitted):
                       "plant.x0[4]": -1e-5, "plant.x0[9]": 5e-6}
     exp = root.find("ssd:DefaultExperiment", ns)
     assert float(exp.get("stopTime")) == pytest.approx(N * DT, rel=1e-15)
+    # the SSD schema skips annotation content; libxml2 refuses OSP's annotation schema as
+    # non-deterministic, so the annotation is checked by hand: osp:Algorithm holding one
+    # osp:FixedStepAlgorithm whose required baseStepSize is the step
+    osp_ns = "{http://opensimulationplatform.com/SSP/OSPAnnotations}"
+    annotation = exp.find(".//{http://ssp-standard.org/SSP1/SystemStructureCommon}Annotation")
+    assert annotation.get("type") == "com.opensimulationplatform"
+    (algorithm,) = list(annotation)
+    assert algorithm.tag == f"{osp_ns}Algorithm"
+    (fixed,) = list(algorithm)
+    assert fixed.tag == f"{osp_ns}FixedStepAlgorithm" and float(fixed.get("baseStepSize")) == DT
     # the validator can say no: a connector kind outside the schema's enumeration
     bad = etree.fromstring(etree.tostring(root))
     bad.find(".//ssd:Connector", ns).set("kind", "sideways")
