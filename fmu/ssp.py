@@ -72,6 +72,10 @@ from xml.sax.saxutils import quoteattr
 
 import numpy as np
 
+from controllers.actuators import Actuator
+
+from .actuator import export_actuator
+
 _OWNER = "export_system"
 
 #: Name of the SSP parameter set every component's ``.ssv`` holds (ecos applies
@@ -341,17 +345,6 @@ def _osp(comps, connections, parameters, step, t_end) -> str:
 _FIXED = ("drive", "plant", "controller", "amplifier", "sensor")
 
 
-def _export_actuator():
-    """:func:`fmu.export_actuator`, or a ValueError where this installation has none."""
-    import importlib
-
-    export_actuator = getattr(importlib.import_module(__package__), "export_actuator", None)
-    if export_actuator is None:
-        raise ValueError(f"{_OWNER}: actuators: actuator FMU not available (no "
-                         "fmu.export_actuator); pass FMU files instead")
-    return export_actuator
-
-
 def _actuator_table(actuators) -> dict:
     """Component name -> Actuator or FMU path, checked."""
     if actuators is None:
@@ -373,8 +366,9 @@ def _actuator_table(actuators) -> dict:
         if isinstance(item, (str, os.PathLike)):
             if not Path(os.fspath(item)).is_file():
                 raise ValueError(f"{_OWNER}: actuators[{key!r}] = {str(item)!r}: no such file")
-        else:
-            _export_actuator()
+        elif not isinstance(item, Actuator):
+            raise ValueError(f"{_OWNER}: actuators[{key!r}] = {item!r}: expected a "
+                             "controllers.actuators.Actuator or the path of an actuator FMU")
     return table
 
 
@@ -542,7 +536,7 @@ def export_system(reduced, controller, path, *, speed: float, acceleration: floa
             if isinstance(item, (str, os.PathLike)):
                 fmus[key] = Path(shutil.copyfile(item, res / f"{key}.fmu"))
             else:
-                fmus[key] = _export_actuator()(item, res / f"{key}.fmu", step_size=step)
+                fmus[key] = export_actuator(item, res / f"{key}.fmu", step_size=step)
         variables = {c: _variables(p) for c, p in fmus.items()}
 
         # connections, built from the controller's own signal labels

@@ -422,8 +422,6 @@ def _actuator_wiring():
 @pytest.mark.slow
 def test_actuator_fmus_join_the_system(design, tmp_path):
     """Nonlinear actuator FMUs in place of the linear force law: ecos = cosimulate."""
-    if getattr(fmu, "export_actuator", None) is None:
-        pytest.skip("actuator FMU not available (fmu.export_actuator)")
     from controllers.actuators import actuators_for
 
     reduced, pid = design
@@ -448,18 +446,16 @@ def test_actuator_fmus_join_the_system(design, tmp_path):
         assert validate_fmu(str(path)) == [], name
 
 
-def test_actuators_without_the_actuator_fmu_are_refused(design, tmp_path):
-    """Actuator objects need fmu.export_actuator; where it is missing, a clear error."""
-    if getattr(fmu, "export_actuator", None) is not None:
-        pytest.skip("the actuator FMU is available here")
+def test_an_actuator_that_is_neither_an_actuator_nor_an_fmu_is_refused(design, tmp_path):
     reduced, pid = design
 
-    class Stand:        # an object that is not an FMU file: it needs the export
+    class Stand:        # has a name, but is not a controllers.actuators.Actuator
         name = "amb_a"
 
-    with pytest.raises(ValueError, match="actuator FMU not available"):
+    with pytest.raises(ValueError, match="expected a controllers.actuators.Actuator"):
         export_system(reduced, pid, tmp_path / "s.ssp", speed=SPEED, t_end=10 * DT,
                       actuators=[Stand()])
+    assert not (tmp_path / "s.ssp").exists()
 
 
 def _cli(*args):
