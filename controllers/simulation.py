@@ -67,8 +67,20 @@ class TimeResponse:
                 "currents": {k: v.tolist() for k, v in self.currents.items()},
                 "forces": {k: v.tolist() for k, v in self.forces.items()}, "info": self.info}
 
-    def plot(self, axes=None):
-        """Sensor readings [um] and currents [A] against time (two panels)."""
+    def plot(self, axes=None, *, title: str | None = None):
+        """Sensor readings [um] and currents [A] against time (two panels).
+
+        Parameters
+        ----------
+        axes : (Axes, Axes), optional
+        title : str, optional
+            Title of the upper panel; default the scenario and its speed in
+            rad/s (rpm in parentheses), the API's unit.
+
+        Returns
+        -------
+        (Axes, Axes)
+        """
         import matplotlib.pyplot as plt
 
         if axes is None:
@@ -81,8 +93,15 @@ class TimeResponse:
         ax_y.set_ylabel("sensor reading [um]")
         ax_i.set_ylabel("control current [A]")
         ax_i.set_xlabel("time [s]")
-        title = {"unbalance": "unbalance response", "run-up": "run-up", "step": "step disturbance"}
-        ax_y.set_title(f"closed loop: {title.get(self.scenario, self.scenario)}")
+        if title is None:
+            what = {"unbalance": "unbalance response", "run-up": "run-up",
+                    "step": "step disturbance"}.get(self.scenario, self.scenario)
+            w0, w1 = (float(self.speed[0]), float(self.speed[-1])) if len(self.speed) else (0.0, 0.0)
+            rpm = 60.0 / (2 * np.pi)
+            at = (f"{w0:.0f} rad/s ({w0 * rpm:.0f} rpm)" if w0 == w1 else
+                  f"{w0:.0f} to {w1:.0f} rad/s ({w0 * rpm:.0f} to {w1 * rpm:.0f} rpm)")
+            title = f"closed loop: {what}, {at}"
+        ax_y.set_title(title, fontsize=9)
         for ax in axes:
             ax.grid(True, alpha=0.3)
             ax.legend(fontsize=7, ncol=3, loc="upper right")

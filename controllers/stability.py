@@ -792,55 +792,123 @@ class StabilityReport:
                              f"ISO 14839-3 zone {z}")
         return "\n".join(lines)
 
-    def plot(self, axes=None):
-        """Deciding damping against speed (onsets marked), and |S| per axis with the ISO zone bands."""
+    def plot(self, axes=None, *, bearings=None):
+        """Deciding damping against speed, and ``|S|`` per bearing with the ISO zone bands.
+
+        Speeds are in rad/s (the unit of the API) with rpm on a secondary
+        axis; ``|S|`` in dB with its absolute value on a secondary axis.
+
+        Parameters
+        ----------
+        axes : sequence of matplotlib Axes, optional
+            The damping panel, then the sensitivity panels: one per bearing
+            (``1 + n_bearings`` axes), or a single one for every axis.
+            Default: a new figure with one sensitivity panel per bearing.
+        bearings : sequence of rotormodel.MagneticBearing, optional
+            The plant's bearings (``reduced.model.rotor.magnetic_bearings``):
+            each sensitivity curve is named and grouped by the bearing and
+            axis whose current input it breaks (``"amb_a x"``), looked up in
+            the bearings' ``input_names``. Without them the curves keep the
+            controller output's name and share one panel.
+
+        Returns
+        -------
+        list of matplotlib Axes
+            ``[damping panel, sensitivity panel(s)...]``.
+        """
         import matplotlib.pyplot as plt
 
+        from rotormodel import control_name
+
+        # (bearing, axis) of each current input, from the bearings' own data
+        where = {}
+        for b in bearings or ():
+            for axis, name in zip(b.axes, b.input_names):
+                where[control_name(name)] = (b.name, axis)
+        axis_names = list(dict.fromkeys(s.axis for sens in self.sensitivity.values() for s in sens))
+        groups = list(dict.fromkeys(where[a][0] for a in axis_names if a in where))
+        if any(a not in where for a in axis_names) or not groups:
+            groups.append(None)                       # the curves without a known bearing
         if axes is None:
-            _, axes = plt.subplots(1, 2, figsize=(12, 4.5))
-        a0, a1 = axes
-        rpm = 60 / (2 * np.pi)
+            n = max(len(groups), 1)
+            fig, axs = plt.subplots(1, 1 + n, figsize=(5.2 + 4.3 * n, 4.6),
+                                    gridspec_kw={"width_ratios": [1.25] + [1.0] * n})
+            axes = list(np.atleast_1d(axs))
+        axes = list(axes)
+        a0, panels = axes[0], axes[1:]
+        if len(panels) not in (1, len(groups)):
+            raise ValueError(f"StabilityReport.plot: axes has {len(axes)} entries: expected 2 or "
+                             f"{1 + len(groups)} (the damping panel, then one per bearing)")
+        panel_of = {g: panels[k] if len(panels) == len(groups) else panels[0]
+                    for k, g in enumerate(groups)}
+
         if self.evaluated_speeds.size:
-            a0.plot(self.evaluated_speeds * rpm, self.evaluated_min_damping, "-", color="C0", lw=1,
+            a0.plot(self.evaluated_speeds, self.evaluated_min_damping, "-", color="C0", lw=1,
                     label="evaluated (refined)")
-        a0.plot(self.speeds * rpm, self.min_damping_per_speed, "o", color="C0", label="speeds asked for")
+        a0.plot(self.speeds, self.min_damping_per_speed, "o", color="C0", label="speeds asked for")
         for n, o in enumerate(self.onsets):
-            a0.axvline(o.speed * rpm, color="r", ls="--", lw=1,
+            a0.axvline(o.speed, color="r", ls="--", lw=1,
                        label="onset of instability" if n == 0 else None)
-            a0.annotate(f"{o.speed:.0f} rad/s", (o.speed * rpm, 0.0), fontsize=7, rotation=90,
+            a0.annotate(f"{o.speed:.0f} rad/s", (o.speed, 0.0), fontsize=7, rotation=90,
                         va="bottom", ha="right", color="r")
         a0.axhline(0.0, color="r", lw=0.8)
-        a0.set_xlabel("speed [rpm]")
+        a0.set_xlabel("speed [rad/s]")
+        rpm = 60.0 / (2 * np.pi)
+        sec = a0.secondary_xaxis("top", functions=(lambda w: w * rpm, lambda n: n / rpm))
+        sec.set_xlabel("speed [rpm]")
         a0.set_ylabel("deciding closed-loop damping ratio [-]")
-        a0.set_title("stability over speed")
+        a0.set_title("stability over speed (below 0: unstable)", fontsize=9)
         a0.legend(fontsize="x-small")
         a0.grid(True, alpha=0.3)
-        lo = 0.0
+
+        # one colour per axis within its panel, one line style per speed
+        color_of = {}
+        for g in groups:
+            mine = [a for a in axis_names if where.get(a, (None, a))[0] == g]
+            color_of.update({a: f"C{k % 10}" for k, a in enumerate(mine)})
         colors = {"A": "#d8f0d8", "B": "#f0f0c8", "C": "#f8dcc0", "D": "#f4c8c8"}
-        for zone, limit in ISO_14839_3_ZONES:
-            hi = min(limit, 10.0)
-            a1.axhspan(20 * np.log10(max(lo, 1e-3)) if lo > 0 else -40, 20 * np.log10(hi),
-                       color=colors[zone], alpha=0.6, lw=0)
-            a1.text(1.05, 20 * np.log10(hi) - 1.5, zone, fontsize=8)
-            lo = hi
-        for speed, sens in self.sensitivity.items():
+        styles = ["-", "--", "-.", ":"]
+        for g in groups:
+            ax = panel_of[g]
+            lo = 0.0
+            for zone, limit in ISO_14839_3_ZONES:
+                hi = min(limit, 10.0)
+                ax.axhspan(20 * np.log10(lo) if lo > 0 else -40, 20 * np.log10(hi),
+                           color=colors[zone], alpha=0.6, lw=0)
+                ax.text(1.05, 20 * np.log10(hi) - 1.5, zone, fontsize=8)
+                lo = hi
+        for k, (speed, sens) in enumerate(self.sensitivity.items()):
             for s in sens:
+                bearing, axis = where.get(s.axis, (None, s.axis))
+                ax = panel_of[bearing]
+                name = f"{bearing} {axis}" if bearing is not None else axis
                 with np.errstate(divide="ignore"):
                     db = 20 * np.log10(s.magnitude)
+                color = color_of[s.axis]
+                ls = styles[k % len(styles)]
                 if s.stable:
-                    line, = a1.semilogx(s.frequencies_hz, db, label=f"{s.axis} @ {speed:.0f} rad/s, "
-                                        f"zone {s.zone}")
-                    a1.plot([s.peak_frequency_hz], [20 * np.log10(s.peak)], "v", color=line.get_color(), ms=4)
+                    ax.semilogx(s.frequencies_hz, db, ls=ls, color=color, lw=1.1,
+                                label=f"{name} at {speed:.0f} rad/s: peak {s.peak:.2f} "
+                                      f"({s.peak_db:.1f} dB), zone {s.zone}")
+                    ax.plot([s.peak_frequency_hz], [s.peak_db], "v", color=color, ms=4)
                 else:
-                    a1.semilogx(s.frequencies_hz, db, ls=":", lw=0.8,
-                                label=f"{s.axis} @ {speed:.0f} rad/s: unstable, no zone")
-        a1.set_ylim(-40, 20)
-        a1.set_xlabel("frequency [Hz]")
-        a1.set_ylabel("|S| [dB]")
-        a1.set_title("sensitivity per axis (v: converged peak), ISO 14839-3 zones")
-        if self.sensitivity:
-            a1.legend(fontsize="x-small", loc="lower right")
-        a1.grid(True, which="both", alpha=0.3)
+                    ax.semilogx(s.frequencies_hz, db, ls=ls, color=color, lw=0.8, alpha=0.6,
+                                label=f"{name} at {speed:.0f} rad/s: unstable loop, no zone")
+        for g in groups:
+            ax = panel_of[g]
+            ax.set_ylim(-40, 20)
+            ax.set_xlabel("frequency [Hz]")
+            ax.set_ylabel("|S| [dB]")
+            abs_ax = ax.secondary_yaxis("right", functions=(lambda d: 10 ** (d / 20.0),
+                                                            lambda m: 20 * np.log10(np.maximum(m, 1e-12))))
+            abs_ax.set_yticks([0.01, 0.1, 0.5, 1, 2, 3, 4, 5, 10])
+            abs_ax.set_yticklabels(["0.01", "0.1", "0.5", "1", "2", "3", "4", "5", "10"])
+            abs_ax.set_ylabel("|S| [-]")
+            ax.set_title(f"sensitivity, {'bearing ' + g if g is not None else 'per axis'} "
+                         "(v: converged peak; ISO 14839-3 zones)", fontsize=9)
+            if ax.get_lines():
+                ax.legend(fontsize="xx-small", loc="lower right")
+            ax.grid(True, which="both", alpha=0.3)
         return axes
 
 
@@ -1133,30 +1201,67 @@ class StabilityMap:
         return self.min_damping > 0
 
     def plot(self, ax=None):
-        """Filled contours of the minimum damping ratio with the stability boundary."""
+        """The minimum damping ratio per (parameter, speed) sample, sign and size readable.
+
+        Each sample is one cell (the map is a sample: nothing is interpolated
+        between the evaluated points). The colour scale is symmetric-log
+        about zero (:class:`matplotlib.colors.SymLogNorm`): red unstable,
+        green stable, each decade of ``|damping|`` the same length on either
+        side, so a lopsided map (+7e-4 above zero, -0.1 below) still reads in sign
+        and in size; the cells also print their value. Speed in rad/s, rpm
+        on the secondary axis.
+
+        Returns
+        -------
+        matplotlib Axes
+        """
         import matplotlib.pyplot as plt
+        from matplotlib.colors import SymLogNorm
 
         if ax is None:
-            _, ax = plt.subplots(figsize=(7, 4.5))
-        rpm = self.speeds * 60 / (2 * np.pi)
+            _, ax = plt.subplots(figsize=(7.5, 4.8))
+        d = np.asarray(self.min_damping, float)
+        rpm = 60.0 / (2 * np.pi)
         if self.values.size > 1 and self.speeds.size > 1:
-            from matplotlib.colors import TwoSlopeNorm
-
-            # zero damping at the middle of the colour scale: red unstable, green stable,
-            # however lopsided the two sides are
-            lo = min(float(self.min_damping.min()), -1e-9)
-            hi = max(float(self.min_damping.max()), 1e-9)
-            levels = np.unique(np.concatenate([np.linspace(lo, 0.0, 11), np.linspace(0.0, hi, 11)]))
-            cs = ax.contourf(rpm, self.values, self.min_damping, levels=levels, cmap="RdYlGn",
-                             norm=TwoSlopeNorm(0.0, lo, hi))
-            ax.figure.colorbar(cs, ax=ax, label="minimum damping ratio [-]")
-            if np.any(self.min_damping < 0) and np.any(self.min_damping > 0):
-                ax.contour(rpm, self.values, self.min_damping, levels=[0.0], colors="k", linewidths=1.5)
+            # symmetric-log about zero: one decade of |damping| per equal length on
+            # either side, down to 1e-4 of the largest; below that (the linear band)
+            # a damping ratio reads as zero
+            top = max(float(np.nanmax(np.abs(d))), 1e-12)
+            hi_dec = int(np.ceil(np.log10(top)))
+            lin = 10.0 ** (hi_dec - 4)
+            norm = SymLogNorm(linthresh=lin, linscale=1.0, vmin=-10.0 ** hi_dec,
+                              vmax=10.0 ** hi_dec, base=10)
+            mesh = ax.pcolormesh(self.speeds, self.values, d, cmap="RdYlGn", norm=norm,
+                                 shading="nearest", edgecolors="w", linewidth=0.5)
+            cb = ax.figure.colorbar(mesh, ax=ax)
+            cb.set_label(f"minimum damping ratio [-] (symmetric log; |value| < {lin:.0e} linear)")
+            edges = 10.0 ** np.arange(hi_dec - 4, hi_dec + 1)
+            ticks = np.concatenate([-edges[::-1], [0.0], edges])
+            cb.set_ticks(ticks)
+            cb.set_ticklabels([f"{t:+.0e}" if t else "0" for t in ticks])
+            if d.size <= 80:
+                for i, v in enumerate(self.values):
+                    for j, w in enumerate(self.speeds):
+                        ax.text(w, v, f"{d[i, j]:+.1e}", ha="center", va="center", fontsize=7,
+                                color="k")
+            ax.set_xlabel("speed [rad/s]")
+            ax.set_ylabel(self.parameter)
+            sec = ax.secondary_xaxis("top", functions=(lambda w: w * rpm, lambda n: n / rpm))
+            sec.set_xlabel("speed [rpm]")
+            ax.set_title("stability map: minimum closed-loop damping per sample (red: unstable)",
+                         fontsize=9)
         else:
-            ax.plot(rpm if self.values.size == 1 else self.values, self.min_damping.ravel(), "o-")
-        ax.set_xlabel("speed [rpm]")
-        ax.set_ylabel(self.parameter)
-        ax.set_title("stability map (black line: stability boundary)")
+            if self.values.size == 1:
+                ax.plot(self.speeds, d.ravel(), "o-")
+                ax.set_xlabel("speed [rad/s]")
+                sec = ax.secondary_xaxis("top", functions=(lambda w: w * rpm, lambda n: n / rpm))
+                sec.set_xlabel("speed [rpm]")
+            else:
+                ax.plot(self.values, d.ravel(), "o-")
+                ax.set_xlabel(self.parameter)
+            ax.axhline(0.0, color="r", lw=0.8)
+            ax.set_ylabel("minimum damping ratio [-]")
+            ax.set_title("stability map (below 0: unstable)", fontsize=9)
         return ax
 
 
