@@ -830,10 +830,11 @@ class StabilityReport:
         if any(a not in where for a in axis_names) or not groups:
             groups.append(None)                       # the curves without a known bearing
         if axes is None:
+            # damping over speed across the top, one sensitivity panel per bearing below
             n = max(len(groups), 1)
-            fig, axs = plt.subplots(1, 1 + n, figsize=(5.2 + 4.3 * n, 4.6),
-                                    gridspec_kw={"width_ratios": [1.25] + [1.0] * n})
-            axes = list(np.atleast_1d(axs))
+            fig = plt.figure(figsize=(max(10.0, 4.7 * n), 8.4), layout="constrained")
+            grid = fig.add_gridspec(2, n, height_ratios=[0.8, 1.0])
+            axes = [fig.add_subplot(grid[0, :])] + [fig.add_subplot(grid[1, k]) for k in range(n)]
         axes = list(axes)
         a0, panels = axes[0], axes[1:]
         if len(panels) not in (1, len(groups)):
@@ -904,10 +905,16 @@ class StabilityReport:
             abs_ax.set_yticks([0.01, 0.1, 0.5, 1, 2, 3, 4, 5, 10])
             abs_ax.set_yticklabels(["0.01", "0.1", "0.5", "1", "2", "3", "4", "5", "10"])
             abs_ax.set_ylabel("|S| [-]")
-            ax.set_title(f"sensitivity, {'bearing ' + g if g is not None else 'per axis'} "
-                         "(v: converged peak; ISO 14839-3 zones)", fontsize=9)
+            ax.set_title(f"sensitivity, {'bearing ' + g if g is not None else 'per axis'}\n"
+                         "(v: converged peak; bands: ISO 14839-3 zones)", fontsize=9)
             if ax.get_lines():
                 ax.legend(fontsize="xx-small", loc="lower right")
+            mine = [x for sens in self.sensitivity.values() for x in sens
+                    if where.get(x.axis, (None, x.axis))[0] == g]
+            if mine and not any(x.stable for x in mine):
+                ax.text(0.5, 0.62, "unstable loop: |S| drawn for reference only,\n"
+                        "no peak, margin or ISO zone", transform=ax.transAxes, ha="center",
+                        fontsize=8, color="firebrick")
             ax.grid(True, which="both", alpha=0.3)
         return axes
 
@@ -1227,15 +1234,14 @@ class StabilityMap:
             # either side, down to 1e-4 of the largest; below that (the linear band)
             # a damping ratio reads as zero
             top = max(float(np.nanmax(np.abs(d))), 1e-12)
-            hi_dec = int(np.ceil(np.log10(top)))
-            lin = 10.0 ** (hi_dec - 4)
-            norm = SymLogNorm(linthresh=lin, linscale=1.0, vmin=-10.0 ** hi_dec,
-                              vmax=10.0 ** hi_dec, base=10)
+            hi_dec = int(np.floor(np.log10(top)))
+            lin = 10.0 ** (hi_dec - 3)
+            norm = SymLogNorm(linthresh=lin, linscale=1.0, vmin=-top, vmax=top, base=10)
             mesh = ax.pcolormesh(self.speeds, self.values, d, cmap="RdYlGn", norm=norm,
                                  shading="nearest", edgecolors="w", linewidth=0.5)
             cb = ax.figure.colorbar(mesh, ax=ax)
             cb.set_label(f"minimum damping ratio [-] (symmetric log; |value| < {lin:.0e} linear)")
-            edges = 10.0 ** np.arange(hi_dec - 4, hi_dec + 1)
+            edges = 10.0 ** np.arange(hi_dec - 3, hi_dec + 1)
             ticks = np.concatenate([-edges[::-1], [0.0], edges])
             cb.set_ticks(ticks)
             cb.set_ticklabels([f"{t:+.0e}" if t else "0" for t in ticks])
@@ -1244,7 +1250,9 @@ class StabilityMap:
                     for j, w in enumerate(self.speeds):
                         ax.text(w, v, f"{d[i, j]:+.1e}", ha="center", va="center", fontsize=7,
                                 color="k")
-            ax.set_xlabel("speed [rad/s]")
+            ax.set_xticks(self.speeds)
+            ax.set_yticks(self.values)
+            ax.set_xlabel("speed [rad/s] (one cell per sample)")
             ax.set_ylabel(self.parameter)
             sec = ax.secondary_xaxis("top", functions=(lambda w: w * rpm, lambda n: n / rpm))
             sec.set_xlabel("speed [rpm]")

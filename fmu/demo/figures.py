@@ -1,0 +1,80 @@
+"""The demo's figures: titles written from the steps' data, speeds in rad/s (rpm secondary)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from .data import RPM_PER_RAD_S, Campbell, Cosimulation, LoopGrowth
+
+
+def save(fig, path: Path, files: list) -> None:
+    import matplotlib.pyplot as plt
+
+    fig.savefig(path, dpi=110, bbox_inches="tight")
+    plt.close(fig)
+    files.append(path.name)
+
+
+def loop_text(g: LoopGrowth) -> str:
+    """``"UNSTABLE: grows at 11.5 1/s, doubles every 60 ms"`` or the stable counterpart."""
+    if g.stable:
+        return (f"stable (slowest mode decays at {-g.growth_rate:.3g} 1/s)" if g.growth_rate < 0
+                else "stable")
+    return (f"UNSTABLE: grows at {g.growth_rate:.3g} 1/s ({g.frequency_hz:.0f} Hz mode), "
+            f"doubles every {duration(g.doubling_time_s)}")
+
+
+def duration(t: float) -> str:
+    return f"{t * 1e3:.3g} ms" if t < 1.0 else f"{t:.3g} s"
+
+
+def campbell(camp, data: Campbell, path: Path, files: list) -> None:
+    ax = camp.plot()
+    ax.set_title(f"Campbell diagram, turbomolecular pump on {data.bearing_stiffness:.0e} N/m "
+                 "bearings (FE blade rows and discs)", fontsize=9)
+    save(ax.figure, path, files)
+
+
+def stability(report, title: str, bearings, path: Path, files: list) -> None:
+    axes = report.plot(bearings=bearings)
+    axes[0].set_title(f"{title}: {'stable' if report.stable else 'UNSTABLE'}, minimum damping "
+                      f"{report.min_damping_ratio:.2e}", fontsize=9)
+    save(axes[0].figure, path, files)
+
+
+def stability_map(smap, path: Path, files: list) -> None:
+    ax = smap.plot()
+    save(ax.figure, path, files)
+
+
+def time_responses(responses, runs, path: Path, files: list) -> None:
+    import matplotlib.pyplot as plt
+
+    fig, axes = plt.subplots(2, len(runs), figsize=(6.5 * len(runs), 7), squeeze=False)
+    for k, (res, run) in enumerate(zip(responses, runs)):
+        shown = (f"; {run.t_end:.3g} s shown ({run.doublings_shown:.0f} doubling times)"
+                 if run.doublings_shown else f"; {run.t_end:.3g} s shown")
+        title = (f"unbalance {run.unbalance:.0e} kg m at {run.speed:.0f} rad/s "
+                 f"({run.speed * RPM_PER_RAD_S:.0f} rpm), {run.controller}\n"
+                 f"{loop_text(run.loop)}{shown}")
+        res.plot(axes=axes[:, k], title=title)
+        if not run.loop.stable:
+            axes[0, k].title.set_color("firebrick")
+    save(fig, path, files)
+
+
+def cosimulation(cos, ref, data: Cosimulation, path: Path, files: list) -> None:
+    # co-simulation variables are "<role>.<FMU variable>"; the FMU variable is the
+    # plant's signal name, the library's name for the same reading
+    signals = ("amb_a.x", "amb_b.x")
+    ax = cos.plot([f"plant.{s}" for s in signals])
+    for s in signals:
+        ax.plot(ref.time, ref.outputs[s], "k:", lw=1.0)
+    ax.plot([], [], "k:", label="library, sampled-data loop")
+    ax.legend(loc="best", fontsize="small")
+    ax.set_title(f"co-simulation (fmpy): {data.kind} plant FMU + {data.kind} discrete PID FMU, "
+                 f"{data.step_force:.0f} N step at {data.speed:.0f} rad/s; differs from the library "
+                 f"by {data.relative_difference:.1e} relative\nloop {loop_text(data.loop)}; "
+                 f"{duration(data.t_end)} shown: a check of the FMUs, not a settled response",
+                 fontsize=8, color="k" if data.loop.stable else "firebrick")
+    save(ax.figure, path, files)
