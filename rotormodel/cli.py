@@ -4,8 +4,11 @@ Subcommands of the model itself live here (``modes``, ``campbell``,
 ``plant``). The others come from the packages that depend on ``rotormodel``,
 which register them through the entry-point group ``rotormodel.commands``
 (``controllers``: ``check``, ``simulate``; ``fmu``: ``export-fmu``, ``demo``),
-so that ``rotormodel`` never imports them. Each entry point is a function
-``register(subparsers, add_case_arguments)``.
+so that ``rotormodel`` never imports them at module level. Each entry point is
+a function ``register(subparsers, add_case_arguments)``. From a checkout run
+without install (no entry points) the same modules are imported by name when
+the parser is built (:func:`_plugins`); a package that cannot be imported
+makes its subcommands fail with one line saying so.
 
 Exit status (:data:`EXIT_CODES`): 0 success, 1 a check failed (``check``),
 2 bad input (a bad flag or rotor file, a file that exists, a folder that
@@ -297,10 +300,51 @@ def cmd_plant(args) -> int:
     return 0
 
 
-def _plugins():
+COMMAND_PACKAGES = {"controllers": ("controllers.commands", ("check", "simulate")),
+                    "fmu": ("fmu.commands", ("export-fmu", "demo"))}
+"""Packages that add subcommands: entry-point name -> (module, its subcommands).
+
+The same modules as the entry points ``rotormodel.commands`` of ``pyproject.toml``
+(a test keeps the two equal); used when no entry point is installed."""
+
+
+def _plugins() -> tuple[list, dict]:
+    """The subcommand packages: ``([(name, register), ...], {name: error})``.
+
+    Where the application layer lives: ``rotormodel.cli`` holds the command
+    line and the model's own subcommands; ``controllers.commands`` and
+    ``fmu.commands`` add theirs (the demo, :mod:`fmu.demo`, needs all three
+    packages, so it is ``fmu``'s). An installed distribution lists them as
+    entry points of the group ``rotormodel.commands``. A checkout run without
+    install (``PYTHONPATH=. python -m rotormodel.cli``) has no entry points:
+    then the modules of :data:`COMMAND_PACKAGES` are imported by name, here
+    and only here, so ``rotormodel`` never imports them at module level. A
+    package that cannot be imported is returned with its error, so that its
+    subcommands say so in one line instead of being missing.
+    """
+    import importlib
     from importlib.metadata import entry_points
 
-    return sorted(entry_points(group="rotormodel.commands"), key=lambda e: e.name)
+    found, missing = [], {}
+    eps = sorted(entry_points(group="rotormodel.commands"), key=lambda e: e.name)
+    loaders = [(e.name, e.load) for e in eps] or [
+        (name, lambda mod=mod: importlib.import_module(mod).register)
+        for name, (mod, _) in sorted(COMMAND_PACKAGES.items())]
+    for name, load in loaders:
+        try:
+            found.append((name, load()))
+        except ImportError as exc:  # a broken optional package must not break the core commands
+            missing[name] = exc
+    return found, missing
+
+
+def _missing_command(argv: list[str], missing: dict) -> tuple[str, str, BaseException] | None:
+    """``(command, package, error)`` if the command asked for comes from a package that failed."""
+    command = next((a for a in argv if not a.startswith("-")), None)
+    for name, exc in missing.items():
+        if command in COMMAND_PACKAGES.get(name, ("", ()))[1]:
+            return command, name, exc
+    return None
 
 
 def _amb_stiffness_argument(sp) -> None:
@@ -386,13 +430,14 @@ def build_parser() -> argparse.ArgumentParser:
     sp.add_argument("--force", action="store_true", help="overwrite --out if it exists")
     sp.set_defaults(func=cmd_plant)
 
-    for ep in _plugins():
-        try:
-            register = ep.load()
-        except ImportError as exc:  # a broken optional package must not break the core commands
-            print(f"rotormodel: commands from {ep.value} unavailable: {exc}", file=sys.stderr)
-            continue
+    found, missing = _plugins()
+    for _, register in found:
         register(sub, add_case_arguments)
+    p.missing_packages = missing
+    if missing:
+        p.epilog = (p.epilog or "") + " | unavailable (cannot import " + ", ".join(
+            sorted(missing)) + "): " + ", ".join(c for n in sorted(missing)
+                                                 for c in COMMAND_PACKAGES.get(n, ("", ()))[1])
     return p
 
 
@@ -401,6 +446,14 @@ def main(argv: list[str] | None = None) -> int:
     as_json = "--json" in argv
     _Parser.json_errors = as_json
     parser = build_parser()
+    gone = _missing_command(argv, parser.missing_packages)
+    if gone is not None:
+        command, package, exc = gone
+        report_error(f"rotormodel {command}", f"this subcommand comes from the package "
+                     f"'{package}', which cannot be imported ({exc}); install rotormodel (pip "
+                     "install . in the checkout) or put the checkout on PYTHONPATH",
+                     as_json=as_json)
+        return EXIT_BAD_INPUT
     args = parser.parse_args(argv)
     prog = f"rotormodel {args.command}"
     from ._threads import single_threaded_blas
