@@ -832,8 +832,8 @@ class StabilityReport:
         if axes is None:
             # damping over speed across the top, one sensitivity panel per bearing below
             n = max(len(groups), 1)
-            fig = plt.figure(figsize=(max(10.0, 4.7 * n), 8.4), layout="constrained")
-            grid = fig.add_gridspec(2, n, height_ratios=[0.8, 1.0])
+            fig = plt.figure(figsize=(max(10.0, 4.7 * n), 8.4))
+            grid = fig.add_gridspec(2, n, height_ratios=[0.8, 1.0], hspace=0.42, wspace=0.6)
             axes = [fig.add_subplot(grid[0, :])] + [fig.add_subplot(grid[1, k]) for k in range(n)]
         axes = list(axes)
         a0, panels = axes[0], axes[1:]

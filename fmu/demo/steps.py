@@ -22,7 +22,7 @@ from .data import (Campbell, ControllerPhase, Cosimulation, CriticalSpeed, FmuEx
 DT = 5e-5
 
 #: An unstable time response is shown over this many doubling times (full, quick run).
-DOUBLINGS_SHOWN = (10.0, 8.0)
+DOUBLINGS_SHOWN = (10.0, 6.0)
 #: ... but never longer than this [s] (a slow instability is then only labelled).
 MAX_UNSTABLE_RUN = 1.0
 
