@@ -912,7 +912,7 @@ class StabilityReport:
             mine = [x for sens in self.sensitivity.values() for x in sens
                     if where.get(x.axis, (None, x.axis))[0] == g]
             if mine and not any(x.stable for x in mine):
-                ax.text(0.5, 0.62, "unstable loop: |S| drawn for reference only,\n"
+                ax.text(0.5, 0.36, "unstable loop: |S| drawn for reference only,\n"
                         "no peak, margin or ISO zone", transform=ax.transAxes, ha="center",
                         fontsize=8, color="firebrick")
             ax.grid(True, which="both", alpha=0.3)

@@ -85,10 +85,11 @@ def missed(r: DemoResults) -> list[str]:
             by_f = {}
             for c in p.phase_at_unstable_modes:
                 by_f.setdefault(c.frequency_hz, []).append(c)
-            text += (" There the PID's restoring force leads the displacement it measures by "
-                     + "; ".join(f"{f:.0f} Hz: " + ", ".join(f"{c.lead_deg:+.0f} deg ({c.bearing} "
-                                                            f"{c.axis})" for c in cs)
-                                 for f, cs in by_f.items()) + ".")
+            text += (" Phase lead of the PID's restoring force over the displacement its "
+                     "sensor measures: " + "; ".join(
+                         f"at {f:.0f} Hz " + ", ".join(f"{c.lead_deg:+.0f} deg ({c.bearing} "
+                                                      f"{c.axis})" for c in cs)
+                         for f, cs in by_f.items()) + ".")
             leads = [c.lead_deg for c in p.phase_at_unstable_modes]
             if all(v < 0 for v in leads):
                 text += (" Every one is a lag: at these frequencies the bearings act as negative "
