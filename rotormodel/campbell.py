@@ -110,39 +110,48 @@ class CampbellResult:
         return sorted(out, key=lambda c: c.speed)
 
     def plot(self, ax=None, orders: Sequence[float] = (1.0,), mark_critical: bool = True):
-        """Campbell diagram: forward solid, backward dashed, lines ``k x speed``."""
+        """Campbell diagram against speed in rad/s (rpm on a secondary axis).
+
+        Each branch is coloured and styled by what it is, and the legend says
+        so: forward whirl solid blue, backward whirl dashed red, lateral
+        branches without a whirl (at rest, planar orbits) dotted grey,
+        axial-torsional dash-dotted green; ``k x speed`` lines black;
+        critical speeds open circles.
+        """
         import matplotlib.pyplot as plt
 
         if ax is None:
             _, ax = plt.subplots(figsize=(7, 5))
-        rpm = self.speeds * 60 / (2 * np.pi)
-        colors = plt.rcParams["axes.prop_cycle"].by_key()["color"]
-        styles = {"forward": "-", "backward": "--", None: ":"}
+        kinds = {"forward": ("-", "tab:blue", "lateral, forward whirl"),
+                 "backward": ("--", "tab:red", "lateral, backward whirl"),
+                 None: (":", "0.45", "lateral, no whirl"),
+                 "axial-torsional": ("-.", "tab:green", "axial-torsional")}
         seen = set()
         for b in range(self.n_branches):
-            st = styles[self.whirl[b]] if self.family[b] == "lateral" else "-."
             key = self.whirl[b] if self.family[b] == "lateral" else "axial-torsional"
-            label = {"forward": "forward whirl", "backward": "backward whirl", None: "lateral",
-                     "axial-torsional": "axial-torsional"}[key]
-            ax.plot(rpm, self.frequencies_hz[:, b], st, color=colors[b % len(colors)],
+            style, color, label = kinds[key]
+            ax.plot(self.speeds, self.frequencies_hz[:, b], style, color=color, lw=1.2,
                     label=None if label in seen else label)
             seen.add(label)
         for order in orders:
-            ax.plot(rpm, order * self.speeds / (2 * np.pi), "k-", lw=0.8,
+            ax.plot(self.speeds, order * self.speeds / (2 * np.pi), "k-", lw=0.8,
                     label=f"{order:g}X" if order != 1 else "1X (synchronous)")
         if mark_critical:
             crit = self.critical_speeds(orders)
             if crit:
-                ax.plot([c.speed_rpm for c in crit], [c.frequency_hz for c in crit], "ro",
-                        mfc="none", label="critical speeds")
-        ax.set_xlabel("speed [rpm]")
+                ax.plot([c.speed for c in crit], [c.frequency_hz for c in crit], "o", color="k",
+                        mfc="none", ms=7, label="critical speeds")
+        ax.set_xlabel("speed [rad/s]")
         ax.set_ylabel("frequency [Hz]")
-        ax.set_xlim(rpm[0], rpm[-1])
+        ax.set_xlim(self.speeds[0], self.speeds[-1])
+        rpm = 60.0 / (2 * np.pi)
+        top = ax.secondary_xaxis("top", functions=(lambda w: w * rpm, lambda n: n / rpm))
+        top.set_xlabel("speed [rpm]")
         fmax = np.nanmax(self.frequencies_hz) if np.any(np.isfinite(self.frequencies_hz)) else 1.0
         ax.set_ylim(0, 1.05 * fmax)
         ax.grid(True, alpha=0.3)
         ax.legend(loc="best", fontsize="small")
-        ax.set_title("Campbell diagram")
+        ax.set_title("Campbell diagram", fontsize=10)
         return ax
 
 

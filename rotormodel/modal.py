@@ -160,7 +160,8 @@ class ModalResult:
         import matplotlib.pyplot as plt
 
         if ax is None:
-            _, ax = plt.subplots(figsize=(7, 3.5))
+            # constrained layout keeps the x label inside the figure at this height
+            _, ax = plt.subplots(figsize=(7, 3.5), layout="constrained")
         z, x, y = self.shaft_deflection(mode)
         scale = max(np.max(np.abs(x)), np.max(np.abs(y)), 1e-300)
         ax.plot(z, np.real(x) / scale, "o-", label="x")

@@ -121,3 +121,35 @@ def test_time_response_plot_names_the_speed_in_rad_per_s(rigid_rotor):
     ax_y, _ = res.plot(title="given")
     assert ax_y.get_title() == "given"
     plt.close("all")
+
+
+def test_campbell_colours_are_explained_and_speed_is_rad_per_s_with_rpm_on_top():
+    # colour and style by whirl and family, each kind named once in the legend; rad/s below,
+    # rpm on a secondary axis (never mixed with the rad/s of the API and the legend)
+    import matplotlib.colors as mcolors
+
+    steel = rm.Material(E=211e9, rho=7810.0)
+    rotor = rm.Rotor(shaft=[rm.ShaftElement(0.05, 0.05, steel) for _ in range(12)],
+                     discs=[rm.RigidDisc.from_geometry(6, 0.05, 0.3, 0.05, steel)],
+                     bearings=[rm.Bearing(0, 1e7, 1e7, kzz=1e7), rm.Bearing(12, 1e7, 1e7)],
+                     constraints=[rm.Constraint(0, ("rz",))])
+    camp = rotor.assemble().campbell(np.linspace(0.0, 3000.0, 7), n_modes=6)
+    ax = camp.plot()
+    assert ax.get_xlabel() == "speed [rad/s]"
+    (sec,) = _secondary(ax)
+    assert sec.get_xlabel() == "speed [rpm]"
+    labels = {t.get_text() for t in ax.get_legend().get_texts()}
+    assert {"lateral, forward whirl", "lateral, backward whirl", "axial-torsional"} <= labels
+    kind_colour = {"lateral, forward whirl": "tab:blue", "lateral, backward whirl": "tab:red",
+                   "axial-torsional": "tab:green"}
+    for line in ax.get_lines():
+        if line.get_label() in kind_colour:
+            assert mcolors.same_color(line.get_color(), kind_colour[line.get_label()])
+    # every branch line has the colour of its kind (forward, backward, axial-torsional)
+    branch = ax.get_lines()[:camp.n_branches]
+    for b, line in enumerate(branch):
+        want = ("tab:green" if camp.family[b] != "lateral" else
+                {"forward": "tab:blue", "backward": "tab:red"}.get(camp.whirl[b], "0.45"))
+        assert mcolors.same_color(line.get_color(), want), b
+    # the x data are the speeds in rad/s
+    np.testing.assert_array_equal(branch[0].get_xdata(), camp.speeds)
