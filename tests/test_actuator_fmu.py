@@ -12,7 +12,7 @@ from controllers.actuators import Actuator, ActuatorTwin
 
 pytestmark = pytest.mark.fmu
 
-fmpy = pytest.importorskip("fmpy")
+import fmpy
 
 
 def _actuator():

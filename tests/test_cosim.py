@@ -202,7 +202,7 @@ def test_result_is_a_python_control_time_response(runs):
     t, y = res                                  # python-control's legacy unpacking
     np.testing.assert_array_equal(t, res.time)
     assert y.shape == (len(res.output_names), len(res.time))
-    pd = pytest.importorskip("pandas")
+    import pandas as pd     # the test extra installs it
     df = res.to_pandas()
     assert isinstance(df, pd.DataFrame)
     assert list(df.columns) == ["time"] + res.input_labels + res.output_labels

@@ -22,8 +22,8 @@ import numpy as np
 import pytest
 import scipy.linalg
 
-fmpy = pytest.importorskip("fmpy")
-pytest.importorskip("pythonfmu")
+import fmpy
+import pythonfmu  # noqa: F401 - required: the pythonfmu export is under test
 from fmpy import read_model_description  # noqa: E402
 from fmpy.fmi1 import FMICallException  # noqa: E402
 from fmpy.validation import validate_fmu  # noqa: E402

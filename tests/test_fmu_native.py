@@ -18,7 +18,7 @@ import control
 import numpy as np
 import pytest
 
-fmpy = pytest.importorskip("fmpy")
+import fmpy
 from fmpy import extract, read_model_description  # noqa: E402
 from fmpy.fmi1 import FMICallException  # noqa: E402
 from fmpy.validation import validate_fmu  # noqa: E402

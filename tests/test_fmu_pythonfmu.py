@@ -17,9 +17,9 @@ from ctypes import byref
 import numpy as np
 import pytest
 
-control = pytest.importorskip("control")
-fmpy = pytest.importorskip("fmpy")
-pytest.importorskip("pythonfmu")
+import control
+import fmpy
+import pythonfmu  # noqa: F401 - required: the pythonfmu export is under test
 
 from fmu._system import dotted_name  # noqa: E402
 from fmu.pythonfmu_export import export_pythonfmu  # noqa: E402

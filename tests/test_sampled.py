@@ -18,7 +18,7 @@ from scipy.optimize import linear_sum_assignment
 import controllers as ct
 import rotormodel as rm
 
-control = pytest.importorskip("control")
+import control
 
 KI, KS, KSZ = 100.0, 2e5, 1.5e5      # [N/A], [N/m], [N/m]
 DT = 5e-5                            # 20 kHz [s]

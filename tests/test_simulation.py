@@ -182,7 +182,7 @@ def test_response_is_a_python_control_time_response(loop):
 
 
 def test_to_pandas_has_every_signal_and_the_speed(loop):
-    pd = pytest.importorskip("pandas")
+    import pandas as pd     # the test extra installs it
     _, reduced, ctrl = loop
     res = ct.simulate(reduced, ctrl, "run-up", speeds=(0.0, 1000.0), t_end=2e-3, dt=2e-5)
     df = res.to_pandas()

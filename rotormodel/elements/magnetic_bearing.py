@@ -21,7 +21,6 @@ MU_0 = 1.25663706212e-6
 """Vacuum permeability [H/m] (CODATA 2018)."""
 
 RADIAL_AXES = ("x", "y")
-AXIAL_AXES = ("z",)
 _NAME = re.compile(r"^[A-Za-z][A-Za-z0-9_]*$")
 _OPTIONAL_POSITIVE = (("bias_current", "A"), ("air_gap", "m"), ("turns", ""),
                       ("saturation_flux_density", "T"), ("i_max", "A"), ("f_max", "N"),
