@@ -30,9 +30,21 @@ def test_demo_quick_writes_everything_and_never_overwrites(quick_demo):
     for name in ("report.md", "summary.json", "campbell.png", "stability_pid.png",
                  "stability_pid_rigid_disc.png", "stability_map.png", "stability_lqg.png",
                  "time_responses.png", "cosimulation.png", "fmus/pump_plant.fmu",
-                 "fmus/pump_pid.fmu", "fmus/pump_plant_pythonfmu.fmu"):
+                 "fmus/pump_pid.fmu", "fmus/pump_plant_pythonfmu.fmu", "unbalance.png", "notch.png"):
         assert (out / name).stat().st_size > 500, name
     assert json.loads((out / "summary.json").read_text()) == summary
+    # the daily checks: the unbalance response graded per bearing against its clearance
+    # (zone from the peak over c_min with the ISO 14839-2 limits 0.3/0.4/0.5, recomputed
+    # here), and the notch experiment's plain PID is the PID the bladed check rejects
+    unb = summary["unbalance_iso_14839_2"]
+    for b in unb["bearings"]:
+        if b["c_min_um"] is not None:
+            r = b["peak_sensor_um"] / b["c_min_um"]
+            assert b["zone"] == ("A" if r < 0.3 else "B" if r < 0.4 else "C" if r < 0.5 else "D")
+    notch = summary["notch_experiment"]
+    assert notch["without"]["passed"] == summary["pid"]["bladed_model"]["passed"]
+    assert notch["without"]["min_damping_ratio"] == pytest.approx(
+        summary["pid"]["bladed_model"]["min_damping_ratio"], rel=1e-9)
     # the verdicts come from the model (tests/test_cli.py checks the same PID through
     # `rotormodel check`): the rigid-disc model accepts the PID, the bladed model does not
     assert summary["pid"]["rigid_disc_model"]["passed"] is True

@@ -182,6 +182,8 @@ class LqgCheck:
     scheduled: Verdict
     n_states: int
     scheduled_speeds: tuple            # [rad/s]
+    added_speeds: int = 0              # speeds the refinement added to the scheduled check
+    refinement_capped: bool = False    # it stopped at its cap
 
 
 @dataclass(frozen=True)
@@ -259,6 +261,43 @@ class Cosimulation:
 
 
 @dataclass(frozen=True)
+class BearingUnbalance:
+    """Peak synchronous response at one bearing over the speed range."""
+
+    bearing: str
+    sensor_um: float          # peak displacement amplitude at the sensor [um]
+    speed: float              # where it peaks [rad/s]
+    c_min_um: float | None    # the clearance the ISO 14839-2 zones refer to [um]
+    zone: str | None          # ISO 14839-2 zone of the peak (None: no clearance)
+    current_a: float          # peak control-current amplitude [A]
+    force_n: float            # peak bearing-force amplitude [N]
+
+
+@dataclass(frozen=True)
+class UnbalanceCheck:
+    """The pump's unbalance response under the rotor file's PID (ISO 14839-2)."""
+
+    unbalance_kg_m: float
+    node: int
+    bearings: tuple           # of BearingUnbalance
+    critical_speeds: tuple    # closed-loop critical speeds found [rad/s]
+    passed: bool
+    reasons: tuple
+    zone_required: str
+
+
+@dataclass(frozen=True)
+class NotchCheck:
+    """The PID with and without a notch at the destabilized blade mode."""
+
+    frequency_hz: float
+    depth_db: float
+    width_hz: float
+    without: Verdict
+    with_notch: Verdict
+
+
+@dataclass(frozen=True)
 class DemoResults:
     """Everything the report and the summary are written from."""
 
@@ -270,5 +309,7 @@ class DemoResults:
     time_runs: tuple          # of TimeRun
     fmus: FmuExport
     cosim: Cosimulation
+    unbalance: UnbalanceCheck | None = None
+    notch: NotchCheck | None = None
     timing_s: dict = field(default_factory=dict)
     elapsed_s: float = 0.0

@@ -148,7 +148,10 @@ def render(r: DemoResults) -> str:
            f"mode {lq.at_rest.deciding_mode} at {lq.at_rest.deciding_speed:.0f} rad/s")
         + f". Redesigned at each of {_speeds(lq.scheduled_speeds)} rad/s (gain scheduling): "
         f"{'stable' if lq.scheduled.stable else 'UNSTABLE'}, minimum damping ratio "
-        f"{lq.scheduled.min_damping_ratio:.2e}, worst zone {lq.scheduled.worst_zone}.", "",
+        f"{lq.scheduled.min_damping_ratio:.2e}, worst zone {lq.scheduled.worst_zone}; "
+        f"{lq.added_speeds} speeds added between them, each with its own design"
+        + (" (the refinement stopped at its cap: speeds between those checked are sampled, "
+           "not proven)" if lq.refinement_capped else "") + ".", "",
         "![LQG scheduled](stability_lqg.png)", "",
         "## Critical speeds (lateral, synchronous)", "",
         f"On bearings of the PID's design stiffness ({camp.bearing_stiffness:.0e} N/m per axis) in "
@@ -170,11 +173,53 @@ def render(r: DemoResults) -> str:
           + (f"; run for {t.doublings_shown:.0f} doubling times so that the growth shows."
              if t.doublings_shown else ".") for t in r.time_runs], "",
         "![time responses](time_responses.png)", "",
+        *unbalance_lines(r.unbalance),
+        *notch_lines(r.notch),
         "## FMUs", "",
         *fmu_lines(r), "",
         "![co-simulation](cosimulation.png)", "",
         f"Run time: {r.elapsed_s:.1f} s.", ""]
     return "\n".join(lines)
+
+
+def unbalance_lines(u) -> list[str]:
+    """The ISO 14839-2 section, from the unbalance data."""
+    if u is None:
+        return []
+    rows = [f"| {b.bearing} | {b.sensor_um:.2f} | {b.speed:.0f} | "
+            + ("-" if b.c_min_um is None else f"{b.c_min_um:.0f}") + " | "
+            + ("-" if b.c_min_um is None else f"{b.sensor_um / b.c_min_um:.3f}") + f" | "
+            f"{b.zone or 'no clearance'} | {b.current_a:.3f} | {b.force_n:.1f} |" for b in u.bearings]
+    crit = ", ".join(f"{w:.0f}" for w in u.critical_speeds) or "none"
+    return ["## Unbalance response (ISO 14839-2)", "",
+            f"Steady-state synchronous response of the PID loop to an unbalance of "
+            f"{u.unbalance_kg_m:.3g} kg m at node {u.node}, over the speed range with the peaks "
+            f"refined at the closed-loop critical speeds ({crit} rad/s). Zone limits: A/B 0.3, "
+            "B/C 0.4, C/D 0.5 of the minimum clearance c_min (docs/controllers.md). Verdict "
+            f"(zone {u.zone_required} or better): {'PASS' if u.passed else 'FAIL'}"
+            + (f" ({'; '.join(u.reasons)})" if u.reasons else "") + ".", "",
+            "| bearing | peak at sensor [um] | at [rad/s] | c_min [um] | peak / c_min | zone | "
+            "peak current [A] | peak force [N] |",
+            "| --- | --- | --- | --- | --- | --- | --- | --- |", *rows, "",
+            "![unbalance response](unbalance.png)", ""]
+
+
+def notch_lines(n) -> list[str]:
+    """The notch experiment, from its two verdicts."""
+    if n is None:
+        return []
+
+    def state(v):
+        return (f"{'PASS' if v.passed else 'FAIL'}: {'stable' if v.stable else 'unstable'}, "
+                f"minimum damping ratio {v.min_damping_ratio:.2e}, worst zone {v.worst_zone}")
+
+    return ["## A notch at the destabilized blade mode", "",
+            f"The same PID with a notch of {n.depth_db:g} dB at {n.frequency_hz:g} Hz, "
+            f"{n.width_hz:g} Hz wide, in its radial loops (`[[controller.loops]]` with "
+            "`notches`), checked like the plain PID over the same speeds.", "",
+            f"- without the notch: {state(n.without)};",
+            f"- with the notch: {state(n.with_notch)}.", "",
+            "![notch experiment](notch.png)", ""]
 
 
 def fmu_lines(r: DemoResults) -> list[str]:
@@ -257,6 +302,19 @@ def summary(r: DemoResults, files: list) -> dict:
                          "step": r.cosim.step, **loop(r.cosim.loop),
                          "relative_difference": r.cosim.relative_difference},
         "cosimulation_relative_difference": r.cosim.relative_difference,
+        "unbalance_iso_14839_2": None if r.unbalance is None else {
+            "unbalance_kg_m": r.unbalance.unbalance_kg_m, "node": r.unbalance.node,
+            "passed": r.unbalance.passed, "zone_required": r.unbalance.zone_required,
+            "bearings": [{"bearing": b.bearing, "peak_sensor_um": b.sensor_um, "speed": b.speed,
+                          "c_min_um": b.c_min_um, "zone": b.zone, "peak_current_a": b.current_a,
+                          "peak_force_n": b.force_n} for b in r.unbalance.bearings]},
+        "notch_experiment": None if r.notch is None else {
+            "frequency_hz": r.notch.frequency_hz, "depth_db": r.notch.depth_db,
+            "width_hz": r.notch.width_hz,
+            "without": {"passed": r.notch.without.passed, "stable": r.notch.without.stable,
+                        "min_damping_ratio": r.notch.without.min_damping_ratio},
+            "with_notch": {"passed": r.notch.with_notch.passed, "stable": r.notch.with_notch.stable,
+                           "min_damping_ratio": r.notch.with_notch.min_damping_ratio}},
         "fmus": list(r.fmus.files), "native_fmus_compiled": r.fmus.compiled,
         "timing_s": dict(r.timing_s), "quick": s.quick, "elapsed_s": round(r.elapsed_s, 2),
         "files": list(files),

@@ -103,8 +103,14 @@ def run_demo(out, *, force: bool = False, progress: bool = True, quick: bool = F
     cos = steps.cosimulate(m, pid_d, pair, fmus.cosimulated, out, files)
     clock.step("co-simulated with fmpy", f"vs library: {cos.relative_difference:.1e} relative")
 
-    results = DemoResults(setup, camp, pid, rolloff, lqg, runs, fmus, cos,
-                          timing_s=dict(clock.steps), elapsed_s=clock.total)
+    unb = steps.unbalance(m, out, files)
+    clock.step("unbalance response", "ISO 14839-2 zones per bearing")
+    notch = steps.notch(m, out, files)
+    clock.step("notch experiment", f"PID with a {notch.frequency_hz:.0f} Hz notch: "
+                                   f"{'passes' if notch.with_notch.passed else 'fails'}")
+
+    results = DemoResults(setup, camp, pid, rolloff, lqg, runs, fmus, cos, unbalance=unb,
+                          notch=notch, timing_s=dict(clock.steps), elapsed_s=clock.total)
     files += ["report.md", "summary.json"]
     summary = report.summary(results, files)
     (out / "summary.json").write_text(json.dumps(summary, indent=2, default=float))

@@ -14,9 +14,9 @@ from pathlib import Path
 import numpy as np
 
 from . import figures
-from .data import (Campbell, ControllerPhase, Cosimulation, CriticalSpeed, FmuExport, LoopGrowth,
-                   LqgCheck, PidCheck, RolloffSweep, SensitivityRow, Setup, TimeRun, UnstableMode,
-                   Verdict)
+from .data import (BearingUnbalance, Campbell, ControllerPhase, Cosimulation, CriticalSpeed, FmuExport,
+                   LoopGrowth, LqgCheck, NotchCheck, PidCheck, RolloffSweep, SensitivityRow, Setup,
+                   TimeRun, UnbalanceCheck, UnstableMode, Verdict)
 
 #: Sample rate of the digital controller exported as an FMU [s].
 DT = 5e-5
@@ -25,6 +25,9 @@ DT = 5e-5
 DOUBLINGS_SHOWN = (10.0, 6.0)
 #: ... but never longer than this [s] (a slow instability is then only labelled).
 MAX_UNSTABLE_RUN = 1.0
+#: Speeds the refinement may add to the check of the LQG redesigned per speed (full,
+#: quick run): each is a new design.
+SCHEDULED_ADDED_SPEEDS = (12, 4)
 
 
 @dataclass
@@ -249,15 +252,20 @@ def lqg(m: Models, out: Path, files: list) -> LqgCheck:
     at_rest = ct.stability(m.reduced, ct.design(m.reduced, settings, name="lqg"), m.speeds,
                            sensitivity_speeds=sens)
     sched = m.speeds if m.quick else np.linspace(m.speeds[0], m.top, 5)
+    # every speed the refinement adds costs a new LQG design (two Riccati equations of
+    # the full plant): capped, and the report says where the cap stopped it
     scheduled = ct.stability(
         m.reduced, lambda plant, w: ct.design(m.reduced, dict(settings, design_speed=float(w)),
                                               name="lqg"),
-        sched, sensitivity_speeds=[float(sched[0]), float(sched[-1])])
+        sched, sensitivity_speeds=[float(sched[0]), float(sched[-1])],
+        max_added_speeds=SCHEDULED_ADDED_SPEEDS[1 if m.quick else 0])
     figures.stability(scheduled, "bladed model: LQG redesigned per speed", m.bearings,
                       out / "stability_lqg.png", files)
     return LqgCheck(verdict_of("LQG designed at rest, bladed model", at_rest, m.zone),
                     verdict_of("LQG redesigned per speed, bladed model", scheduled, m.zone),
-                    m.reduced.n_states, tuple(float(w) for w in sched))
+                    m.reduced.n_states, tuple(float(w) for w in sched),
+                    added_speeds=int(scheduled.added_speeds),
+                    refinement_capped=bool(scheduled.refinement_capped))
 
 
 def time_responses(m: Models, pid_controller, out: Path, files: list) -> tuple:
@@ -373,3 +381,37 @@ def delayed(ctrl, control):
     C = np.hstack([Cc, Dc])
     return control.ss(A, B, C, np.zeros_like(Dc), ctrl.dt, inputs=ctrl.input_labels,
                       outputs=ctrl.output_labels, name=ctrl.name)
+
+
+def unbalance(m: Models, out: Path, files: list) -> UnbalanceCheck:
+    """Steady-state unbalance response of the PID loop against ISO 14839-2
+    (:func:`controllers.examples.pump_unbalance`: balance grade G 2.5 of the whole
+    rotor at the top speed, ``c_min`` = :data:`controllers.examples.PUMP_C_MIN`)."""
+    from controllers.examples import pump_unbalance
+
+    res = pump_unbalance(speeds=m.speeds, zone=m.zone, case=m.case)
+    rows = []
+    for b in res.response.bearings.values():
+        amp, at = b.peaks["sensor"]
+        rows.append(BearingUnbalance(b.bearing, float(amp) * 1e6, float(at),
+                                     None if b.c_min is None else float(b.c_min) * 1e6, b.zone,
+                                     float(b.peaks["current"][0]), float(b.peaks["force"][0])))
+    u = res.unbalance[0]
+    figures.save(res.figure, out / "unbalance.png", files)
+    return UnbalanceCheck(float(u.magnitude), int(u.node), tuple(rows),
+                          tuple(float(w) for w in res.response.critical_speeds), bool(res.passed),
+                          tuple(res.reasons), m.zone)
+
+
+def notch(m: Models, out: Path, files: list) -> NotchCheck:
+    """The rotor file's PID with a notch at the blade mode it destabilizes
+    (:func:`controllers.examples.pump_notch_experiment`), both checked over the speeds."""
+    from controllers.examples import pump_notch_experiment
+
+    exp = pump_notch_experiment(speeds=m.speeds, zone=m.zone, case=m.case)
+    figures.save(exp.figure, out / "notch.png", files)
+    spec = exp.notch
+    return NotchCheck(float(spec["frequency_hz"]), float(spec["depth_db"]), float(spec["width_hz"]),
+                      verdict_of("PID, bladed model", exp.without, m.zone),
+                      verdict_of("PID + notch, bladed model", exp.with_notch, m.zone))
+
