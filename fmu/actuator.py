@@ -40,7 +40,7 @@ from . import native as _n
 __all__ = ["export_actuator", "PARAMETERS"]
 
 _OWNER = "fmu.export_actuator"
-_CORE_FILES = ("amb_actuator.c", "amb_actuator.h")
+_CORE_FILES = ("amb_actuator.c", "amb_actuator.h", "fmu_core.c", "fmu_core.h")
 _INTERFACE = {"2.0": "amb_fmi2.c", "3.0": "amb_fmi3.c"}
 
 #: FMU parameters in value-reference order: (suffix, Actuator attribute or
@@ -144,8 +144,6 @@ def _model_data(act, identifier, token, inputs, outputs, starts, vr_time, vr_inp
 #define MODEL_IDENTIFIER_STRING {_n._c_string(identifier)}
 #define MODEL_TOKEN {_n._c_string(token)}
 
-extern AMB_INTERNAL const AmbModel amb_model;
-
 #endif
 """
 
@@ -160,7 +158,7 @@ extern AMB_INTERNAL const AmbModel amb_model;
             + strings("parameter_names", [f"{act.name}.{p[0]}" for p in PARAMETERS])
             + _n._c_array("parameter_start", starts)
             + f"""
-AMB_INTERNAL const AmbModel amb_model = {{
+FMU_INTERNAL const AmbModel amb_model = {{
     MODEL_IDENTIFIER_STRING, MODEL_TOKEN,
     {len(act.axes)},                    /* axes */
     {_n._c_double(FRICTION_SLIP_SPEED)}, /* friction slip speed [m/s] (controllers.actuators) */
@@ -338,7 +336,7 @@ def export_actuator(actuator, path, *, fmi_version: str = "2.0", step_size: floa
     token = _token(actuator, fmi_version, identifier)
     variables, inputs, outputs, starts, vr_in, vr_out, vr_par = _variables(actuator, fmi_version)
     vr_time = "0u" if fmi_version == "3.0" else "(unsigned int)-1"
-    c_files = [_INTERFACE[fmi_version], "amb_actuator.c", "model_data.c"]
+    c_files = [_INTERFACE[fmi_version], "amb_actuator.c", "fmu_core.c", "model_data.c"]
 
     path.parent.mkdir(parents=True, exist_ok=True)
     tmp = Path(tempfile.mkdtemp(prefix="rotormodel_amb_"))
@@ -347,7 +345,7 @@ def export_actuator(actuator, path, *, fmi_version: str = "2.0", step_size: floa
         root = tmp / "fmu"
         src = root / "sources"
         src.mkdir(parents=True)
-        for f in (_INTERFACE[fmi_version], *_CORE_FILES, *_n._HEADERS[fmi_version]):
+        for f in (_INTERFACE[fmi_version], _n._WRAPPER[fmi_version], *_CORE_FILES, *_n._HEADERS[fmi_version]):
             shutil.copyfile(_n._C_DIR / f, src / f)
         header, body = _model_data(actuator, identifier, token, inputs, outputs, starts, vr_time,
                                    vr_in, vr_out, vr_par)

@@ -56,8 +56,9 @@ __all__ = ["export_native"]
 
 _OWNER = "fmu.export_native"
 _C_DIR = Path(__file__).with_name("c")
-_CORE_FILES = ("lti_core.c", "lti_core.h")
+_CORE_FILES = ("lti_core.c", "lti_core.h", "fmu_core.c", "fmu_core.h")
 _INTERFACE = {"2.0": "lti_fmi2.c", "3.0": "lti_fmi3.c"}
+_WRAPPER = {"2.0": "fmu_fmi2.c", "3.0": "fmu_fmi3.c"}
 _HEADERS = {"2.0": ("fmi2Functions.h", "fmi2FunctionTypes.h", "fmi2TypesPlatform.h"),
             "3.0": ("fmi3Functions.h", "fmi3FunctionTypes.h", "fmi3PlatformTypes.h")}
 
@@ -243,8 +244,6 @@ def _model_data(data: ExportData, lay: _Layout, identifier: str, token: str) -> 
 #define MODEL_IDENTIFIER_STRING {_c_string(identifier)}
 #define MODEL_TOKEN {_c_string(token)}
 
-extern LTI_INTERNAL const LtiModel lti_model;
-
 #endif
 """
     n, m, p = data.n_states, len(data.input_names), len(data.output_names)
@@ -284,7 +283,7 @@ extern LTI_INTERNAL const LtiModel lti_model;
         ix = iy = "NULL"
     vr_time = "0u" if lay.vr_time >= 0 else "(unsigned int)-1"
     parts.append(f"""
-LTI_INTERNAL const LtiModel lti_model = {{
+FMU_INTERNAL const LtiModel lti_model = {{
     MODEL_IDENTIFIER_STRING, MODEL_TOKEN,
     {n}, {m}, {p},                      /* states, inputs, outputs */
     {_c_double(data.dt)},               /* dt [s] */
@@ -595,7 +594,7 @@ def export_native(system, path, *, fmi_version: str = "2.0", speed: float | None
     identifier = _identifier(model_name)
     token = _token(data, fmi_version, identifier)
     lay = _layout(data, fmi_version)
-    c_files = [_INTERFACE[fmi_version], "lti_core.c", "model_data.c"]
+    c_files = [_INTERFACE[fmi_version], "lti_core.c", "fmu_core.c", "model_data.c"]
 
     path.parent.mkdir(parents=True, exist_ok=True)
     tmp = Path(tempfile.mkdtemp(prefix="rotormodel_fmu_"))
@@ -604,7 +603,7 @@ def export_native(system, path, *, fmi_version: str = "2.0", speed: float | None
         root = tmp / "fmu"
         src = root / "sources"
         src.mkdir(parents=True)
-        for f in (_INTERFACE[fmi_version], *_CORE_FILES, *_HEADERS[fmi_version]):
+        for f in (_INTERFACE[fmi_version], _WRAPPER[fmi_version], *_CORE_FILES, *_HEADERS[fmi_version]):
             shutil.copyfile(_C_DIR / f, src / f)
         header, body = _model_data(data, lay, identifier, token)
         (src / "model_data.h").write_text(header, encoding="utf-8")

@@ -9,23 +9,10 @@
 #include "amb_actuator.h"
 
 #include <math.h>
-#include <stdarg.h>
 #include <stdio.h>
 #include <string.h>
 
-void amb_core_error(AmbCore *c, int status, const char *fmt, ...)
-{
-    char msg[1024];
-    va_list ap;
-    size_t i;
-    va_start(ap, fmt);
-    vsnprintf(msg, sizeof msg, fmt, ap);
-    va_end(ap);
-    /* the FMI 2 logger is printf-like: no '%' may reach it */
-    for (i = 0; msg[i]; i++)
-        if (msg[i] == '%') msg[i] = '#';
-    if (c && c->log) c->log(c->owner, status, msg);
-}
+const char fmu_core_kind[] = "an AMB actuator";
 
 /* ------------------------------------------------------------------ */
 /* the equations                                                      */
@@ -106,23 +93,20 @@ void amb_touchdown(const double *p, int n_axes, double slip_speed, const double 
 /* life cycle                                                         */
 /* ------------------------------------------------------------------ */
 
-int amb_core_init(AmbCore *c, const AmbModel *m, AmbAlloc alloc, AmbFree dealloc, AmbLogger log,
-                  void *owner)
+int fmu_core_init(FmuCore *c, FmuAlloc alloc, FmuFree dealloc, FmuLogger log, void *owner)
 {
+    const AmbModel *m = &amb_model;
     memset(c, 0, sizeof *c);
     c->model = m;
-    c->alloc = alloc;
-    c->dealloc = dealloc;
-    c->log = log;
-    c->owner = owner;
+    fmu_base_init(&c->base, alloc, dealloc, log, owner);
     if (m->n_axes < 1 || m->n_axes > AMB_MAX_AXES) return -1;
-    amb_core_reset(c);
+    fmu_core_reset(c);
     return 0;
 }
 
-void amb_core_free(AmbCore *c) { (void)c; /* nothing allocated besides the instance */ }
+void fmu_core_free(FmuCore *c) { (void)c; /* nothing allocated besides the instance */ }
 
-void amb_core_reset(AmbCore *c)
+void fmu_core_reset(FmuCore *c)
 {
     const AmbModel *m = c->model;
     int a;
@@ -131,8 +115,8 @@ void amb_core_reset(AmbCore *c)
     c->speed = 0.0;
     c->levitation = 1.0;
     memcpy(c->p, m->parameter_start, sizeof(double) * AMB_N_PARAMETERS);
-    c->mode = AMB_MODE_INSTANTIATED;
-    c->time = 0.0;
+    c->base.mode = FMU_MODE_INSTANTIATED;
+    c->base.time = 0.0;
 }
 
 /* ------------------------------------------------------------------ */
@@ -197,7 +181,7 @@ static const char *parameter_rule(int k, double v)
 }
 
 /* NULL if the displacement lies inside the air gap and the parameters fit together */
-static const char *invalid_operating_point(const AmbCore *c)
+static const char *invalid_operating_point(const FmuCore *c)
 {
     int a;
     if (!(c->p[AMB_P_TD_CLEARANCE] < c->p[AMB_P_AIR_GAP]) && isfinite(c->p[AMB_P_TD_CLEARANCE]))
@@ -209,25 +193,25 @@ static const char *invalid_operating_point(const AmbCore *c)
     return NULL;
 }
 
-static double current_of(const AmbCore *c, int a)
+static double current_of(const FmuCore *c, int a)
 {
     if (c->p[AMB_P_TAU] == 0.0) return clip(c->command[a], c->p[AMB_P_MAX_CURRENT]);
     return c->current[a];
 }
 
-int amb_core_get(AmbCore *c, unsigned int vr, double *value)
+int fmu_core_get(FmuCore *c, unsigned int vr, double *value)
 {
     const AmbModel *m = c->model;
     int i, kind = classify(m, vr, &i);
     switch (kind) {
-    case AMB_VR_TIME: *value = c->time; return AMB_OK;
-    case AMB_VR_COMMAND: *value = c->command[i]; return AMB_OK;
-    case AMB_VR_DISPLACEMENT: *value = c->displacement[i]; return AMB_OK;
-    case AMB_VR_VELOCITY: *value = c->velocity[i]; return AMB_OK;
-    case AMB_VR_SPEED: *value = c->speed; return AMB_OK;
-    case AMB_VR_LEVITATION: *value = c->levitation; return AMB_OK;
-    case AMB_VR_PARAMETER: *value = c->p[i]; return AMB_OK;
-    case AMB_VR_CURRENT: *value = current_of(c, i); return AMB_OK;
+    case AMB_VR_TIME: *value = c->base.time; return FMU_OK;
+    case AMB_VR_COMMAND: *value = c->command[i]; return FMU_OK;
+    case AMB_VR_DISPLACEMENT: *value = c->displacement[i]; return FMU_OK;
+    case AMB_VR_VELOCITY: *value = c->velocity[i]; return FMU_OK;
+    case AMB_VR_SPEED: *value = c->speed; return FMU_OK;
+    case AMB_VR_LEVITATION: *value = c->levitation; return FMU_OK;
+    case AMB_VR_PARAMETER: *value = c->p[i]; return FMU_OK;
+    case AMB_VR_CURRENT: *value = current_of(c, i); return FMU_OK;
     case AMB_VR_FORCE:
     case AMB_VR_TOUCHDOWN: {
         double td[AMB_MAX_AXES];
@@ -235,84 +219,63 @@ int amb_core_get(AmbCore *c, unsigned int vr, double *value)
         if (why) {
             char name[256];
             var_name(m, vr, name, sizeof name);
-            amb_core_error(c, AMB_ERROR, "get: %s cannot be computed: %s (displacement %.17g m, "
-                           "air gap %.17g m, touchdown clearance %.17g m)", name, why,
-                           c->displacement[i], c->p[AMB_P_AIR_GAP], c->p[AMB_P_TD_CLEARANCE]);
-            return AMB_ERROR;
+            fmu_error(&c->base, FMU_ERROR, "get: %s cannot be computed: %s (displacement %.17g m, "
+                      "air gap %.17g m, touchdown clearance %.17g m)", name, why,
+                      c->displacement[i], c->p[AMB_P_AIR_GAP], c->p[AMB_P_TD_CLEARANCE]);
+            return FMU_ERROR;
         }
         amb_touchdown(c->p, m->n_axes, m->friction_slip_speed, c->displacement, c->velocity,
                       c->speed, td);
         *value = kind == AMB_VR_TOUCHDOWN
                      ? td[i]
                      : amb_pair_force(c->p, current_of(c, i), c->displacement[i], c->levitation) + td[i];
-        return AMB_OK;
+        return FMU_OK;
     }
-    default:
-        amb_core_error(c, AMB_ERROR, "get: unknown value reference %u of model %s", vr,
-                       m->model_identifier);
-        return AMB_ERROR;
+    default: return fmu_unknown_reference(&c->base, "get", vr, m->model_identifier);
     }
 }
 
-int amb_core_set(AmbCore *c, unsigned int vr, double v)
+int fmu_core_set(FmuCore *c, unsigned int vr, double v)
 {
     const AmbModel *m = c->model;
     char name[256];
     int i, kind = classify(m, vr, &i);
     var_name(m, vr, name, sizeof name);
-    if (c->mode == AMB_MODE_ERROR) {
-        amb_core_error(c, AMB_ERROR, "set: %s cannot be set: the instance is in the error state "
-                       "after a step that gave non-finite values; reset it or restore an FMU state",
-                       name);
-        return AMB_ERROR;
-    }
+    if (c->base.mode == FMU_MODE_ERROR) return fmu_refuse_set_in_error(&c->base, name);
     switch (kind) {
     case AMB_VR_COMMAND:
     case AMB_VR_DISPLACEMENT:
     case AMB_VR_VELOCITY:
     case AMB_VR_SPEED:
-        if (!isfinite(v)) {
-            amb_core_error(c, AMB_ERROR, "set: %s = %.17g is not allowed: inputs must be finite numbers",
-                           name, v);
-            return AMB_ERROR;
-        }
+        if (!isfinite(v)) return fmu_refuse_input(&c->base, name, v);
         if (kind == AMB_VR_COMMAND) c->command[i] = v;
         else if (kind == AMB_VR_DISPLACEMENT) c->displacement[i] = v;
         else if (kind == AMB_VR_VELOCITY) c->velocity[i] = v;
         else c->speed = v;
-        return AMB_OK;
+        return FMU_OK;
     case AMB_VR_LEVITATION:
         if (!(v >= 0.0 && v <= 1.0)) {
-            amb_core_error(c, AMB_ERROR, "set: %s = %.17g is not allowed: expected a number in "
-                           "[0, 1] (1: levitation on, 0: every coil current off)", name, v);
-            return AMB_ERROR;
+            fmu_error(&c->base, FMU_ERROR, "set: %s = %.17g is not allowed: expected a number in "
+                      "[0, 1] (1: levitation on, 0: every coil current off)", name, v);
+            return FMU_ERROR;
         }
         c->levitation = v;
-        return AMB_OK;
+        return FMU_OK;
     case AMB_VR_PARAMETER: {
         const char *rule = parameter_rule(i, v);
-        if (c->mode > AMB_MODE_INITIALIZATION) {
-            amb_core_error(c, AMB_ERROR, "set: %s cannot be changed after initialization "
-                           "(variability fixed); reset the instance to change it", name);
-            return AMB_ERROR;
-        }
+        if (c->base.mode > FMU_MODE_INITIALIZATION) return fmu_refuse_fixed(&c->base, name);
         if (rule) {
-            amb_core_error(c, AMB_ERROR, "set: %s = %.17g is not allowed: %s", name, v, rule);
-            return AMB_ERROR;
+            fmu_error(&c->base, FMU_ERROR, "set: %s = %.17g is not allowed: %s", name, v, rule);
+            return FMU_ERROR;
         }
         c->p[i] = v;
-        return AMB_OK;
+        return FMU_OK;
     }
     case AMB_VR_FORCE:
     case AMB_VR_CURRENT:
     case AMB_VR_TOUCHDOWN:
-    case AMB_VR_TIME:
-        amb_core_error(c, AMB_ERROR, "set: %s cannot be set (only inputs and parameters can)", name);
-        return AMB_ERROR;
-    default:
-        amb_core_error(c, AMB_ERROR, "set: unknown value reference %u of model %s", vr,
-                       m->model_identifier);
-        return AMB_ERROR;
+    case AMB_VR_TIME: return fmu_refuse_output(&c->base, name);
+    default: return fmu_unknown_reference(&c->base, "set", vr, m->model_identifier);
     }
 }
 
@@ -320,44 +283,35 @@ int amb_core_set(AmbCore *c, unsigned int vr, double v)
 /* stepping                                                           */
 /* ------------------------------------------------------------------ */
 
-int amb_core_step(AmbCore *c, double t, double h)
+int fmu_core_step(FmuCore *c, double t, double h)
 {
     const AmbModel *m = c->model;
     double next[AMB_MAX_AXES];
     const char *why;
     int a;
-    if (!isfinite(t)) {
-        amb_core_error(c, AMB_ERROR, "doStep: current communication point = %.17g s is not allowed: "
-                       "it must be a finite number", t);
-        return AMB_ERROR;
-    }
-    if (!isfinite(h) || !(h > 0.0) || !isfinite(t + h)) {
-        amb_core_error(c, AMB_ERROR, "doStep: communication step size = %.17g s is not allowed: it "
-                       "must be a positive finite number (and t + h finite)", h);
-        return AMB_ERROR;
-    }
+    if (fmu_check_step(&c->base, t, h) != FMU_OK) return FMU_ERROR;
     why = invalid_operating_point(c);
     if (why && !(c->p[AMB_P_TD_CLEARANCE] < c->p[AMB_P_AIR_GAP])) {
-        amb_core_error(c, AMB_ERROR, "doStep: %s (touchdown clearance %.17g m, air gap %.17g m)",
-                       why, c->p[AMB_P_TD_CLEARANCE], c->p[AMB_P_AIR_GAP]);
-        return AMB_ERROR;
+        fmu_error(&c->base, FMU_ERROR, "doStep: %s (touchdown clearance %.17g m, air gap %.17g m)",
+                  why, c->p[AMB_P_TD_CLEARANCE], c->p[AMB_P_AIR_GAP]);
+        return FMU_ERROR;
     }
     for (a = 0; a < m->n_axes; a++) next[a] = amb_amplifier_step(c->p, c->current[a], c->command[a], h);
     for (a = 0; a < m->n_axes; a++) {
         if (!isfinite(next[a])) {
             /* the state keeps its start-of-step values; only a reset or a
              * restored state leaves the error state (as in lti_core.c) */
-            c->mode = AMB_MODE_ERROR;
-            amb_core_error(c, AMB_ERROR, "doStep: the step of %.17g s from t = %.17g s gave a "
-                           "non-finite amplifier current; the instance is now in the error state "
-                           "with the state of t = %.17g s: reset it or restore an FMU state",
-                           h, t, c->time);
-            return AMB_ERROR;
+            c->base.mode = FMU_MODE_ERROR;
+            fmu_error(&c->base, FMU_ERROR, "doStep: the step of %.17g s from t = %.17g s gave a "
+                      "non-finite amplifier current; the instance is now in the error state "
+                      "with the state of t = %.17g s: reset it or restore an FMU state",
+                      h, t, c->base.time);
+            return FMU_ERROR;
         }
     }
     for (a = 0; a < m->n_axes; a++) c->current[a] = next[a];
-    c->time = t + h;
-    return AMB_OK;
+    c->base.time = t + h;
+    return FMU_OK;
 }
 
 /* ------------------------------------------------------------------ */
@@ -367,29 +321,21 @@ int amb_core_step(AmbCore *c, double t, double h)
 enum { HEADER = 6 };
 static const double STATE_MAGIC = 1095582257.0; /* "AMB1" */
 
-static double token_hash(const char *s)
+size_t fmu_core_state_length(void)
 {
-    unsigned long h = 2166136261UL;
-    for (; *s; s++) h = ((h ^ (unsigned char)*s) * 16777619UL) & 0xffffffffUL;
-    return (double)h;
-}
-
-size_t amb_core_state_length(const AmbModel *m)
-{
+    const AmbModel *m = &amb_model;
     return HEADER + 4 * (size_t)m->n_axes + 2 + AMB_N_PARAMETERS;
 }
 
-void amb_core_save(const AmbCore *c, double *buf)
+void fmu_core_save(const FmuCore *c, double *buf)
 {
     const AmbModel *m = c->model;
     const int n = m->n_axes;
     double *p = buf + HEADER;
-    buf[0] = STATE_MAGIC;
-    buf[1] = 1.0;
-    buf[2] = token_hash(m->token);
+    fmu_state_begin(buf, STATE_MAGIC, m->token);
     buf[3] = n;
-    buf[4] = c->mode;
-    buf[5] = c->time;
+    buf[4] = c->base.mode;
+    buf[5] = c->base.time;
     memcpy(p, c->current, sizeof(double) * n); p += n;
     memcpy(p, c->command, sizeof(double) * n); p += n;
     memcpy(p, c->displacement, sizeof(double) * n); p += n;
@@ -400,57 +346,44 @@ void amb_core_save(const AmbCore *c, double *buf)
     memcpy(p, c->p, sizeof(double) * AMB_N_PARAMETERS);
 }
 
-static int all_finite(const double *v, int n)
-{
-    int i;
-    for (i = 0; i < n; i++)
-        if (!isfinite(v[i])) return 0;
-    return 1;
-}
-
 static const char *invalid_state(const AmbModel *m, const double *buf)
 {
     const int n = m->n_axes;
     const double *p = buf + HEADER;
-    const double mode = buf[4];
+    const char *why = fmu_invalid_mode_time(buf[4], buf[5]);
     int k;
-    if (!(mode >= AMB_MODE_INSTANTIATED && mode <= AMB_MODE_ERROR && mode == floor(mode)))
-        return "its mode is not one of the instance states";
-    if (!isfinite(buf[5])) return "its time is not finite";
-    if (!all_finite(p, 4 * n + 1)) return "a current, input or the speed is not finite";
+    if (why) return why;
+    if (!fmu_all_finite(p, 4 * n + 1)) return "a current, input or the speed is not finite";
     if (!(p[4 * n + 1] >= 0.0 && p[4 * n + 1] <= 1.0)) return "its levitation is not in [0, 1]";
     for (k = 0; k < AMB_N_PARAMETERS; k++)
         if (parameter_rule(k, p[4 * n + 2 + k])) return "a parameter value is not allowed";
     return NULL;
 }
 
-int amb_core_check(AmbCore *c, const double *buf, size_t length)
+int fmu_core_check(FmuCore *c, const double *buf, size_t length)
 {
     const AmbModel *m = c->model;
     const char *why;
-    if (length != amb_core_state_length(m) || buf[0] != STATE_MAGIC || buf[1] != 1.0 ||
-        buf[2] != token_hash(m->token) || buf[3] != m->n_axes) {
-        amb_core_error(c, AMB_ERROR, "the FMU state does not belong to model %s (wrong size, "
-                       "version or instantiation token); state not restored", m->model_identifier);
-        return AMB_ERROR;
-    }
+    if (!fmu_state_is_of(buf, length, fmu_core_state_length(), STATE_MAGIC, m->token) ||
+        buf[3] != m->n_axes)
+        return fmu_refuse_foreign_state(&c->base, m->model_identifier);
     why = invalid_state(m, buf);
     if (why) {
-        amb_core_error(c, AMB_ERROR, "the FMU state is not valid for model %s: %s (time %.17g s, "
-                       "mode %.17g); state not restored", m->model_identifier, why, buf[5], buf[4]);
-        return AMB_ERROR;
+        fmu_error(&c->base, FMU_ERROR, "the FMU state is not valid for model %s: %s (time %.17g s, "
+                  "mode %.17g); state not restored", m->model_identifier, why, buf[5], buf[4]);
+        return FMU_ERROR;
     }
-    return AMB_OK;
+    return FMU_OK;
 }
 
-int amb_core_load(AmbCore *c, const double *buf, size_t length)
+int fmu_core_load(FmuCore *c, const double *buf, size_t length)
 {
     const AmbModel *m = c->model;
     const int n = m->n_axes;
     const double *p = buf + HEADER;
-    if (amb_core_check(c, buf, length) != AMB_OK) return AMB_ERROR;
-    c->mode = (int)buf[4];
-    c->time = buf[5];
+    if (fmu_core_check(c, buf, length) != FMU_OK) return FMU_ERROR;
+    c->base.mode = (int)buf[4];
+    c->base.time = buf[5];
     memcpy(c->current, p, sizeof(double) * n); p += n;
     memcpy(c->command, p, sizeof(double) * n); p += n;
     memcpy(c->displacement, p, sizeof(double) * n); p += n;
@@ -459,5 +392,5 @@ int amb_core_load(AmbCore *c, const double *buf, size_t length)
     c->levitation = p[1];
     p += 2;
     memcpy(c->p, p, sizeof(double) * AMB_N_PARAMETERS);
-    return AMB_OK;
+    return FMU_OK;
 }

@@ -1,8 +1,9 @@
 /*
  * amb_actuator.h - one magnetic bearing's nonlinear actuator (differential
  * magnet pair with saturation, amplifier with current and slew limits) and
- * touchdown bearing, stepped for co-simulation; shared by the FMI 2 and FMI 3
- * wrappers (amb_fmi2.c, amb_fmi3.c) of rotormodel's actuator FMU export.
+ * touchdown bearing, stepped for co-simulation: the core (fmu_core.h) of
+ * rotormodel's actuator FMU; its FMI 2 and FMI 3 interfaces are the shared
+ * wrappers compiled against it (amb_fmi2.c, amb_fmi3.c).
  *
  * The equations are those of controllers/actuators.py (derived in its
  * docstring), line by line. The bearing itself (axes, names, parameter start
@@ -14,15 +15,7 @@
 #ifndef AMB_ACTUATOR_H
 #define AMB_ACTUATOR_H
 
-#include <stddef.h>
-
-#ifndef AMB_INTERNAL
-#if defined(__GNUC__) && !defined(_WIN32)
-#define AMB_INTERNAL __attribute__((visibility("hidden")))
-#else
-#define AMB_INTERNAL
-#endif
-#endif
+#include "fmu_core.h"
 
 /* Parameters, in value-reference order after the outputs. */
 enum {
@@ -56,16 +49,6 @@ enum {
     AMB_VR_PARAMETER
 };
 
-enum {
-    AMB_MODE_INSTANTIATED = 0,
-    AMB_MODE_INITIALIZATION,
-    AMB_MODE_STEP,
-    AMB_MODE_TERMINATED,
-    AMB_MODE_ERROR
-};
-
-enum { AMB_OK = 0, AMB_WARNING = 1, AMB_DISCARD = 2, AMB_ERROR = 3 };
-
 #define AMB_MAX_AXES 2
 
 typedef struct {
@@ -80,18 +63,13 @@ typedef struct {
     unsigned int vr_time, vr_input, vr_output, vr_parameter;
 } AmbModel;
 
-typedef void (*AmbLogger)(void *owner, int status, const char *message);
-typedef void *(*AmbAlloc)(void *owner, size_t count, size_t size);
-typedef void (*AmbFree)(void *owner, void *p);
+/* the FMU's bearing, written by fmu.export_actuator into model_data.c */
+extern FMU_INTERNAL const AmbModel amb_model;
 
-typedef struct {
+/* the core of fmu_core.h for an actuator */
+struct FmuCore {
+    FmuBase base;                       /* mode, time, the wrapper's callbacks */
     const AmbModel *model;
-    AmbAlloc alloc;
-    AmbFree dealloc;
-    AmbLogger log;
-    void *owner;
-    int mode;
-    double time;                        /* [s]                              */
     double current[AMB_MAX_AXES];       /* amplifier state [A]              */
     double command[AMB_MAX_AXES];       /* [A]                              */
     double displacement[AMB_MAX_AXES];  /* [m]                              */
@@ -99,26 +77,14 @@ typedef struct {
     double speed;                       /* [rad/s]                          */
     double levitation;                  /* [-]                              */
     double p[AMB_N_PARAMETERS];
-} AmbCore;
-
-AMB_INTERNAL int amb_core_init(AmbCore *c, const AmbModel *m, AmbAlloc alloc, AmbFree dealloc,
-                               AmbLogger log, void *owner);
-AMB_INTERNAL void amb_core_free(AmbCore *c);
-AMB_INTERNAL void amb_core_reset(AmbCore *c);
-AMB_INTERNAL void amb_core_error(AmbCore *c, int status, const char *fmt, ...);
-AMB_INTERNAL int amb_core_get(AmbCore *c, unsigned int vr, double *value);
-AMB_INTERNAL int amb_core_set(AmbCore *c, unsigned int vr, double value);
-AMB_INTERNAL int amb_core_step(AmbCore *c, double t, double h);
-
-AMB_INTERNAL size_t amb_core_state_length(const AmbModel *m);
-AMB_INTERNAL void amb_core_save(const AmbCore *c, double *buf);
-AMB_INTERNAL int amb_core_load(AmbCore *c, const double *buf, size_t length);
-AMB_INTERNAL int amb_core_check(AmbCore *c, const double *buf, size_t length);
+};
+typedef struct FmuCore AmbCore;
+#define FMU_CORE_DEFINED /* struct FmuCore is complete: a wrapper may follow */
 
 /* The equations, exposed for tests. */
-AMB_INTERNAL double amb_pair_force(const double *p, double i, double x, double levitation);
-AMB_INTERNAL double amb_amplifier_step(const double *p, double i, double command, double h);
-AMB_INTERNAL void amb_touchdown(const double *p, int n_axes, double slip_speed, const double *d,
+FMU_INTERNAL double amb_pair_force(const double *p, double i, double x, double levitation);
+FMU_INTERNAL double amb_amplifier_step(const double *p, double i, double command, double h);
+FMU_INTERNAL void amb_touchdown(const double *p, int n_axes, double slip_speed, const double *d,
                                 const double *v, double speed, double *f);
 
 #endif

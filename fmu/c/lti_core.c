@@ -1,34 +1,17 @@
 /*
- * lti_core.c - exact zero-order-hold stepping of a linear system, its
- * variables, checks and FMU state; no FMI types here (see lti_core.h).
+ * lti_core.c - the core (fmu_core.h) of the native FMU of a linear system:
+ * exact zero-order-hold stepping, its variables, checks and FMU state; no FMI
+ * types here (see lti_core.h).
  *
  * Part of rotormodel (fmu/native.py); MIT license.
  */
 #include "lti_core.h"
 
 #include <math.h>
-#include <stdarg.h>
 #include <stdio.h>
 #include <string.h>
 
-/* ------------------------------------------------------------------ */
-/* messages                                                           */
-/* ------------------------------------------------------------------ */
-
-void lti_core_error(LtiCore *c, int status, const char *fmt, ...)
-{
-    char msg[1024];
-    va_list ap;
-    size_t i;
-    va_start(ap, fmt);
-    vsnprintf(msg, sizeof msg, fmt, ap);
-    va_end(ap);
-    /* The FMI 2 logger is variadic: importers pass the message to printf-like
-     * code, so a '%' in it would read garbage. Names and numbers never need one. */
-    for (i = 0; msg[i]; i++)
-        if (msg[i] == '%') msg[i] = '#';
-    if (c && c->log) c->log(c->owner, status, msg);
-}
+const char fmu_core_kind[] = "a linear system";
 
 /* ------------------------------------------------------------------ */
 /* dense linear algebra (row-major, N x N)                            */
@@ -269,16 +252,13 @@ static size_t work_length(const LtiModel *m)
     return 8 * N * N + (size_t)m->n * m->n + N;
 }
 
-int lti_core_init(LtiCore *c, const LtiModel *m, LtiAlloc alloc, LtiFree dealloc,
-                  LtiLogger log, void *owner)
+int fmu_core_init(FmuCore *c, FmuAlloc alloc, FmuFree dealloc, FmuLogger log, void *owner)
 {
+    const LtiModel *m = &lti_model;
     const size_t n = (size_t)m->n, nu = (size_t)m->m, p = (size_t)m->p;
     memset(c, 0, sizeof *c);
     c->model = m;
-    c->alloc = alloc;
-    c->dealloc = dealloc;
-    c->log = log;
-    c->owner = owner;
+    fmu_base_init(&c->base, alloc, dealloc, log, owner);
     /* +1: calloc(0) may return NULL, and an input-free model is allowed */
     c->x = (double *)alloc(owner, n + 1, sizeof(double));
     c->xnew = (double *)alloc(owner, n + 1, sizeof(double));
@@ -296,38 +276,38 @@ int lti_core_init(LtiCore *c, const LtiModel *m, LtiAlloc alloc, LtiFree dealloc
     }
     c->xsave = (double *)alloc(owner, n + 1, sizeof(double));
     if (!c->x || !c->xnew || !c->xsave || !c->x0 || !c->u || !c->ueff || !c->y || !c->unb) goto fail;
-    lti_core_reset(c);
+    fmu_core_reset(c);
     return 0;
 fail:
-    lti_core_error(c, LTI_ERROR, "out of memory allocating the state of a %d-state model", m->n);
-    lti_core_free(c);
+    fmu_error(&c->base, FMU_ERROR, "out of memory allocating the state of a %d-state model", m->n);
+    fmu_core_free(c);
     return -1;
 }
 
-void lti_core_free(LtiCore *c)
+void fmu_core_free(FmuCore *c)
 {
     void *ptrs[12];
     int i;
-    if (!c || !c->dealloc) return;
+    if (!c || !c->base.dealloc) return;
     ptrs[0] = c->x; ptrs[1] = c->xnew; ptrs[2] = c->x0; ptrs[3] = c->u; ptrs[4] = c->ueff;
     ptrs[5] = c->y; ptrs[6] = c->unb; ptrs[7] = c->Phi; ptrs[8] = c->Gamma; ptrs[9] = c->work;
     ptrs[10] = c->piv; ptrs[11] = c->xsave;
     for (i = 0; i < 12; i++)
-        if (ptrs[i]) c->dealloc(c->owner, ptrs[i]);
+        if (ptrs[i]) c->base.dealloc(c->base.owner, ptrs[i]);
     c->x = c->xnew = c->x0 = c->u = c->ueff = c->y = c->unb = c->Phi = c->Gamma = c->work = NULL;
     c->xsave = NULL;
     c->piv = NULL;
 }
 
-void lti_core_reset(LtiCore *c)
+void fmu_core_reset(FmuCore *c)
 {
     const LtiModel *m = c->model;
     memset(c->x, 0, sizeof(double) * (size_t)m->n);
     memset(c->x0, 0, sizeof(double) * (size_t)m->n);
     memset(c->u, 0, sizeof(double) * (size_t)m->m);
     memset(c->unb, 0, sizeof(double) * 2 * (size_t)m->n_unbalance);
-    c->mode = LTI_MODE_INSTANTIATED;
-    c->time = 0.0;
+    c->base.mode = FMU_MODE_INSTANTIATED;
+    c->base.time = 0.0;
     c->speed = m->speed;
     c->angle = 0.0;
     c->y_valid = 0;
@@ -380,7 +360,7 @@ void lti_core_var_name(const LtiModel *m, unsigned int vr, char *buf, size_t siz
 }
 
 /* u + the unbalance forces U w^2 (cos, sin)(angle + phase) at the present angle */
-static void effective_input(LtiCore *c)
+static void effective_input(FmuCore *c)
 {
     const LtiModel *m = c->model;
     int k;
@@ -393,7 +373,7 @@ static void effective_input(LtiCore *c)
     }
 }
 
-static void update_outputs(LtiCore *c)
+static void update_outputs(FmuCore *c)
 {
     const LtiModel *m = c->model;
     int i, j;
@@ -412,73 +392,55 @@ static void update_outputs(LtiCore *c)
     c->y_valid = 1;
 }
 
-int lti_core_get(LtiCore *c, unsigned int vr, double *value)
+int fmu_core_get(FmuCore *c, unsigned int vr, double *value)
 {
     int i, kind = lti_core_classify(c->model, vr, &i);
     switch (kind) {
-    case LTI_VR_TIME: *value = c->time; return LTI_OK;
-    case LTI_VR_INPUT: *value = c->u[i]; return LTI_OK;
-    case LTI_VR_SPEED: *value = c->speed; return LTI_OK;
-    case LTI_VR_OUTPUT: update_outputs(c); *value = c->y[i]; return LTI_OK;
-    case LTI_VR_X0: *value = c->x0[i]; return LTI_OK;
-    case LTI_VR_UNBALANCE: *value = c->unb[2 * i]; return LTI_OK;
-    case LTI_VR_PHASE: *value = c->unb[2 * i + 1]; return LTI_OK;
-    default:
-        lti_core_error(c, LTI_ERROR, "get: unknown value reference %u of model %s", vr,
-                       c->model->model_identifier);
-        return LTI_ERROR;
+    case LTI_VR_TIME: *value = c->base.time; return FMU_OK;
+    case LTI_VR_INPUT: *value = c->u[i]; return FMU_OK;
+    case LTI_VR_SPEED: *value = c->speed; return FMU_OK;
+    case LTI_VR_OUTPUT: update_outputs(c); *value = c->y[i]; return FMU_OK;
+    case LTI_VR_X0: *value = c->x0[i]; return FMU_OK;
+    case LTI_VR_UNBALANCE: *value = c->unb[2 * i]; return FMU_OK;
+    case LTI_VR_PHASE: *value = c->unb[2 * i + 1]; return FMU_OK;
+    default: return fmu_unknown_reference(&c->base, "get", vr, c->model->model_identifier);
     }
 }
 
-int lti_core_set(LtiCore *c, unsigned int vr, double v)
+int fmu_core_set(FmuCore *c, unsigned int vr, double v)
 {
     const LtiModel *m = c->model;
     char name[256];
     int i, kind = lti_core_classify(m, vr, &i);
     lti_core_var_name(m, vr, name, sizeof name);
-    if (c->mode == LTI_MODE_ERROR) {
-        lti_core_error(c, LTI_ERROR, "set: %s cannot be set: the instance is in the error state "
-                       "after a step that gave non-finite values; reset it or restore an FMU state",
-                       name);
-        return LTI_ERROR;
-    }
+    if (c->base.mode == FMU_MODE_ERROR) return fmu_refuse_set_in_error(&c->base, name);
     switch (kind) {
     case LTI_VR_INPUT:
-        if (!isfinite(v)) {
-            lti_core_error(c, LTI_ERROR, "set: %s = %.17g is not allowed: inputs must be finite numbers",
-                           name, v);
-            return LTI_ERROR;
-        }
+        if (!isfinite(v)) return fmu_refuse_input(&c->base, name, v);
         c->u[i] = v;
         c->y_valid = 0;
-        return LTI_OK;
+        return FMU_OK;
     case LTI_VR_SPEED:
         if (!isfinite(v) || fabs(v) > m->max_speed) {
-            lti_core_error(c, LTI_ERROR,
-                           "set: input speed = %.17g rad/s is out of range: |speed| must be a finite "
-                           "number not above max_speed = %.17g rad/s",
-                           v, m->max_speed);
-            return LTI_ERROR;
+            fmu_error(&c->base, FMU_ERROR,
+                      "set: input speed = %.17g rad/s is out of range: |speed| must be a finite "
+                      "number not above max_speed = %.17g rad/s",
+                      v, m->max_speed);
+            return FMU_ERROR;
         }
         c->speed = v;
         c->y_valid = 0;
-        return LTI_OK;
+        return FMU_OK;
     case LTI_VR_X0:
     case LTI_VR_UNBALANCE:
     case LTI_VR_PHASE:
-        if (c->mode > LTI_MODE_INITIALIZATION) {
-            lti_core_error(c, LTI_ERROR,
-                           "set: %s cannot be changed after initialization (variability fixed); "
-                           "reset the instance to change it",
-                           name);
-            return LTI_ERROR;
-        }
+        if (c->base.mode > FMU_MODE_INITIALIZATION) return fmu_refuse_fixed(&c->base, name);
         if (!isfinite(v)) {
-            lti_core_error(c, LTI_ERROR, "set: %s = %.17g is not allowed: expected a finite number %s",
-                           name, v,
-                           kind == LTI_VR_X0 ? "(initial state)"
-                           : kind == LTI_VR_UNBALANCE ? "[kg.m]" : "[rad]");
-            return LTI_ERROR;
+            fmu_error(&c->base, FMU_ERROR, "set: %s = %.17g is not allowed: expected a finite number %s",
+                      name, v,
+                      kind == LTI_VR_X0 ? "(initial state)"
+                      : kind == LTI_VR_UNBALANCE ? "[kg.m]" : "[rad]");
+            return FMU_ERROR;
         }
         if (kind == LTI_VR_X0) {
             c->x0[i] = v;
@@ -487,15 +449,10 @@ int lti_core_set(LtiCore *c, unsigned int vr, double v)
             c->unb[2 * i + (kind == LTI_VR_PHASE)] = v;
         }
         c->y_valid = 0;
-        return LTI_OK;
+        return FMU_OK;
     case LTI_VR_OUTPUT:
-    case LTI_VR_TIME:
-        lti_core_error(c, LTI_ERROR, "set: %s cannot be set (only inputs and parameters can)", name);
-        return LTI_ERROR;
-    default:
-        lti_core_error(c, LTI_ERROR, "set: unknown value reference %u of model %s", vr,
-                       m->model_identifier);
-        return LTI_ERROR;
+    case LTI_VR_TIME: return fmu_refuse_output(&c->base, name);
+    default: return fmu_unknown_reference(&c->base, "set", vr, m->model_identifier);
     }
 }
 
@@ -503,7 +460,7 @@ int lti_core_set(LtiCore *c, unsigned int vr, double v)
 /* stepping                                                           */
 /* ------------------------------------------------------------------ */
 
-static int discretize(LtiCore *c, double h, double speed)
+static int discretize(FmuCore *c, double h, double speed)
 {
     const LtiModel *m = c->model;
     const double *A = m->A0;
@@ -517,9 +474,9 @@ static int discretize(LtiCore *c, double h, double speed)
     }
     if (lti_zoh(m->n, m->m, A, m->B, h, c->Phi, c->Gamma, c->work, c->piv) != 0) {
         c->cache_valid = 0;
-        lti_core_error(c, LTI_ERROR, "doStep: the zero-order-hold discretization failed for step size "
-                       "%.17g s at speed %.17g rad/s (singular Pade denominator)", h, speed);
-        return LTI_ERROR;
+        fmu_error(&c->base, FMU_ERROR, "doStep: the zero-order-hold discretization failed for step size "
+                  "%.17g s at speed %.17g rad/s (singular Pade denominator)", h, speed);
+        return FMU_ERROR;
     }
     /* keep Phi and Gamma transposed: the step then runs over contiguous
      * columns (axpy, which compilers vectorize) while summing every x+[i] in
@@ -540,36 +497,17 @@ static int discretize(LtiCore *c, double h, double speed)
     c->cache_valid = 1;
     c->cache_h = h;
     c->cache_speed = speed;
-    return LTI_OK;
+    return FMU_OK;
 }
 
-static int all_finite(const double *v, int n)
-{
-    int i;
-    for (i = 0; i < n; i++)
-        if (!isfinite(v[i])) return 0;
-    return 1;
-}
-
-int lti_core_step(LtiCore *c, double t, double h)
+int fmu_core_step(FmuCore *c, double t, double h)
 {
     const LtiModel *m = c->model;
     const int n = m->n, nu = m->m;
     const double angle0 = c->angle;
     int i, j;
     double *tmp;
-    if (!isfinite(t)) {
-        lti_core_error(c, LTI_ERROR,
-                       "doStep: current communication point = %.17g s is not allowed: it must be a "
-                       "finite number", t);
-        return LTI_ERROR;
-    }
-    if (!isfinite(h) || !(h > 0.0) || !isfinite(t + h)) {
-        lti_core_error(c, LTI_ERROR,
-                       "doStep: communication step size = %.17g s is not allowed: it must be a "
-                       "positive finite number (and t + h finite)", h);
-        return LTI_ERROR;
-    }
+    if (fmu_check_step(&c->base, t, h) != FMU_OK) return FMU_ERROR;
     /* the state before the step: a step that ends non-finite is undone */
     memcpy(c->xsave, c->x, sizeof(double) * (size_t)n);
     if (m->dt > 0.0) {
@@ -577,19 +515,19 @@ int lti_core_step(LtiCore *c, double t, double h)
         const double k = floor(h / m->dt + 0.5);
         long s, ks;
         if (!(k >= 1.0) || fabs(k * m->dt - h) > 1e-9 * h) {
-            lti_core_error(c, LTI_ERROR,
-                           "doStep: communication step size = %.17g s is not allowed: it must be a "
-                           "whole number of samples of dt = %.17g s (relative tolerance 1e-9)",
-                           h, m->dt);
-            return LTI_ERROR;
+            fmu_error(&c->base, FMU_ERROR,
+                      "doStep: communication step size = %.17g s is not allowed: it must be a "
+                      "whole number of samples of dt = %.17g s (relative tolerance 1e-9)",
+                      h, m->dt);
+            return FMU_ERROR;
         }
         if (k > m->max_samples) {
-            lti_core_error(c, LTI_ERROR,
-                           "doStep: communication step size = %.17g s is not allowed: it is %.17g "
-                           "samples of dt = %.17g s, more than the %.17g samples one step may run; "
-                           "use steps of at most %.17g s",
-                           h, k, m->dt, m->max_samples, m->max_samples * m->dt);
-            return LTI_ERROR;
+            fmu_error(&c->base, FMU_ERROR,
+                      "doStep: communication step size = %.17g s is not allowed: it is %.17g "
+                      "samples of dt = %.17g s, more than the %.17g samples one step may run; "
+                      "use steps of at most %.17g s",
+                      h, k, m->dt, m->max_samples, m->max_samples * m->dt);
+            return FMU_ERROR;
         }
         ks = (long)k;
         for (s = 0; s < ks; s++) {
@@ -608,7 +546,7 @@ int lti_core_step(LtiCore *c, double t, double h)
         if (!c->cache_valid || c->speed != c->cache_speed ||
             fabs(h - c->cache_h) > m->step_rtol * c->cache_h) {
             int st = discretize(c, h, c->speed);
-            if (st != LTI_OK) return st;
+            if (st != FMU_OK) return st;
         }
         effective_input(c); /* the force is held at its start-of-step value */
         /* x+ = Phi x + Gamma u with the transposed Phi, Gamma (see discretize) */
@@ -633,20 +571,20 @@ int lti_core_step(LtiCore *c, double t, double h)
      * and the instance enters the error state, which only a reset or a
      * restored FMU state leaves (FMI 2.0 section 2.1.3, FMI 3.0 section 2.2.3). */
     update_outputs(c);
-    if (!all_finite(c->x, n) || !all_finite(c->y, m->p) || !isfinite(c->angle)) {
+    if (!fmu_all_finite(c->x, n) || !fmu_all_finite(c->y, m->p) || !isfinite(c->angle)) {
         memcpy(c->x, c->xsave, sizeof(double) * (size_t)n);
         c->angle = angle0;
         c->y_valid = 0;
-        c->mode = LTI_MODE_ERROR;
-        lti_core_error(c, LTI_ERROR,
-                       "doStep: the step of %.17g s from t = %.17g s gave non-finite states or "
-                       "outputs (the system grows beyond floating point over this step); the "
-                       "instance is now in the error state with the state of t = %.17g s: "
-                       "reset it or restore an FMU state", h, t, c->time);
-        return LTI_ERROR;
+        c->base.mode = FMU_MODE_ERROR;
+        fmu_error(&c->base, FMU_ERROR,
+                  "doStep: the step of %.17g s from t = %.17g s gave non-finite states or "
+                  "outputs (the system grows beyond floating point over this step); the "
+                  "instance is now in the error state with the state of t = %.17g s: "
+                  "reset it or restore an FMU state", h, t, c->base.time);
+        return FMU_ERROR;
     }
-    c->time = t + h;
-    return LTI_OK;
+    c->base.time = t + h;
+    return FMU_OK;
 }
 
 /* ------------------------------------------------------------------ */
@@ -656,31 +594,22 @@ int lti_core_step(LtiCore *c, double t, double h)
 enum { HEADER = 13 };
 static const double STATE_MAGIC = 1279591729.0; /* "LTI1", tells a foreign blob apart */
 
-/* 32-bit FNV-1a of the token: a state of another model is refused. */
-static double token_hash(const char *s)
+size_t fmu_core_state_length(void)
 {
-    unsigned long h = 2166136261UL;
-    for (; *s; s++) h = ((h ^ (unsigned char)*s) * 16777619UL) & 0xffffffffUL;
-    return (double)h;
-}
-
-size_t lti_core_state_length(const LtiModel *m)
-{
+    const LtiModel *m = &lti_model;
     return HEADER + 2 * (size_t)m->n + (size_t)m->m + 2 * (size_t)m->n_unbalance;
 }
 
-void lti_core_save(const LtiCore *c, double *buf)
+void fmu_core_save(const FmuCore *c, double *buf)
 {
     const LtiModel *m = c->model;
     double *p = buf + HEADER;
-    buf[0] = STATE_MAGIC;
-    buf[1] = 1.0; /* format version */
-    buf[2] = token_hash(m->token);
+    fmu_state_begin(buf, STATE_MAGIC, m->token);
     buf[3] = m->n;
     buf[4] = m->m;
     buf[5] = m->n_unbalance;
-    buf[6] = c->mode;
-    buf[7] = c->time;
+    buf[6] = c->base.mode;
+    buf[7] = c->base.time;
     buf[8] = c->speed;
     buf[9] = c->angle;
     buf[10] = c->cache_valid;
@@ -696,10 +625,8 @@ void lti_core_save(const LtiCore *c, double *buf)
 static const char *invalid_state(const LtiModel *m, const double *buf)
 {
     const double *p = buf + HEADER;
-    const double mode = buf[6];
-    if (!(mode >= LTI_MODE_INSTANTIATED && mode <= LTI_MODE_ERROR && mode == floor(mode)))
-        return "its mode is not one of the instance states";
-    if (!isfinite(buf[7])) return "its time is not finite";
+    const char *why = fmu_invalid_mode_time(buf[6], buf[7]);
+    if (why) return why;
     if (!isfinite(buf[8]) || fabs(buf[8]) > m->max_speed)
         return "its speed is not finite or beyond max_speed";
     if (!isfinite(buf[9])) return "its rotor angle is not finite";
@@ -707,42 +634,38 @@ static const char *invalid_state(const LtiModel *m, const double *buf)
     if (buf[10] != 0.0 && (!isfinite(buf[11]) || !(buf[11] > 0.0) || !isfinite(buf[12]) ||
                            fabs(buf[12]) > m->max_speed))
         return "its discretization step or speed is not valid";
-    if (!all_finite(p, m->n)) return "a state value is not finite";
-    if (!all_finite(p + m->n, m->m)) return "an input value is not finite";
-    if (!all_finite(p + m->n + m->m, m->n)) return "an initial state value is not finite";
-    if (!all_finite(p + 2 * m->n + m->m, 2 * m->n_unbalance))
+    if (!fmu_all_finite(p, m->n)) return "a state value is not finite";
+    if (!fmu_all_finite(p + m->n, m->m)) return "an input value is not finite";
+    if (!fmu_all_finite(p + m->n + m->m, m->n)) return "an initial state value is not finite";
+    if (!fmu_all_finite(p + 2 * m->n + m->m, 2 * m->n_unbalance))
         return "an unbalance parameter is not finite";
     return NULL;
 }
 
-int lti_core_check(LtiCore *c, const double *buf, size_t length)
+int fmu_core_check(FmuCore *c, const double *buf, size_t length)
 {
     const LtiModel *m = c->model;
     const char *why;
-    if (length != lti_core_state_length(m) || buf[0] != STATE_MAGIC || buf[1] != 1.0 ||
-        buf[2] != token_hash(m->token) || buf[3] != m->n || buf[4] != m->m ||
-        buf[5] != m->n_unbalance) {
-        lti_core_error(c, LTI_ERROR, "the FMU state does not belong to model %s (wrong size, "
-                       "version or instantiation token); state not restored", m->model_identifier);
-        return LTI_ERROR;
-    }
+    if (!fmu_state_is_of(buf, length, fmu_core_state_length(), STATE_MAGIC, m->token) ||
+        buf[3] != m->n || buf[4] != m->m || buf[5] != m->n_unbalance)
+        return fmu_refuse_foreign_state(&c->base, m->model_identifier);
     why = invalid_state(m, buf);
     if (why) {
-        lti_core_error(c, LTI_ERROR, "the FMU state is not valid for model %s: %s (speed %.17g "
-                       "rad/s, max_speed %.17g rad/s, time %.17g s, mode %.17g); state not restored",
-                       m->model_identifier, why, buf[8], m->max_speed, buf[7], buf[6]);
-        return LTI_ERROR;
+        fmu_error(&c->base, FMU_ERROR, "the FMU state is not valid for model %s: %s (speed %.17g "
+                  "rad/s, max_speed %.17g rad/s, time %.17g s, mode %.17g); state not restored",
+                  m->model_identifier, why, buf[8], m->max_speed, buf[7], buf[6]);
+        return FMU_ERROR;
     }
-    return LTI_OK;
+    return FMU_OK;
 }
 
-int lti_core_load(LtiCore *c, const double *buf, size_t length)
+int fmu_core_load(FmuCore *c, const double *buf, size_t length)
 {
     const LtiModel *m = c->model;
     const double *p = buf + HEADER;
-    if (lti_core_check(c, buf, length) != LTI_OK) return LTI_ERROR;
-    c->mode = (int)buf[6];
-    c->time = buf[7];
+    if (fmu_core_check(c, buf, length) != FMU_OK) return FMU_ERROR;
+    c->base.mode = (int)buf[6];
+    c->base.time = buf[7];
     c->speed = buf[8];
     c->angle = buf[9];
     memcpy(c->x, p, sizeof(double) * (size_t)m->n); p += m->n;
@@ -759,5 +682,5 @@ int lti_core_load(LtiCore *c, const double *buf, size_t length)
     } else {
         c->cache_valid = 0;
     }
-    return LTI_OK;
+    return FMU_OK;
 }

@@ -1,7 +1,8 @@
 /*
- * lti_core.h - numerics and bookkeeping of a linear (LTI or LPV-in-speed)
- * system stepped by exact zero-order hold, shared by the FMI 2 and FMI 3
- * wrappers (lti_fmi2.c, lti_fmi3.c) of rotormodel's native FMU export.
+ * lti_core.h - the core (fmu_core.h) of rotormodel's native FMU of a linear
+ * (LTI or LPV-in-speed) system stepped by exact zero-order hold: its model,
+ * its state and the numerics; the FMI 2 and FMI 3 interfaces are the shared
+ * wrappers compiled against it (lti_fmi2.c, lti_fmi3.c).
  *
  * The model itself (matrices, sizes, names, value references) lives in the
  * generated model_data.c as one constant LtiModel named lti_model.
@@ -11,17 +12,7 @@
 #ifndef LTI_CORE_H
 #define LTI_CORE_H
 
-#include <stddef.h>
-
-/* Internal symbols bind inside the shared object, so two of these FMUs in one
- * process (plant and controller) never call each other's functions. */
-#ifndef LTI_INTERNAL /* a test build may define it empty to reach the numerics */
-#if defined(__GNUC__) && !defined(_WIN32)
-#define LTI_INTERNAL __attribute__((visibility("hidden")))
-#else
-#define LTI_INTERNAL
-#endif
-#endif
+#include "fmu_core.h"
 
 /* What a value reference names. */
 enum {
@@ -34,19 +25,6 @@ enum {
     LTI_VR_UNBALANCE,  /* unbalance of site i [kg m]                      */
     LTI_VR_PHASE       /* unbalance phase of site i [rad]                 */
 };
-
-/* Life cycle of an instance (the FMI states the wrappers need). */
-enum {
-    LTI_MODE_INSTANTIATED = 0,
-    LTI_MODE_INITIALIZATION,
-    LTI_MODE_STEP,
-    LTI_MODE_TERMINATED,
-    LTI_MODE_ERROR     /* a step gave non-finite values: reset or restore a state */
-};
-
-/* Status codes, numerically equal to fmi2Status / fmi3Status OK, Warning,
- * Discard, Error. */
-enum { LTI_OK = 0, LTI_WARNING = 1, LTI_DISCARD = 2, LTI_ERROR = 3 };
 
 typedef struct {
     const char *model_identifier;
@@ -70,19 +48,13 @@ typedef struct {
     unsigned int vr_time, vr_input, vr_speed, vr_output, vr_x0, vr_unbalance;
 } LtiModel;
 
-typedef void (*LtiLogger)(void *owner, int status, const char *message);
-/* allocator of the wrapper; owner is the instance (FMI 2 importers provide the memory functions) */
-typedef void *(*LtiAlloc)(void *owner, size_t count, size_t size);
-typedef void (*LtiFree)(void *owner, void *p);
+/* the FMU's model, written by fmu.export_native into model_data.c */
+extern FMU_INTERNAL const LtiModel lti_model;
 
-typedef struct {
+/* the core of fmu_core.h for a linear system */
+struct FmuCore {
+    FmuBase base;                      /* mode, time, the wrapper's callbacks */
     const LtiModel *model;
-    LtiAlloc alloc;
-    LtiFree dealloc;
-    LtiLogger log;                     /* wrapper's adapter to the FMI logger */
-    void *owner;                       /* the wrapper's instance            */
-    int mode;
-    double time;                       /* [s]                               */
     double speed;                      /* current spin speed [rad/s]        */
     double angle;                      /* integral of the speed [rad]       */
     double *x, *u, *y, *x0, *unb;      /* unb: (U [kg m], phase [rad]) pairs */
@@ -94,30 +66,14 @@ typedef struct {
     /* scratch */
     double *xnew, *xsave, *ueff, *work;
     int *piv;
-} LtiCore;
+};
+typedef struct FmuCore LtiCore;
+#define FMU_CORE_DEFINED /* struct FmuCore is complete: a wrapper may follow */
 
-LTI_INTERNAL int lti_core_init(LtiCore *c, const LtiModel *m, LtiAlloc alloc, LtiFree dealloc,
-                               LtiLogger log, void *owner);
-LTI_INTERNAL void lti_core_free(LtiCore *c);
-LTI_INTERNAL void lti_core_reset(LtiCore *c);
-LTI_INTERNAL void lti_core_error(LtiCore *c, int status, const char *fmt, ...);
-
-LTI_INTERNAL int lti_core_classify(const LtiModel *m, unsigned int vr, int *index);
-LTI_INTERNAL void lti_core_var_name(const LtiModel *m, unsigned int vr, char *buf, size_t size);
-LTI_INTERNAL int lti_core_get(LtiCore *c, unsigned int vr, double *value);
-LTI_INTERNAL int lti_core_set(LtiCore *c, unsigned int vr, double value);
-LTI_INTERNAL int lti_core_step(LtiCore *c, double t, double h);
-
-/* FMU state as a flat array of doubles (also the serialized form). */
-LTI_INTERNAL size_t lti_core_state_length(const LtiModel *m);
-LTI_INTERNAL void lti_core_save(const LtiCore *c, double *buf);
-LTI_INTERNAL int lti_core_load(LtiCore *c, const double *buf, size_t length);
-/* LTI_OK if buf is a valid state of this model (finite values, speed within
- * max_speed, a known mode), else LTI_ERROR after a logged message. */
-LTI_INTERNAL int lti_core_check(LtiCore *c, const double *buf, size_t length);
-
-/* Exposed for the wrappers' tests of the numerics: exact ZOH of (A, B) over h. */
-LTI_INTERNAL int lti_zoh(int n, int m, const double *A, const double *B, double h,
+FMU_INTERNAL int lti_core_classify(const LtiModel *m, unsigned int vr, int *index);
+FMU_INTERNAL void lti_core_var_name(const LtiModel *m, unsigned int vr, char *buf, size_t size);
+/* Exposed for tests of the numerics: exact ZOH of (A, B) over h. */
+FMU_INTERNAL int lti_zoh(int n, int m, const double *A, const double *B, double h,
                          double *Phi, double *Gamma, double *work, int *piv);
 
 #endif

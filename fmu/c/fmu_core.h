@@ -1,0 +1,124 @@
+/*
+ * fmu_core.h - the interface between rotormodel's FMI wrappers and the core of
+ * one FMU kind, and the bookkeeping every core shares (fmu_core.c).
+ *
+ * One FMI 2 wrapper (fmu_fmi2.c) and one FMI 3 wrapper (fmu_fmi3.c) serve
+ * every native FMU of the project. An FMU kind is a core: a header that
+ * defines `struct FmuCore` (its first member an FmuBase) and a C file that
+ * implements the fmu_core_* functions below, e.g. lti_core.h / lti_core.c
+ * (a linear system stepped by exact zero-order hold, fmu/native.py) and
+ * amb_actuator.h / amb_actuator.c (a magnetic bearing's nonlinear actuator,
+ * fmu/actuator.py). The kind's interface files (lti_fmi2.c, amb_fmi3.c, ...)
+ * include its core header and then the wrapper, so that each FMU is built
+ * from the same wrapper source compiled against its own core. What differs
+ * between kinds (variables, value references, checks, the FMU state's
+ * contents) stays in the core, behind this interface.
+ *
+ * No FMI types here: statuses and modes are plain ints, numerically equal to
+ * the FMI ones.
+ *
+ * Part of rotormodel (fmu/native.py, fmu/actuator.py); MIT license.
+ */
+#ifndef FMU_CORE_H
+#define FMU_CORE_H
+
+#include <stddef.h>
+
+/* Internal symbols bind inside the shared object, so two of these FMUs in one
+ * process (plant and controller) never call each other's functions. */
+#ifndef FMU_INTERNAL /* a test build may define it empty to reach the numerics */
+#if defined(__GNUC__) && !defined(_WIN32)
+#define FMU_INTERNAL __attribute__((visibility("hidden")))
+#else
+#define FMU_INTERNAL
+#endif
+#endif
+
+/* Status codes, numerically equal to fmi2Status / fmi3Status OK, Warning,
+ * Discard, Error. */
+enum { FMU_OK = 0, FMU_WARNING = 1, FMU_DISCARD = 2, FMU_ERROR = 3 };
+
+/* Life cycle of an instance (the FMI states the wrappers need). */
+enum {
+    FMU_MODE_INSTANTIATED = 0,
+    FMU_MODE_INITIALIZATION,
+    FMU_MODE_STEP,
+    FMU_MODE_TERMINATED,
+    FMU_MODE_ERROR     /* a step gave non-finite values: reset or restore a state */
+};
+
+typedef void (*FmuLogger)(void *owner, int status, const char *message);
+/* allocator of the wrapper; owner is the instance (FMI 2 importers provide the memory functions) */
+typedef void *(*FmuAlloc)(void *owner, size_t count, size_t size);
+typedef void (*FmuFree)(void *owner, void *p);
+
+/* What every core holds first: the wrapper's callbacks, the mode and the time. */
+typedef struct {
+    FmuAlloc alloc;
+    FmuFree dealloc;
+    FmuLogger log;                     /* wrapper's adapter to the FMI logger */
+    void *owner;                       /* the wrapper's instance            */
+    int mode;
+    double time;                       /* [s]                               */
+} FmuBase;
+
+/* ------------------------------------------------------------------ */
+/* the core of an FMU kind, as the wrappers call it                   */
+/* ------------------------------------------------------------------ */
+
+/* Defined by the kind's core header; its first member is `FmuBase base`. */
+typedef struct FmuCore FmuCore;
+
+/* What the FMU simulates, for messages: "a linear system", ... */
+extern FMU_INTERNAL const char fmu_core_kind[];
+
+/* Binds the core to the FMU's generated model (model_data.c); 0 or -1. */
+FMU_INTERNAL int fmu_core_init(FmuCore *c, FmuAlloc alloc, FmuFree dealloc, FmuLogger log,
+                               void *owner);
+FMU_INTERNAL void fmu_core_free(FmuCore *c);
+/* back to the instantiated state with the start values */
+FMU_INTERNAL void fmu_core_reset(FmuCore *c);
+/* one Real / Float64 variable by value reference; FMU_OK or FMU_ERROR after a logged message */
+FMU_INTERNAL int fmu_core_get(FmuCore *c, unsigned int vr, double *value);
+FMU_INTERNAL int fmu_core_set(FmuCore *c, unsigned int vr, double value);
+/* one communication step from t [s] of size h [s] */
+FMU_INTERNAL int fmu_core_step(FmuCore *c, double t, double h);
+
+/* FMU state as a flat array of doubles (also the serialized form). */
+FMU_INTERNAL size_t fmu_core_state_length(void);
+FMU_INTERNAL void fmu_core_save(const FmuCore *c, double *buf);
+FMU_INTERNAL int fmu_core_load(FmuCore *c, const double *buf, size_t length);
+/* FMU_OK if buf is a valid state of this model, else FMU_ERROR after a logged message. */
+FMU_INTERNAL int fmu_core_check(FmuCore *c, const double *buf, size_t length);
+
+/* ------------------------------------------------------------------ */
+/* shared bookkeeping (fmu_core.c)                                    */
+/* ------------------------------------------------------------------ */
+
+FMU_INTERNAL void fmu_base_init(FmuBase *b, FmuAlloc alloc, FmuFree dealloc, FmuLogger log,
+                                void *owner);
+/* a printf-formatted message to the wrapper's logger */
+FMU_INTERNAL void fmu_error(FmuBase *b, int status, const char *fmt, ...);
+FMU_INTERNAL int fmu_all_finite(const double *v, int n);
+
+/* The refusals every core words the same way; each logs and returns FMU_ERROR. */
+FMU_INTERNAL int fmu_unknown_reference(FmuBase *b, const char *what, unsigned int vr,
+                                       const char *model_identifier);
+FMU_INTERNAL int fmu_refuse_set_in_error(FmuBase *b, const char *name);
+FMU_INTERNAL int fmu_refuse_input(FmuBase *b, const char *name, double v);
+FMU_INTERNAL int fmu_refuse_fixed(FmuBase *b, const char *name);
+FMU_INTERNAL int fmu_refuse_output(FmuBase *b, const char *name);
+/* FMU_OK if (t, h) are a communication point and step size doStep can take */
+FMU_INTERNAL int fmu_check_step(FmuBase *b, double t, double h);
+
+/* The FMU state of every core begins with (magic, format version 1, hash of
+ * the instantiation token): a blob of another kind, format or model is refused. */
+FMU_INTERNAL void fmu_state_begin(double *buf, double magic, const char *token);
+/* 1 if buf has the expected length and begins as fmu_state_begin wrote it */
+FMU_INTERNAL int fmu_state_is_of(const double *buf, size_t length, size_t expected, double magic,
+                                 const char *token);
+FMU_INTERNAL int fmu_refuse_foreign_state(FmuBase *b, const char *model_identifier);
+/* NULL if the saved mode and time are valid, else why not */
+FMU_INTERNAL const char *fmu_invalid_mode_time(double mode, double time);
+
+#endif

@@ -1,0 +1,500 @@
+/*
+ * fmu_fmi2.c - the FMI 2.0 co-simulation interface of every native FMU of
+ * rotormodel, written against the core interface of fmu_core.h: instances,
+ * logging, modes and call order, the error state, getters and setters, FMU
+ * states (get, set, serialize, validated deserialize).
+ *
+ * Not compiled on its own: the FMU kind's interface file (lti_fmi2.c,
+ * amb_fmi2.c) includes its core header and then this file, so each FMU has
+ * this same wrapper compiled against its own core.
+ *
+ * Every function of fmi2Functions.h is exported; the model-exchange ones and
+ * the co-simulation extras this FMU does not provide (input derivatives,
+ * asynchronous steps, directional derivatives) return fmi2Error with a
+ * message.
+ *
+ * Part of rotormodel (fmu/native.py, fmu/actuator.py); MIT license.
+ */
+#ifndef FMU_CORE_DEFINED
+#error "fmu_fmi2.c is compiled through the FMU kind's interface file (lti_fmi2.c, amb_fmi2.c)"
+#endif
+
+#include <stdlib.h>
+#include <string.h>
+
+#include "fmi2Functions.h"
+#include "fmu_core.h"
+#include "model_data.h"
+
+typedef struct {
+    FmuCore core; /* the kind's core, defined by its header */
+    char *instance_name;
+    fmi2CallbackFunctions functions; /* copied: the importer's struct may not outlive us */
+    fmi2Boolean logging_on;
+} Instance;
+
+/* the importer's allocator if it gave one (FMI 2.0 section 2.1.5), else calloc */
+static void *alloc_with(const fmi2CallbackFunctions *f, size_t count, size_t size)
+{
+    return f && f->allocateMemory ? f->allocateMemory(count, size) : calloc(count, size);
+}
+
+static void free_with(const fmi2CallbackFunctions *f, void *p)
+{
+    if (!p) return;
+    if (f && f->allocateMemory && f->freeMemory)
+        f->freeMemory(p);
+    else
+        free(p);
+}
+
+/* the core allocates through the callbacks of its instance */
+static void *core_alloc(void *owner, size_t count, size_t size)
+{
+    return alloc_with(&((Instance *)owner)->functions, count, size);
+}
+
+static void core_free(void *owner, void *p) { free_with(&((Instance *)owner)->functions, p); }
+
+static void log_message(void *owner, int status, const char *message)
+{
+    Instance *inst = (Instance *)owner;
+    const char *category = status >= FMU_ERROR ? "logStatusError"
+                           : status == FMU_WARNING ? "logStatusWarning" : "logAll";
+    if (!inst || !inst->functions.logger) return;
+    /* errors and warnings always reach the importer; information only on request */
+    if (status == FMU_OK && !inst->logging_on) return;
+    inst->functions.logger(inst->functions.componentEnvironment,
+                           inst->instance_name ? inst->instance_name : MODEL_IDENTIFIER_STRING,
+                           (fmi2Status)status, category, message);
+}
+
+#define INSTANCE(c, fname)                                                                         \
+    Instance *inst = (Instance *)(c);                                                              \
+    if (!inst) return fmi2Error;                                                                   \
+    (void)fname
+
+static fmi2Status unsupported(fmi2Component c, const char *fname)
+{
+    Instance *inst = (Instance *)c;
+    if (inst)
+        fmu_error(&inst->core.base, FMU_ERROR, "%s is not supported by this co-simulation FMU of %s",
+                  fname, fmu_core_kind);
+    return fmi2Error;
+}
+
+static fmi2Status wrong_mode(Instance *inst, const char *fname, const char *allowed)
+{
+    static const char *names[] = {"instantiated", "initialization mode", "step mode", "terminated",
+                                  "error (after a step that gave non-finite values: reset the "
+                                  "instance or restore an FMU state)"};
+    fmu_error(&inst->core.base, FMU_ERROR, "%s is not allowed in the state '%s' (allowed: %s)",
+              fname, names[inst->core.base.mode], allowed);
+    return fmi2Error;
+}
+
+/* ------------------------------------------------------------------ */
+/* common functions                                                   */
+/* ------------------------------------------------------------------ */
+
+const char *fmi2GetTypesPlatform(void) { return fmi2TypesPlatform; }
+const char *fmi2GetVersion(void) { return fmi2Version; }
+
+fmi2Status fmi2SetDebugLogging(fmi2Component c, fmi2Boolean loggingOn, size_t nCategories,
+                               const fmi2String categories[])
+{
+    INSTANCE(c, "fmi2SetDebugLogging");
+    (void)nCategories;
+    (void)categories;
+    inst->logging_on = loggingOn;
+    return fmi2OK;
+}
+
+fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuType, fmi2String fmuGUID,
+                              fmi2String fmuResourceLocation, const fmi2CallbackFunctions *functions,
+                              fmi2Boolean visible, fmi2Boolean loggingOn)
+{
+    Instance *inst;
+    const char *name = instanceName ? instanceName : "";
+    (void)fmuResourceLocation;
+    (void)visible;
+    if (!functions) return NULL;
+    if (fmuType != fmi2CoSimulation || !fmuGUID || strcmp(fmuGUID, MODEL_TOKEN) != 0) {
+        if (functions->logger)
+            functions->logger(functions->componentEnvironment, name, fmi2Error, "logStatusError",
+                              fmuType != fmi2CoSimulation
+                                  ? "fmi2Instantiate: this FMU supports co-simulation only"
+                                  : "fmi2Instantiate: the GUID does not match this FMU's modelDescription.xml");
+        return NULL;
+    }
+    inst = (Instance *)alloc_with(functions, 1, sizeof(Instance));
+    if (!inst) return NULL;
+    memset(inst, 0, sizeof *inst);
+    inst->functions = *functions;
+    inst->logging_on = loggingOn;
+    inst->instance_name = (char *)alloc_with(functions, strlen(name) + 1, 1);
+    if (inst->instance_name) strcpy(inst->instance_name, name);
+    if (fmu_core_init(&inst->core, core_alloc, core_free, log_message, inst) != 0) {
+        free_with(functions, inst->instance_name);
+        free_with(functions, inst);
+        return NULL;
+    }
+    return inst;
+}
+
+void fmi2FreeInstance(fmi2Component c)
+{
+    Instance *inst = (Instance *)c;
+    fmi2CallbackFunctions f;
+    if (!inst) return;
+    f = inst->functions;
+    fmu_core_free(&inst->core);
+    free_with(&f, inst->instance_name);
+    free_with(&f, inst);
+}
+
+fmi2Status fmi2SetupExperiment(fmi2Component c, fmi2Boolean toleranceDefined, fmi2Real tolerance,
+                               fmi2Real startTime, fmi2Boolean stopTimeDefined, fmi2Real stopTime)
+{
+    INSTANCE(c, "fmi2SetupExperiment");
+    (void)toleranceDefined;
+    (void)tolerance;
+    (void)stopTimeDefined;
+    (void)stopTime;
+    if (inst->core.base.mode != FMU_MODE_INSTANTIATED)
+        return wrong_mode(inst, "fmi2SetupExperiment", "instantiated");
+    inst->core.base.time = startTime;
+    return fmi2OK;
+}
+
+fmi2Status fmi2EnterInitializationMode(fmi2Component c)
+{
+    INSTANCE(c, "fmi2EnterInitializationMode");
+    if (inst->core.base.mode != FMU_MODE_INSTANTIATED)
+        return wrong_mode(inst, "fmi2EnterInitializationMode", "instantiated");
+    inst->core.base.mode = FMU_MODE_INITIALIZATION;
+    return fmi2OK;
+}
+
+fmi2Status fmi2ExitInitializationMode(fmi2Component c)
+{
+    INSTANCE(c, "fmi2ExitInitializationMode");
+    if (inst->core.base.mode != FMU_MODE_INITIALIZATION)
+        return wrong_mode(inst, "fmi2ExitInitializationMode", "initialization mode");
+    inst->core.base.mode = FMU_MODE_STEP;
+    return fmi2OK;
+}
+
+fmi2Status fmi2Terminate(fmi2Component c)
+{
+    INSTANCE(c, "fmi2Terminate");
+    if (inst->core.base.mode != FMU_MODE_STEP) return wrong_mode(inst, "fmi2Terminate", "step mode");
+    inst->core.base.mode = FMU_MODE_TERMINATED;
+    return fmi2OK;
+}
+
+fmi2Status fmi2Reset(fmi2Component c)
+{
+    INSTANCE(c, "fmi2Reset");
+    fmu_core_reset(&inst->core);
+    return fmi2OK;
+}
+
+/* ------------------------------------------------------------------ */
+/* getters and setters                                                */
+/* ------------------------------------------------------------------ */
+
+fmi2Status fmi2GetReal(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, fmi2Real value[])
+{
+    size_t i;
+    INSTANCE(c, "fmi2GetReal");
+    if (nvr > 0 && (!vr || !value)) return unsupported(c, "fmi2GetReal with NULL arrays");
+    for (i = 0; i < nvr; i++)
+        if (fmu_core_get(&inst->core, vr[i], &value[i]) != FMU_OK) return fmi2Error;
+    return fmi2OK;
+}
+
+fmi2Status fmi2SetReal(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, const fmi2Real value[])
+{
+    size_t i;
+    INSTANCE(c, "fmi2SetReal");
+    if (nvr > 0 && (!vr || !value)) return unsupported(c, "fmi2SetReal with NULL arrays");
+    for (i = 0; i < nvr; i++)
+        if (fmu_core_set(&inst->core, vr[i], value[i]) != FMU_OK) return fmi2Error;
+    return fmi2OK;
+}
+
+/* This FMU has Real variables only: any Integer, Boolean or String reference is unknown. */
+#define NO_VARIABLES_OF_TYPE(fname, type, constness)                                               \
+    fmi2Status fname(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, constness type value[]) \
+    {                                                                                              \
+        INSTANCE(c, #fname);                                                                       \
+        (void)value;                                                                               \
+        if (nvr == 0) return fmi2OK;                                                               \
+        fmu_error(&inst->core.base, FMU_ERROR,                                                     \
+                  #fname ": unknown value reference %u (this FMU has Real variables only)",        \
+                  vr ? vr[0] : 0u);                                                                \
+        return fmi2Error;                                                                          \
+    }
+
+NO_VARIABLES_OF_TYPE(fmi2GetInteger, fmi2Integer, )
+NO_VARIABLES_OF_TYPE(fmi2GetBoolean, fmi2Boolean, )
+NO_VARIABLES_OF_TYPE(fmi2GetString, fmi2String, )
+NO_VARIABLES_OF_TYPE(fmi2SetInteger, fmi2Integer, const)
+NO_VARIABLES_OF_TYPE(fmi2SetBoolean, fmi2Boolean, const)
+NO_VARIABLES_OF_TYPE(fmi2SetString, fmi2String, const)
+
+/* ------------------------------------------------------------------ */
+/* FMU state                                                          */
+/* ------------------------------------------------------------------ */
+
+/* An FMU state is the core's flat array of doubles, allocated like the instance. */
+typedef struct {
+    size_t length;
+    double values[1];
+} State;
+
+static State *new_state(Instance *inst)
+{
+    const size_t length = fmu_core_state_length();
+    State *s = (State *)alloc_with(&inst->functions, 1, sizeof(State) + length * sizeof(double));
+    if (s) s->length = length;
+    return s;
+}
+
+fmi2Status fmi2GetFMUstate(fmi2Component c, fmi2FMUstate *FMUstate)
+{
+    State *s;
+    INSTANCE(c, "fmi2GetFMUstate");
+    if (!FMUstate) return unsupported(c, "fmi2GetFMUstate with a NULL pointer");
+    s = (State *)*FMUstate;
+    if (!s) s = new_state(inst); /* else: overwrite the state given (FMI 2.0 section 2.1.8) */
+    if (!s) {
+        fmu_error(&inst->core.base, FMU_ERROR, "fmi2GetFMUstate: out of memory");
+        return fmi2Error;
+    }
+    fmu_core_save(&inst->core, s->values);
+    *FMUstate = s;
+    return fmi2OK;
+}
+
+fmi2Status fmi2SetFMUstate(fmi2Component c, fmi2FMUstate FMUstate)
+{
+    State *s = (State *)FMUstate;
+    INSTANCE(c, "fmi2SetFMUstate");
+    if (!s) return unsupported(c, "fmi2SetFMUstate with a NULL state");
+    return fmu_core_load(&inst->core, s->values, s->length) == FMU_OK ? fmi2OK : fmi2Error;
+}
+
+fmi2Status fmi2FreeFMUstate(fmi2Component c, fmi2FMUstate *FMUstate)
+{
+    INSTANCE(c, "fmi2FreeFMUstate");
+    if (FMUstate && *FMUstate) {
+        free_with(&inst->functions, *FMUstate);
+        *FMUstate = NULL;
+    }
+    return fmi2OK;
+}
+
+fmi2Status fmi2SerializedFMUstateSize(fmi2Component c, fmi2FMUstate FMUstate, size_t *size)
+{
+    State *s = (State *)FMUstate;
+    INSTANCE(c, "fmi2SerializedFMUstateSize");
+    if (!s || !size) return unsupported(c, "fmi2SerializedFMUstateSize with NULL arguments");
+    *size = s->length * sizeof(double);
+    return fmi2OK;
+}
+
+fmi2Status fmi2SerializeFMUstate(fmi2Component c, fmi2FMUstate FMUstate, fmi2Byte serializedState[],
+                                 size_t size)
+{
+    State *s = (State *)FMUstate;
+    INSTANCE(c, "fmi2SerializeFMUstate");
+    if (!s || !serializedState) return unsupported(c, "fmi2SerializeFMUstate with NULL arguments");
+    if (size < s->length * sizeof(double)) {
+        fmu_error(&inst->core.base, FMU_ERROR,
+                  "fmi2SerializeFMUstate: buffer of %lu bytes is too small, %lu are needed",
+                  (unsigned long)size, (unsigned long)(s->length * sizeof(double)));
+        return fmi2Error;
+    }
+    memcpy(serializedState, s->values, s->length * sizeof(double));
+    return fmi2OK;
+}
+
+fmi2Status fmi2DeSerializeFMUstate(fmi2Component c, const fmi2Byte serializedState[], size_t size,
+                                   fmi2FMUstate *FMUstate)
+{
+    State *s, *fresh;
+    const size_t length = fmu_core_state_length();
+    INSTANCE(c, "fmi2DeSerializeFMUstate");
+    if (!serializedState || !FMUstate)
+        return unsupported(c, "fmi2DeSerializeFMUstate with NULL arguments");
+    if (size != length * sizeof(double)) {
+        fmu_error(&inst->core.base, FMU_ERROR,
+                  "fmi2DeSerializeFMUstate: %lu bytes given, a state of this FMU has %lu",
+                  (unsigned long)size, (unsigned long)(length * sizeof(double)));
+        return fmi2Error;
+    }
+    /* checked (in an aligned copy) before it replaces anything: bytes that are no
+     * valid state of this model are refused here, with the reason */
+    fresh = new_state(inst);
+    if (!fresh) {
+        fmu_error(&inst->core.base, FMU_ERROR, "fmi2DeSerializeFMUstate: out of memory");
+        return fmi2Error;
+    }
+    memcpy(fresh->values, serializedState, size);
+    if (fmu_core_check(&inst->core, fresh->values, fresh->length) != FMU_OK) {
+        free_with(&inst->functions, fresh);
+        return fmi2Error;
+    }
+    s = (State *)*FMUstate;
+    if (s) {
+        memcpy(s->values, fresh->values, size); /* overwrite the state given */
+        free_with(&inst->functions, fresh);
+    } else {
+        s = fresh;
+    }
+    *FMUstate = s;
+    return fmi2OK;
+}
+
+fmi2Status fmi2GetDirectionalDerivative(fmi2Component c, const fmi2ValueReference vUnknown_ref[],
+                                        size_t nUnknown, const fmi2ValueReference vKnown_ref[],
+                                        size_t nKnown, const fmi2Real dvKnown[], fmi2Real dvUnknown[])
+{
+    (void)vUnknown_ref; (void)nUnknown; (void)vKnown_ref; (void)nKnown; (void)dvKnown; (void)dvUnknown;
+    return unsupported(c, "fmi2GetDirectionalDerivative");
+}
+
+/* ------------------------------------------------------------------ */
+/* model exchange: not provided                                       */
+/* ------------------------------------------------------------------ */
+
+fmi2Status fmi2EnterEventMode(fmi2Component c) { return unsupported(c, "fmi2EnterEventMode"); }
+
+fmi2Status fmi2NewDiscreteStates(fmi2Component c, fmi2EventInfo *eventInfo)
+{
+    (void)eventInfo;
+    return unsupported(c, "fmi2NewDiscreteStates");
+}
+
+fmi2Status fmi2EnterContinuousTimeMode(fmi2Component c) { return unsupported(c, "fmi2EnterContinuousTimeMode"); }
+
+fmi2Status fmi2CompletedIntegratorStep(fmi2Component c, fmi2Boolean noSetFMUStatePriorToCurrentPoint,
+                                       fmi2Boolean *enterEventMode, fmi2Boolean *terminateSimulation)
+{
+    (void)noSetFMUStatePriorToCurrentPoint; (void)enterEventMode; (void)terminateSimulation;
+    return unsupported(c, "fmi2CompletedIntegratorStep");
+}
+
+fmi2Status fmi2SetTime(fmi2Component c, fmi2Real time)
+{
+    (void)time;
+    return unsupported(c, "fmi2SetTime");
+}
+
+fmi2Status fmi2SetContinuousStates(fmi2Component c, const fmi2Real x[], size_t nx)
+{
+    (void)x; (void)nx;
+    return unsupported(c, "fmi2SetContinuousStates");
+}
+
+fmi2Status fmi2GetDerivatives(fmi2Component c, fmi2Real derivatives[], size_t nx)
+{
+    (void)derivatives; (void)nx;
+    return unsupported(c, "fmi2GetDerivatives");
+}
+
+fmi2Status fmi2GetEventIndicators(fmi2Component c, fmi2Real eventIndicators[], size_t ni)
+{
+    (void)eventIndicators; (void)ni;
+    return unsupported(c, "fmi2GetEventIndicators");
+}
+
+fmi2Status fmi2GetContinuousStates(fmi2Component c, fmi2Real x[], size_t nx)
+{
+    (void)x; (void)nx;
+    return unsupported(c, "fmi2GetContinuousStates");
+}
+
+fmi2Status fmi2GetNominalsOfContinuousStates(fmi2Component c, fmi2Real x_nominal[], size_t nx)
+{
+    (void)x_nominal; (void)nx;
+    return unsupported(c, "fmi2GetNominalsOfContinuousStates");
+}
+
+/* ------------------------------------------------------------------ */
+/* co-simulation                                                      */
+/* ------------------------------------------------------------------ */
+
+fmi2Status fmi2SetRealInputDerivatives(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
+                                       const fmi2Integer order[], const fmi2Real value[])
+{
+    (void)vr; (void)nvr; (void)order; (void)value;
+    return unsupported(c, "fmi2SetRealInputDerivatives (canInterpolateInputs is false: inputs are "
+                          "held constant over a step)");
+}
+
+fmi2Status fmi2GetRealOutputDerivatives(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
+                                        const fmi2Integer order[], fmi2Real value[])
+{
+    (void)vr; (void)nvr; (void)order; (void)value;
+    return unsupported(c, "fmi2GetRealOutputDerivatives (maxOutputDerivativeOrder is 0)");
+}
+
+fmi2Status fmi2DoStep(fmi2Component c, fmi2Real currentCommunicationPoint,
+                      fmi2Real communicationStepSize, fmi2Boolean noSetFMUStatePriorToCurrentPoint)
+{
+    INSTANCE(c, "fmi2DoStep");
+    (void)noSetFMUStatePriorToCurrentPoint;
+    if (inst->core.base.mode != FMU_MODE_STEP) return wrong_mode(inst, "fmi2DoStep", "step mode");
+    return fmu_core_step(&inst->core, currentCommunicationPoint, communicationStepSize) == FMU_OK
+               ? fmi2OK : fmi2Error;
+}
+
+fmi2Status fmi2CancelStep(fmi2Component c)
+{
+    return unsupported(c, "fmi2CancelStep (fmi2DoStep never returns fmi2Pending)");
+}
+
+fmi2Status fmi2GetStatus(fmi2Component c, const fmi2StatusKind s, fmi2Status *value)
+{
+    INSTANCE(c, "fmi2GetStatus");
+    if (s == fmi2DoStepStatus && value) {
+        *value = fmi2OK; /* steps complete synchronously */
+        return fmi2OK;
+    }
+    return unsupported(c, "fmi2GetStatus for this status kind");
+}
+
+fmi2Status fmi2GetRealStatus(fmi2Component c, const fmi2StatusKind s, fmi2Real *value)
+{
+    INSTANCE(c, "fmi2GetRealStatus");
+    if (s == fmi2LastSuccessfulTime && value) {
+        *value = inst->core.base.time;
+        return fmi2OK;
+    }
+    return unsupported(c, "fmi2GetRealStatus for this status kind");
+}
+
+fmi2Status fmi2GetIntegerStatus(fmi2Component c, const fmi2StatusKind s, fmi2Integer *value)
+{
+    (void)s; (void)value;
+    return unsupported(c, "fmi2GetIntegerStatus");
+}
+
+fmi2Status fmi2GetBooleanStatus(fmi2Component c, const fmi2StatusKind s, fmi2Boolean *value)
+{
+    INSTANCE(c, "fmi2GetBooleanStatus");
+    if (s == fmi2Terminated && value) {
+        *value = fmi2False; /* the FMU never asks to end the simulation */
+        return fmi2OK;
+    }
+    return unsupported(c, "fmi2GetBooleanStatus for this status kind");
+}
+
+fmi2Status fmi2GetStringStatus(fmi2Component c, const fmi2StatusKind s, fmi2String *value)
+{
+    (void)s; (void)value;
+    return unsupported(c, "fmi2GetStringStatus");
+}

@@ -1,0 +1,692 @@
+/*
+ * fmu_fmi3.c - the FMI 3.0 co-simulation interface of every native FMU of
+ * rotormodel, written against the core interface of fmu_core.h: instances,
+ * logging, modes and call order, the error state, getters and setters, FMU
+ * states (get, set, serialize, validated deserialize).
+ *
+ * Not compiled on its own: the FMU kind's interface file (lti_fmi3.c,
+ * amb_fmi3.c) includes its core header and then this file, so each FMU has
+ * this same wrapper compiled against its own core.
+ *
+ * Every function of fmi3Functions.h is exported. The FMU has Float64
+ * variables only, no event mode, clocks, configuration mode, directional
+ * derivatives or intermediate updates: those functions return fmi3Error with
+ * a message (getters and setters of the other types report the value
+ * reference as unknown).
+ *
+ * Part of rotormodel (fmu/native.py, fmu/actuator.py); MIT license.
+ */
+#ifndef FMU_CORE_DEFINED
+#error "fmu_fmi3.c is compiled through the FMU kind's interface file (lti_fmi3.c, amb_fmi3.c)"
+#endif
+
+#include <stdlib.h>
+#include <string.h>
+
+#include "fmi3Functions.h"
+#include "fmu_core.h"
+#include "model_data.h"
+
+typedef struct {
+    FmuCore core; /* the kind's core, defined by its header */
+    char *instance_name;
+    fmi3InstanceEnvironment environment;
+    fmi3LogMessageCallback log_message;
+    fmi3Boolean logging_on;
+} Instance;
+
+/* FMI 3 has no memory callbacks: the C library allocates. */
+static void *core_alloc(void *owner, size_t count, size_t size)
+{
+    (void)owner;
+    return calloc(count, size);
+}
+
+static void core_free(void *owner, void *p)
+{
+    (void)owner;
+    free(p);
+}
+
+static void log_message(void *owner, int status, const char *message)
+{
+    Instance *inst = (Instance *)owner;
+    const char *category = status >= FMU_ERROR ? "logStatusError"
+                           : status == FMU_WARNING ? "logStatusWarning" : "logAll";
+    if (!inst || !inst->log_message) return;
+    /* errors and warnings always reach the importer; information only on request */
+    if (status == FMU_OK && !inst->logging_on) return;
+    inst->log_message(inst->environment, (fmi3Status)status, category, message);
+}
+
+#define INSTANCE(c)                                                                                \
+    Instance *inst = (Instance *)(c);                                                              \
+    if (!inst) return fmi3Error
+
+static fmi3Status unsupported(fmi3Instance c, const char *fname)
+{
+    Instance *inst = (Instance *)c;
+    if (inst)
+        fmu_error(&inst->core.base, FMU_ERROR, "%s is not supported by this co-simulation FMU of %s",
+                  fname, fmu_core_kind);
+    return fmi3Error;
+}
+
+static fmi3Status wrong_mode(Instance *inst, const char *fname, const char *allowed)
+{
+    static const char *names[] = {"instantiated", "initialization mode", "step mode", "terminated",
+                                  "error (after a step that gave non-finite values: reset the "
+                                  "instance or restore an FMU state)"};
+    fmu_error(&inst->core.base, FMU_ERROR, "%s is not allowed in the state '%s' (allowed: %s)",
+              fname, names[inst->core.base.mode], allowed);
+    return fmi3Error;
+}
+
+/* ------------------------------------------------------------------ */
+/* common functions                                                   */
+/* ------------------------------------------------------------------ */
+
+const char *fmi3GetVersion(void) { return fmi3Version; }
+
+fmi3Status fmi3SetDebugLogging(fmi3Instance instance, fmi3Boolean loggingOn, size_t nCategories,
+                               const fmi3String categories[])
+{
+    INSTANCE(instance);
+    (void)nCategories;
+    (void)categories;
+    inst->logging_on = loggingOn;
+    return fmi3OK;
+}
+
+fmi3Instance fmi3InstantiateModelExchange(fmi3String instanceName, fmi3String instantiationToken,
+                                          fmi3String resourcePath, fmi3Boolean visible,
+                                          fmi3Boolean loggingOn, fmi3InstanceEnvironment instanceEnvironment,
+                                          fmi3LogMessageCallback logMessage)
+{
+    (void)instanceName; (void)instantiationToken; (void)resourcePath; (void)visible; (void)loggingOn;
+    if (logMessage)
+        logMessage(instanceEnvironment, fmi3Error, "logStatusError",
+                   "fmi3InstantiateModelExchange: this FMU supports co-simulation only");
+    return NULL;
+}
+
+fmi3Instance fmi3InstantiateCoSimulation(fmi3String instanceName, fmi3String instantiationToken,
+                                         fmi3String resourcePath, fmi3Boolean visible,
+                                         fmi3Boolean loggingOn, fmi3Boolean eventModeUsed,
+                                         fmi3Boolean earlyReturnAllowed,
+                                         const fmi3ValueReference requiredIntermediateVariables[],
+                                         size_t nRequiredIntermediateVariables,
+                                         fmi3InstanceEnvironment instanceEnvironment,
+                                         fmi3LogMessageCallback logMessage,
+                                         fmi3IntermediateUpdateCallback intermediateUpdate)
+{
+    Instance *inst;
+    const char *name = instanceName ? instanceName : "";
+    (void)resourcePath; (void)visible; (void)earlyReturnAllowed;
+    (void)requiredIntermediateVariables; (void)nRequiredIntermediateVariables; (void)intermediateUpdate;
+    if (!instantiationToken || strcmp(instantiationToken, MODEL_TOKEN) != 0) {
+        if (logMessage)
+            logMessage(instanceEnvironment, fmi3Error, "logStatusError",
+                       "fmi3InstantiateCoSimulation: the instantiation token does not match this "
+                       "FMU's modelDescription.xml");
+        return NULL;
+    }
+    if (eventModeUsed) {
+        if (logMessage)
+            logMessage(instanceEnvironment, fmi3Error, "logStatusError",
+                       "fmi3InstantiateCoSimulation: eventModeUsed = true, but this FMU has no "
+                       "event mode (hasEventMode is false)");
+        return NULL;
+    }
+    inst = (Instance *)calloc(1, sizeof(Instance));
+    if (!inst) return NULL;
+    inst->environment = instanceEnvironment;
+    inst->log_message = logMessage;
+    inst->logging_on = loggingOn;
+    inst->instance_name = (char *)calloc(strlen(name) + 1, 1);
+    if (inst->instance_name) strcpy(inst->instance_name, name);
+    if (fmu_core_init(&inst->core, core_alloc, core_free, log_message, inst) != 0) {
+        free(inst->instance_name);
+        free(inst);
+        return NULL;
+    }
+    return inst;
+}
+
+fmi3Instance fmi3InstantiateScheduledExecution(fmi3String instanceName, fmi3String instantiationToken,
+                                               fmi3String resourcePath, fmi3Boolean visible,
+                                               fmi3Boolean loggingOn,
+                                               fmi3InstanceEnvironment instanceEnvironment,
+                                               fmi3LogMessageCallback logMessage,
+                                               fmi3ClockUpdateCallback clockUpdate,
+                                               fmi3LockPreemptionCallback lockPreemption,
+                                               fmi3UnlockPreemptionCallback unlockPreemption)
+{
+    (void)instanceName; (void)instantiationToken; (void)resourcePath; (void)visible; (void)loggingOn;
+    (void)clockUpdate; (void)lockPreemption; (void)unlockPreemption;
+    if (logMessage)
+        logMessage(instanceEnvironment, fmi3Error, "logStatusError",
+                   "fmi3InstantiateScheduledExecution: this FMU supports co-simulation only");
+    return NULL;
+}
+
+void fmi3FreeInstance(fmi3Instance instance)
+{
+    Instance *inst = (Instance *)instance;
+    if (!inst) return;
+    fmu_core_free(&inst->core);
+    free(inst->instance_name);
+    free(inst);
+}
+
+fmi3Status fmi3EnterInitializationMode(fmi3Instance instance, fmi3Boolean toleranceDefined,
+                                       fmi3Float64 tolerance, fmi3Float64 startTime,
+                                       fmi3Boolean stopTimeDefined, fmi3Float64 stopTime)
+{
+    INSTANCE(instance);
+    (void)toleranceDefined; (void)tolerance; (void)stopTimeDefined; (void)stopTime;
+    if (inst->core.base.mode != FMU_MODE_INSTANTIATED)
+        return wrong_mode(inst, "fmi3EnterInitializationMode", "instantiated");
+    inst->core.base.time = startTime;
+    inst->core.base.mode = FMU_MODE_INITIALIZATION;
+    return fmi3OK;
+}
+
+fmi3Status fmi3ExitInitializationMode(fmi3Instance instance)
+{
+    INSTANCE(instance);
+    if (inst->core.base.mode != FMU_MODE_INITIALIZATION)
+        return wrong_mode(inst, "fmi3ExitInitializationMode", "initialization mode");
+    inst->core.base.mode = FMU_MODE_STEP; /* no event mode: straight to step mode */
+    return fmi3OK;
+}
+
+fmi3Status fmi3EnterEventMode(fmi3Instance instance)
+{
+    return unsupported(instance, "fmi3EnterEventMode (hasEventMode is false)");
+}
+
+fmi3Status fmi3Terminate(fmi3Instance instance)
+{
+    INSTANCE(instance);
+    if (inst->core.base.mode != FMU_MODE_STEP) return wrong_mode(inst, "fmi3Terminate", "step mode");
+    inst->core.base.mode = FMU_MODE_TERMINATED;
+    return fmi3OK;
+}
+
+fmi3Status fmi3Reset(fmi3Instance instance)
+{
+    INSTANCE(instance);
+    fmu_core_reset(&inst->core);
+    return fmi3OK;
+}
+
+/* ------------------------------------------------------------------ */
+/* getters and setters                                                */
+/* ------------------------------------------------------------------ */
+
+fmi3Status fmi3GetFloat64(fmi3Instance instance, const fmi3ValueReference valueReferences[],
+                          size_t nValueReferences, fmi3Float64 values[], size_t nValues)
+{
+    size_t i;
+    INSTANCE(instance);
+    if (nValues != nValueReferences) {
+        fmu_error(&inst->core.base, FMU_ERROR,
+                  "fmi3GetFloat64: nValues = %lu, expected %lu (every variable is a scalar)",
+                  (unsigned long)nValues, (unsigned long)nValueReferences);
+        return fmi3Error;
+    }
+    if (nValueReferences > 0 && (!valueReferences || !values))
+        return unsupported(instance, "fmi3GetFloat64 with NULL arrays");
+    for (i = 0; i < nValueReferences; i++)
+        if (fmu_core_get(&inst->core, valueReferences[i], &values[i]) != FMU_OK) return fmi3Error;
+    return fmi3OK;
+}
+
+fmi3Status fmi3SetFloat64(fmi3Instance instance, const fmi3ValueReference valueReferences[],
+                          size_t nValueReferences, const fmi3Float64 values[], size_t nValues)
+{
+    size_t i;
+    INSTANCE(instance);
+    if (nValues != nValueReferences) {
+        fmu_error(&inst->core.base, FMU_ERROR,
+                  "fmi3SetFloat64: nValues = %lu, expected %lu (every variable is a scalar)",
+                  (unsigned long)nValues, (unsigned long)nValueReferences);
+        return fmi3Error;
+    }
+    if (nValueReferences > 0 && (!valueReferences || !values))
+        return unsupported(instance, "fmi3SetFloat64 with NULL arrays");
+    for (i = 0; i < nValueReferences; i++)
+        if (fmu_core_set(&inst->core, valueReferences[i], values[i]) != FMU_OK) return fmi3Error;
+    return fmi3OK;
+}
+
+static fmi3Status no_variable(fmi3Instance instance, const char *fname,
+                              const fmi3ValueReference valueReferences[], size_t nValueReferences)
+{
+    INSTANCE(instance);
+    if (nValueReferences == 0) return fmi3OK;
+    fmu_error(&inst->core.base, FMU_ERROR,
+              "%s: unknown value reference %u (this FMU has Float64 variables only)", fname,
+              valueReferences ? valueReferences[0] : 0u);
+    return fmi3Error;
+}
+
+/* The other types: no variable of theirs exists. */
+#define NO_GETTER(fname, type)                                                                     \
+    fmi3Status fname(fmi3Instance instance, const fmi3ValueReference valueReferences[],            \
+                     size_t nValueReferences, type values[], size_t nValues)                       \
+    {                                                                                              \
+        (void)values; (void)nValues;                                                               \
+        return no_variable(instance, #fname, valueReferences, nValueReferences);                   \
+    }
+#define NO_SETTER(fname, type)                                                                     \
+    fmi3Status fname(fmi3Instance instance, const fmi3ValueReference valueReferences[],            \
+                     size_t nValueReferences, const type values[], size_t nValues)                 \
+    {                                                                                              \
+        (void)values; (void)nValues;                                                               \
+        return no_variable(instance, #fname, valueReferences, nValueReferences);                   \
+    }
+
+NO_GETTER(fmi3GetFloat32, fmi3Float32)
+NO_GETTER(fmi3GetInt8, fmi3Int8)
+NO_GETTER(fmi3GetUInt8, fmi3UInt8)
+NO_GETTER(fmi3GetInt16, fmi3Int16)
+NO_GETTER(fmi3GetUInt16, fmi3UInt16)
+NO_GETTER(fmi3GetInt32, fmi3Int32)
+NO_GETTER(fmi3GetUInt32, fmi3UInt32)
+NO_GETTER(fmi3GetInt64, fmi3Int64)
+NO_GETTER(fmi3GetUInt64, fmi3UInt64)
+NO_GETTER(fmi3GetBoolean, fmi3Boolean)
+NO_GETTER(fmi3GetString, fmi3String)
+NO_SETTER(fmi3SetFloat32, fmi3Float32)
+NO_SETTER(fmi3SetInt8, fmi3Int8)
+NO_SETTER(fmi3SetUInt8, fmi3UInt8)
+NO_SETTER(fmi3SetInt16, fmi3Int16)
+NO_SETTER(fmi3SetUInt16, fmi3UInt16)
+NO_SETTER(fmi3SetInt32, fmi3Int32)
+NO_SETTER(fmi3SetUInt32, fmi3UInt32)
+NO_SETTER(fmi3SetInt64, fmi3Int64)
+NO_SETTER(fmi3SetUInt64, fmi3UInt64)
+NO_SETTER(fmi3SetBoolean, fmi3Boolean)
+NO_SETTER(fmi3SetString, fmi3String)
+
+fmi3Status fmi3GetBinary(fmi3Instance instance, const fmi3ValueReference valueReferences[],
+                         size_t nValueReferences, size_t valueSizes[], fmi3Binary values[], size_t nValues)
+{
+    (void)valueSizes; (void)values; (void)nValues;
+    return no_variable(instance, "fmi3GetBinary", valueReferences, nValueReferences);
+}
+
+fmi3Status fmi3SetBinary(fmi3Instance instance, const fmi3ValueReference valueReferences[],
+                         size_t nValueReferences, const size_t valueSizes[], const fmi3Binary values[],
+                         size_t nValues)
+{
+    (void)valueSizes; (void)values; (void)nValues;
+    return no_variable(instance, "fmi3SetBinary", valueReferences, nValueReferences);
+}
+
+fmi3Status fmi3GetClock(fmi3Instance instance, const fmi3ValueReference valueReferences[],
+                        size_t nValueReferences, fmi3Clock values[])
+{
+    (void)values;
+    return no_variable(instance, "fmi3GetClock", valueReferences, nValueReferences);
+}
+
+fmi3Status fmi3SetClock(fmi3Instance instance, const fmi3ValueReference valueReferences[],
+                        size_t nValueReferences, const fmi3Clock values[])
+{
+    (void)values;
+    return no_variable(instance, "fmi3SetClock", valueReferences, nValueReferences);
+}
+
+fmi3Status fmi3GetNumberOfVariableDependencies(fmi3Instance instance, fmi3ValueReference valueReference,
+                                               size_t *nDependencies)
+{
+    (void)valueReference; (void)nDependencies;
+    return unsupported(instance, "fmi3GetNumberOfVariableDependencies (see ModelStructure)");
+}
+
+fmi3Status fmi3GetVariableDependencies(fmi3Instance instance, fmi3ValueReference dependent,
+                                       size_t elementIndicesOfDependent[], fmi3ValueReference independents[],
+                                       size_t elementIndicesOfIndependents[],
+                                       fmi3DependencyKind dependencyKinds[], size_t nDependencies)
+{
+    (void)dependent; (void)elementIndicesOfDependent; (void)independents;
+    (void)elementIndicesOfIndependents; (void)dependencyKinds; (void)nDependencies;
+    return unsupported(instance, "fmi3GetVariableDependencies (see ModelStructure)");
+}
+
+/* ------------------------------------------------------------------ */
+/* FMU state                                                          */
+/* ------------------------------------------------------------------ */
+
+typedef struct {
+    size_t length;
+    double values[1];
+} State;
+
+static State *new_state(void)
+{
+    const size_t length = fmu_core_state_length();
+    State *s = (State *)calloc(1, sizeof(State) + length * sizeof(double));
+    if (s) s->length = length;
+    return s;
+}
+
+fmi3Status fmi3GetFMUState(fmi3Instance instance, fmi3FMUState *FMUState)
+{
+    State *s;
+    INSTANCE(instance);
+    if (!FMUState) return unsupported(instance, "fmi3GetFMUState with a NULL pointer");
+    s = (State *)*FMUState;
+    if (!s) s = new_state(); /* else: overwrite the state given */
+    if (!s) {
+        fmu_error(&inst->core.base, FMU_ERROR, "fmi3GetFMUState: out of memory");
+        return fmi3Error;
+    }
+    fmu_core_save(&inst->core, s->values);
+    *FMUState = s;
+    return fmi3OK;
+}
+
+fmi3Status fmi3SetFMUState(fmi3Instance instance, fmi3FMUState FMUState)
+{
+    State *s = (State *)FMUState;
+    INSTANCE(instance);
+    if (!s) return unsupported(instance, "fmi3SetFMUState with a NULL state");
+    return fmu_core_load(&inst->core, s->values, s->length) == FMU_OK ? fmi3OK : fmi3Error;
+}
+
+fmi3Status fmi3FreeFMUState(fmi3Instance instance, fmi3FMUState *FMUState)
+{
+    INSTANCE(instance);
+    (void)inst;
+    if (FMUState && *FMUState) {
+        free(*FMUState);
+        *FMUState = NULL;
+    }
+    return fmi3OK;
+}
+
+fmi3Status fmi3SerializedFMUStateSize(fmi3Instance instance, fmi3FMUState FMUState, size_t *size)
+{
+    State *s = (State *)FMUState;
+    INSTANCE(instance);
+    (void)inst;
+    if (!s || !size) return unsupported(instance, "fmi3SerializedFMUStateSize with NULL arguments");
+    *size = s->length * sizeof(double);
+    return fmi3OK;
+}
+
+fmi3Status fmi3SerializeFMUState(fmi3Instance instance, fmi3FMUState FMUState, fmi3Byte serializedState[],
+                                 size_t size)
+{
+    State *s = (State *)FMUState;
+    INSTANCE(instance);
+    if (!s || !serializedState) return unsupported(instance, "fmi3SerializeFMUState with NULL arguments");
+    if (size < s->length * sizeof(double)) {
+        fmu_error(&inst->core.base, FMU_ERROR,
+                  "fmi3SerializeFMUState: buffer of %lu bytes is too small, %lu are needed",
+                  (unsigned long)size, (unsigned long)(s->length * sizeof(double)));
+        return fmi3Error;
+    }
+    memcpy(serializedState, s->values, s->length * sizeof(double));
+    return fmi3OK;
+}
+
+fmi3Status fmi3DeserializeFMUState(fmi3Instance instance, const fmi3Byte serializedState[], size_t size,
+                                   fmi3FMUState *FMUState)
+{
+    State *s, *fresh;
+    const size_t length = fmu_core_state_length();
+    INSTANCE(instance);
+    if (!serializedState || !FMUState)
+        return unsupported(instance, "fmi3DeserializeFMUState with NULL arguments");
+    if (size != length * sizeof(double)) {
+        fmu_error(&inst->core.base, FMU_ERROR,
+                  "fmi3DeserializeFMUState: %lu bytes given, a state of this FMU has %lu",
+                  (unsigned long)size, (unsigned long)(length * sizeof(double)));
+        return fmi3Error;
+    }
+    /* checked (in an aligned copy) before it replaces anything: bytes that are no
+     * valid state of this model are refused here, with the reason */
+    fresh = new_state();
+    if (!fresh) {
+        fmu_error(&inst->core.base, FMU_ERROR, "fmi3DeserializeFMUState: out of memory");
+        return fmi3Error;
+    }
+    memcpy(fresh->values, serializedState, size);
+    if (fmu_core_check(&inst->core, fresh->values, fresh->length) != FMU_OK) {
+        free(fresh);
+        return fmi3Error;
+    }
+    s = (State *)*FMUState;
+    if (s) {
+        memcpy(s->values, fresh->values, size); /* overwrite the state given */
+        free(fresh);
+    } else {
+        s = fresh;
+    }
+    *FMUState = s;
+    return fmi3OK;
+}
+
+/* ------------------------------------------------------------------ */
+/* not provided: derivatives, configuration, clocks, model exchange   */
+/* ------------------------------------------------------------------ */
+
+fmi3Status fmi3GetDirectionalDerivative(fmi3Instance instance, const fmi3ValueReference unknowns[],
+                                        size_t nUnknowns, const fmi3ValueReference knowns[], size_t nKnowns,
+                                        const fmi3Float64 seed[], size_t nSeed, fmi3Float64 sensitivity[],
+                                        size_t nSensitivity)
+{
+    (void)unknowns; (void)nUnknowns; (void)knowns; (void)nKnowns; (void)seed; (void)nSeed;
+    (void)sensitivity; (void)nSensitivity;
+    return unsupported(instance, "fmi3GetDirectionalDerivative");
+}
+
+fmi3Status fmi3GetAdjointDerivative(fmi3Instance instance, const fmi3ValueReference unknowns[],
+                                    size_t nUnknowns, const fmi3ValueReference knowns[], size_t nKnowns,
+                                    const fmi3Float64 seed[], size_t nSeed, fmi3Float64 sensitivity[],
+                                    size_t nSensitivity)
+{
+    (void)unknowns; (void)nUnknowns; (void)knowns; (void)nKnowns; (void)seed; (void)nSeed;
+    (void)sensitivity; (void)nSensitivity;
+    return unsupported(instance, "fmi3GetAdjointDerivative");
+}
+
+fmi3Status fmi3EnterConfigurationMode(fmi3Instance instance)
+{
+    return unsupported(instance, "fmi3EnterConfigurationMode (no structural parameters)");
+}
+
+fmi3Status fmi3ExitConfigurationMode(fmi3Instance instance)
+{
+    return unsupported(instance, "fmi3ExitConfigurationMode (no structural parameters)");
+}
+
+fmi3Status fmi3GetIntervalDecimal(fmi3Instance instance, const fmi3ValueReference valueReferences[],
+                                  size_t nValueReferences, fmi3Float64 intervals[],
+                                  fmi3IntervalQualifier qualifiers[])
+{
+    (void)intervals; (void)qualifiers;
+    return no_variable(instance, "fmi3GetIntervalDecimal", valueReferences, nValueReferences);
+}
+
+fmi3Status fmi3GetIntervalFraction(fmi3Instance instance, const fmi3ValueReference valueReferences[],
+                                   size_t nValueReferences, fmi3UInt64 counters[], fmi3UInt64 resolutions[],
+                                   fmi3IntervalQualifier qualifiers[])
+{
+    (void)counters; (void)resolutions; (void)qualifiers;
+    return no_variable(instance, "fmi3GetIntervalFraction", valueReferences, nValueReferences);
+}
+
+fmi3Status fmi3GetShiftDecimal(fmi3Instance instance, const fmi3ValueReference valueReferences[],
+                               size_t nValueReferences, fmi3Float64 shifts[])
+{
+    (void)shifts;
+    return no_variable(instance, "fmi3GetShiftDecimal", valueReferences, nValueReferences);
+}
+
+fmi3Status fmi3GetShiftFraction(fmi3Instance instance, const fmi3ValueReference valueReferences[],
+                                size_t nValueReferences, fmi3UInt64 counters[], fmi3UInt64 resolutions[])
+{
+    (void)counters; (void)resolutions;
+    return no_variable(instance, "fmi3GetShiftFraction", valueReferences, nValueReferences);
+}
+
+fmi3Status fmi3SetIntervalDecimal(fmi3Instance instance, const fmi3ValueReference valueReferences[],
+                                  size_t nValueReferences, const fmi3Float64 intervals[])
+{
+    (void)intervals;
+    return no_variable(instance, "fmi3SetIntervalDecimal", valueReferences, nValueReferences);
+}
+
+fmi3Status fmi3SetIntervalFraction(fmi3Instance instance, const fmi3ValueReference valueReferences[],
+                                   size_t nValueReferences, const fmi3UInt64 counters[],
+                                   const fmi3UInt64 resolutions[])
+{
+    (void)counters; (void)resolutions;
+    return no_variable(instance, "fmi3SetIntervalFraction", valueReferences, nValueReferences);
+}
+
+fmi3Status fmi3SetShiftDecimal(fmi3Instance instance, const fmi3ValueReference valueReferences[],
+                               size_t nValueReferences, const fmi3Float64 shifts[])
+{
+    (void)shifts;
+    return no_variable(instance, "fmi3SetShiftDecimal", valueReferences, nValueReferences);
+}
+
+fmi3Status fmi3SetShiftFraction(fmi3Instance instance, const fmi3ValueReference valueReferences[],
+                                size_t nValueReferences, const fmi3UInt64 counters[],
+                                const fmi3UInt64 resolutions[])
+{
+    (void)counters; (void)resolutions;
+    return no_variable(instance, "fmi3SetShiftFraction", valueReferences, nValueReferences);
+}
+
+fmi3Status fmi3EvaluateDiscreteStates(fmi3Instance instance)
+{
+    return unsupported(instance, "fmi3EvaluateDiscreteStates (hasEventMode is false)");
+}
+
+fmi3Status fmi3UpdateDiscreteStates(fmi3Instance instance, fmi3Boolean *discreteStatesNeedUpdate,
+                                    fmi3Boolean *terminateSimulation,
+                                    fmi3Boolean *nominalsOfContinuousStatesChanged,
+                                    fmi3Boolean *valuesOfContinuousStatesChanged,
+                                    fmi3Boolean *nextEventTimeDefined, fmi3Float64 *nextEventTime)
+{
+    (void)discreteStatesNeedUpdate; (void)terminateSimulation; (void)nominalsOfContinuousStatesChanged;
+    (void)valuesOfContinuousStatesChanged; (void)nextEventTimeDefined; (void)nextEventTime;
+    return unsupported(instance, "fmi3UpdateDiscreteStates (hasEventMode is false)");
+}
+
+fmi3Status fmi3EnterContinuousTimeMode(fmi3Instance instance)
+{
+    return unsupported(instance, "fmi3EnterContinuousTimeMode (model exchange)");
+}
+
+fmi3Status fmi3CompletedIntegratorStep(fmi3Instance instance, fmi3Boolean noSetFMUStatePriorToCurrentPoint,
+                                       fmi3Boolean *enterEventMode, fmi3Boolean *terminateSimulation)
+{
+    (void)noSetFMUStatePriorToCurrentPoint; (void)enterEventMode; (void)terminateSimulation;
+    return unsupported(instance, "fmi3CompletedIntegratorStep (model exchange)");
+}
+
+fmi3Status fmi3SetTime(fmi3Instance instance, fmi3Float64 time)
+{
+    (void)time;
+    return unsupported(instance, "fmi3SetTime (model exchange)");
+}
+
+fmi3Status fmi3SetContinuousStates(fmi3Instance instance, const fmi3Float64 continuousStates[],
+                                   size_t nContinuousStates)
+{
+    (void)continuousStates; (void)nContinuousStates;
+    return unsupported(instance, "fmi3SetContinuousStates (model exchange)");
+}
+
+fmi3Status fmi3GetContinuousStateDerivatives(fmi3Instance instance, fmi3Float64 derivatives[],
+                                             size_t nContinuousStates)
+{
+    (void)derivatives; (void)nContinuousStates;
+    return unsupported(instance, "fmi3GetContinuousStateDerivatives (model exchange)");
+}
+
+fmi3Status fmi3GetEventIndicators(fmi3Instance instance, fmi3Float64 eventIndicators[], size_t nEventIndicators)
+{
+    (void)eventIndicators; (void)nEventIndicators;
+    return unsupported(instance, "fmi3GetEventIndicators (model exchange)");
+}
+
+fmi3Status fmi3GetContinuousStates(fmi3Instance instance, fmi3Float64 continuousStates[],
+                                   size_t nContinuousStates)
+{
+    (void)continuousStates; (void)nContinuousStates;
+    return unsupported(instance, "fmi3GetContinuousStates (model exchange)");
+}
+
+fmi3Status fmi3GetNominalsOfContinuousStates(fmi3Instance instance, fmi3Float64 nominals[],
+                                             size_t nContinuousStates)
+{
+    (void)nominals; (void)nContinuousStates;
+    return unsupported(instance, "fmi3GetNominalsOfContinuousStates (model exchange)");
+}
+
+fmi3Status fmi3GetNumberOfEventIndicators(fmi3Instance instance, size_t *nEventIndicators)
+{
+    (void)nEventIndicators;
+    return unsupported(instance, "fmi3GetNumberOfEventIndicators (model exchange)");
+}
+
+fmi3Status fmi3GetNumberOfContinuousStates(fmi3Instance instance, size_t *nContinuousStates)
+{
+    (void)nContinuousStates;
+    return unsupported(instance, "fmi3GetNumberOfContinuousStates (model exchange)");
+}
+
+/* ------------------------------------------------------------------ */
+/* co-simulation                                                      */
+/* ------------------------------------------------------------------ */
+
+fmi3Status fmi3EnterStepMode(fmi3Instance instance)
+{
+    INSTANCE(instance);
+    /* reached directly from fmi3ExitInitializationMode, since there is no event mode */
+    if (inst->core.base.mode == FMU_MODE_STEP) return fmi3OK;
+    return wrong_mode(inst, "fmi3EnterStepMode", "step mode (this FMU has no event mode)");
+}
+
+fmi3Status fmi3GetOutputDerivatives(fmi3Instance instance, const fmi3ValueReference valueReferences[],
+                                    size_t nValueReferences, const fmi3Int32 orders[], fmi3Float64 values[],
+                                    size_t nValues)
+{
+    (void)valueReferences; (void)nValueReferences; (void)orders; (void)values; (void)nValues;
+    return unsupported(instance, "fmi3GetOutputDerivatives (maxOutputDerivativeOrder is 0)");
+}
+
+fmi3Status fmi3DoStep(fmi3Instance instance, fmi3Float64 currentCommunicationPoint,
+                      fmi3Float64 communicationStepSize, fmi3Boolean noSetFMUStatePriorToCurrentPoint,
+                      fmi3Boolean *eventHandlingNeeded, fmi3Boolean *terminateSimulation,
+                      fmi3Boolean *earlyReturn, fmi3Float64 *lastSuccessfulTime)
+{
+    int status;
+    INSTANCE(instance);
+    (void)noSetFMUStatePriorToCurrentPoint;
+    if (inst->core.base.mode != FMU_MODE_STEP) return wrong_mode(inst, "fmi3DoStep", "step mode");
+    status = fmu_core_step(&inst->core, currentCommunicationPoint, communicationStepSize);
+    if (eventHandlingNeeded) *eventHandlingNeeded = fmi3False;
+    if (terminateSimulation) *terminateSimulation = fmi3False;
+    if (earlyReturn) *earlyReturn = fmi3False;
+    if (lastSuccessfulTime)
+        *lastSuccessfulTime = status == FMU_OK ? inst->core.base.time : currentCommunicationPoint;
+    return status == FMU_OK ? fmi3OK : fmi3Error;
+}
+
+fmi3Status fmi3ActivateModelPartition(fmi3Instance instance, fmi3ValueReference clockReference,
+                                      fmi3Float64 activationTime)
+{
+    (void)clockReference; (void)activationTime;
+    return unsupported(instance, "fmi3ActivateModelPartition (scheduled execution)");
+}
