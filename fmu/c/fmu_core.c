@@ -1,7 +1,9 @@
 /*
- * fmu_core.c - the bookkeeping every core of rotormodel's native FMUs shares:
- * messages, the refusals worded the same for every kind, the checks of a
- * communication step and the frame of the FMU state (see fmu_core.h).
+ * fmu_core.c - the bookkeeping every core of rotormodel's native FMUs shares
+ * (messages, the refusals worded the same for every kind, the checks of a
+ * communication step, the frame of the FMU state) and the services of the FMI
+ * wrappers that do not depend on the FMI version (modes, FMU states); see
+ * fmu_core.h.
  *
  * Part of rotormodel (fmu/native.py, fmu/actuator.py); MIT license.
  */
@@ -22,19 +24,33 @@ void fmu_base_init(FmuBase *b, FmuAlloc alloc, FmuFree dealloc, FmuLogger log, v
     b->time = 0.0;
 }
 
-void fmu_error(FmuBase *b, int status, const char *fmt, ...)
+static void vlog(FmuBase *b, int status, const char *fmt, va_list ap)
 {
     char msg[1024];
-    va_list ap;
     size_t i;
-    va_start(ap, fmt);
     vsnprintf(msg, sizeof msg, fmt, ap);
-    va_end(ap);
     /* The FMI 2 logger is variadic: importers pass the message to printf-like
      * code, so a '%' in it would read garbage. Names and numbers never need one. */
     for (i = 0; msg[i]; i++)
         if (msg[i] == '%') msg[i] = '#';
     if (b && b->log) b->log(b->owner, status, msg);
+}
+
+void fmu_error(FmuBase *b, int status, const char *fmt, ...)
+{
+    va_list ap;
+    va_start(ap, fmt);
+    vlog(b, status, fmt, ap);
+    va_end(ap);
+}
+
+int fmu_fail(FmuBase *b, const char *fmt, ...)
+{
+    va_list ap;
+    va_start(ap, fmt);
+    vlog(b, FMU_ERROR, fmt, ap);
+    va_end(ap);
+    return FMU_ERROR;
 }
 
 int fmu_all_finite(const double *v, int n)
@@ -52,50 +68,39 @@ int fmu_all_finite(const double *v, int n)
 int fmu_unknown_reference(FmuBase *b, const char *what, unsigned int vr,
                           const char *model_identifier)
 {
-    fmu_error(b, FMU_ERROR, "%s: unknown value reference %u of model %s", what, vr,
-              model_identifier);
-    return FMU_ERROR;
+    return fmu_fail(b, "%s: unknown value reference %u of model %s", what, vr, model_identifier);
 }
 
 int fmu_refuse_set_in_error(FmuBase *b, const char *name)
 {
-    fmu_error(b, FMU_ERROR, "set: %s cannot be set: the instance is in the error state after a "
-              "step that gave non-finite values; reset it or restore an FMU state", name);
-    return FMU_ERROR;
+    return fmu_fail(b, "set: %s cannot be set: the instance is in the error state after a step "
+                    "that gave non-finite values; reset it or restore an FMU state", name);
 }
 
 int fmu_refuse_input(FmuBase *b, const char *name, double v)
 {
-    fmu_error(b, FMU_ERROR, "set: %s = %.17g is not allowed: inputs must be finite numbers", name,
-              v);
-    return FMU_ERROR;
+    return fmu_fail(b, "set: %s = %.17g is not allowed: inputs must be finite numbers", name, v);
 }
 
 int fmu_refuse_fixed(FmuBase *b, const char *name)
 {
-    fmu_error(b, FMU_ERROR, "set: %s cannot be changed after initialization (variability fixed); "
-              "reset the instance to change it", name);
-    return FMU_ERROR;
+    return fmu_fail(b, "set: %s cannot be changed after initialization (variability fixed); "
+                    "reset the instance to change it", name);
 }
 
 int fmu_refuse_output(FmuBase *b, const char *name)
 {
-    fmu_error(b, FMU_ERROR, "set: %s cannot be set (only inputs and parameters can)", name);
-    return FMU_ERROR;
+    return fmu_fail(b, "set: %s cannot be set (only inputs and parameters can)", name);
 }
 
 int fmu_check_step(FmuBase *b, double t, double h)
 {
-    if (!isfinite(t)) {
-        fmu_error(b, FMU_ERROR, "doStep: current communication point = %.17g s is not allowed: it "
-                  "must be a finite number", t);
-        return FMU_ERROR;
-    }
-    if (!isfinite(h) || !(h > 0.0) || !isfinite(t + h)) {
-        fmu_error(b, FMU_ERROR, "doStep: communication step size = %.17g s is not allowed: it must "
-                  "be a positive finite number (and t + h finite)", h);
-        return FMU_ERROR;
-    }
+    if (!isfinite(t))
+        return fmu_fail(b, "doStep: current communication point = %.17g s is not allowed: it "
+                        "must be a finite number", t);
+    if (!isfinite(h) || !(h > 0.0) || !isfinite(t + h))
+        return fmu_fail(b, "doStep: communication step size = %.17g s is not allowed: it must "
+                        "be a positive finite number (and t + h finite)", h);
     return FMU_OK;
 }
 
@@ -126,9 +131,8 @@ int fmu_state_is_of(const double *buf, size_t length, size_t expected, double ma
 
 int fmu_refuse_foreign_state(FmuBase *b, const char *model_identifier)
 {
-    fmu_error(b, FMU_ERROR, "the FMU state does not belong to model %s (wrong size, version or "
-              "instantiation token); state not restored", model_identifier);
-    return FMU_ERROR;
+    return fmu_fail(b, "the FMU state does not belong to model %s (wrong size, version or "
+                    "instantiation token); state not restored", model_identifier);
 }
 
 const char *fmu_invalid_mode_time(double mode, double time)
@@ -137,4 +141,122 @@ const char *fmu_invalid_mode_time(double mode, double time)
         return "its mode is not one of the instance states";
     if (!isfinite(time)) return "its time is not finite";
     return NULL;
+}
+
+/* ------------------------------------------------------------------ */
+/* services of the FMI wrappers                                       */
+/* ------------------------------------------------------------------ */
+
+int fmu_unsupported(FmuBase *b, const char *what, const char *detail)
+{
+    if (!b) return FMU_ERROR;
+    return fmu_fail(b, "%s%s is not supported by this co-simulation FMU of %s", what, detail,
+                    fmu_core_kind);
+}
+
+int fmu_wrong_mode(FmuBase *b, const char *fname, const char *allowed)
+{
+    static const char *names[] = {"instantiated", "initialization mode", "step mode", "terminated",
+                                  "error (after a step that gave non-finite values: reset the "
+                                  "instance or restore an FMU state)"};
+    return fmu_fail(b, "%s is not allowed in the state '%s' (allowed: %s)", fname, names[b->mode],
+                    allowed);
+}
+
+int fmu_transition(FmuBase *b, int from, int to, const char *fname, const char *allowed)
+{
+    if (b->mode != from) return fmu_wrong_mode(b, fname, allowed);
+    b->mode = to;
+    return FMU_OK;
+}
+
+typedef struct {
+    size_t length;
+    double values[1];
+} State;
+
+static State *new_state(FmuBase *b)
+{
+    const size_t length = fmu_core_state_length();
+    State *s = (State *)b->alloc(b->owner, 1, sizeof(State) + length * sizeof(double));
+    if (s) s->length = length;
+    return s;
+}
+
+int fmu_get_state(FmuCore *c, void **state, const char *fname)
+{
+    FmuBase *b = FMU_BASE(c);
+    State *s;
+    if (!state) return fmu_unsupported(b, fname, " with a NULL pointer");
+    s = (State *)*state;
+    if (!s) s = new_state(b); /* else: overwrite the state given (FMI 2.0 section 2.1.8) */
+    if (!s) return fmu_fail(b, "%s: out of memory", fname);
+    fmu_core_save(c, s->values);
+    *state = s;
+    return FMU_OK;
+}
+
+int fmu_set_state(FmuCore *c, const void *state, const char *fname)
+{
+    const State *s = (const State *)state;
+    if (!s) return fmu_unsupported(FMU_BASE(c), fname, " with a NULL state");
+    return fmu_core_load(c, s->values, s->length) == FMU_OK ? FMU_OK : FMU_ERROR;
+}
+
+void fmu_free_state(FmuCore *c, void **state)
+{
+    FmuBase *b = FMU_BASE(c);
+    if (state && *state) {
+        b->dealloc(b->owner, *state);
+        *state = NULL;
+    }
+}
+
+int fmu_serialized_size(FmuCore *c, const void *state, size_t *size, const char *fname)
+{
+    const State *s = (const State *)state;
+    if (!s || !size) return fmu_unsupported(FMU_BASE(c), fname, " with NULL arguments");
+    *size = s->length * sizeof(double);
+    return FMU_OK;
+}
+
+int fmu_serialize_state(FmuCore *c, const void *state, void *bytes, size_t size, const char *fname)
+{
+    const State *s = (const State *)state;
+    if (!s || !bytes) return fmu_unsupported(FMU_BASE(c), fname, " with NULL arguments");
+    if (size < s->length * sizeof(double))
+        return fmu_fail(FMU_BASE(c), "%s: buffer of %lu bytes is too small, %lu are needed", fname,
+                        (unsigned long)size, (unsigned long)(s->length * sizeof(double)));
+    memcpy(bytes, s->values, s->length * sizeof(double));
+    return FMU_OK;
+}
+
+int fmu_deserialize_state(FmuCore *c, const void *bytes, size_t size, void **state,
+                          const char *fname)
+{
+    FmuBase *b = FMU_BASE(c);
+    State *s, *fresh;
+    const size_t length = fmu_core_state_length();
+    if (!bytes || !state) return fmu_unsupported(b, fname, " with NULL arguments");
+    if (size != length * sizeof(double))
+        return fmu_fail(b, "%s: %lu bytes given, a state of this FMU has %lu", fname,
+                        (unsigned long)size, (unsigned long)(length * sizeof(double)));
+    /* checked (in an aligned copy) before it replaces anything: bytes that are no
+     * valid state of this model are refused here, with the reason */
+    fresh = new_state(b);
+    if (!fresh) return fmu_fail(b, "%s: out of memory", fname);
+    memcpy(fresh->values, bytes, size);
+    if (fmu_core_check(c, fresh->values, fresh->length) != FMU_OK) {
+        b->dealloc(b->owner, fresh);
+        return FMU_ERROR;
+    }
+    s = (State *)*state;
+    if (s) {
+        memcpy(s->values, fresh->values, size); /* overwrite the state given */
+        b->dealloc(b->owner, fresh);
+    } else {
+        s = fresh;
+    }
+    *state = s;
+    return FMU_OK;
 }

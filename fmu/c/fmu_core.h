@@ -68,6 +68,8 @@ typedef struct {
 
 /* Defined by the kind's core header; its first member is `FmuBase base`. */
 typedef struct FmuCore FmuCore;
+/* the FmuBase of a core (a pointer to a struct points to its first member) */
+#define FMU_BASE(c) ((FmuBase *)(void *)(c))
 
 /* What the FMU simulates, for messages: "a linear system", ... */
 extern FMU_INTERNAL const char fmu_core_kind[];
@@ -99,6 +101,8 @@ FMU_INTERNAL void fmu_base_init(FmuBase *b, FmuAlloc alloc, FmuFree dealloc, Fmu
                                 void *owner);
 /* a printf-formatted message to the wrapper's logger */
 FMU_INTERNAL void fmu_error(FmuBase *b, int status, const char *fmt, ...);
+/* fmu_error at FMU_ERROR; returns FMU_ERROR */
+FMU_INTERNAL int fmu_fail(FmuBase *b, const char *fmt, ...);
 FMU_INTERNAL int fmu_all_finite(const double *v, int n);
 
 /* The refusals every core words the same way; each logs and returns FMU_ERROR. */
@@ -120,5 +124,32 @@ FMU_INTERNAL int fmu_state_is_of(const double *buf, size_t length, size_t expect
 FMU_INTERNAL int fmu_refuse_foreign_state(FmuBase *b, const char *model_identifier);
 /* NULL if the saved mode and time are valid, else why not */
 FMU_INTERNAL const char *fmu_invalid_mode_time(double mode, double time);
+
+/* ------------------------------------------------------------------ */
+/* services of the FMI wrappers (fmu_core.c), the same for FMI 2 and 3 */
+/* ------------------------------------------------------------------ */
+
+/* "<what><detail> is not supported by this co-simulation FMU of <kind>";
+ * b may be NULL (no instance: nothing to log to). Returns FMU_ERROR. */
+FMU_INTERNAL int fmu_unsupported(FmuBase *b, const char *what, const char *detail);
+/* fname called in a mode other than `allowed` (its name). Returns FMU_ERROR. */
+FMU_INTERNAL int fmu_wrong_mode(FmuBase *b, const char *fname, const char *allowed);
+/* mode from -> to, else fmu_wrong_mode */
+FMU_INTERNAL int fmu_transition(FmuBase *b, int from, int to, const char *fname,
+                                const char *allowed);
+
+/* FMU states of the FMI API: the core's flat array (fmu_core_save) with its
+ * length, allocated through the core's allocator. fname names the FMI
+ * function in messages; a NULL argument is refused, a deserialized state is
+ * checked (fmu_core_check) before it replaces anything. */
+FMU_INTERNAL int fmu_get_state(FmuCore *c, void **state, const char *fname);
+FMU_INTERNAL int fmu_set_state(FmuCore *c, const void *state, const char *fname);
+FMU_INTERNAL void fmu_free_state(FmuCore *c, void **state);
+FMU_INTERNAL int fmu_serialized_size(FmuCore *c, const void *state, size_t *size,
+                                     const char *fname);
+FMU_INTERNAL int fmu_serialize_state(FmuCore *c, const void *state, void *bytes, size_t size,
+                                     const char *fname);
+FMU_INTERNAL int fmu_deserialize_state(FmuCore *c, const void *bytes, size_t size, void **state,
+                                       const char *fname);
 
 #endif

@@ -74,23 +74,11 @@ static void log_message(void *owner, int status, const char *message)
     if (!inst) return fmi2Error;                                                                   \
     (void)fname
 
+/* statuses of fmu_core.h are numerically those of FMI */
 static fmi2Status unsupported(fmi2Component c, const char *fname)
 {
     Instance *inst = (Instance *)c;
-    if (inst)
-        fmu_error(&inst->core.base, FMU_ERROR, "%s is not supported by this co-simulation FMU of %s",
-                  fname, fmu_core_kind);
-    return fmi2Error;
-}
-
-static fmi2Status wrong_mode(Instance *inst, const char *fname, const char *allowed)
-{
-    static const char *names[] = {"instantiated", "initialization mode", "step mode", "terminated",
-                                  "error (after a step that gave non-finite values: reset the "
-                                  "instance or restore an FMU state)"};
-    fmu_error(&inst->core.base, FMU_ERROR, "%s is not allowed in the state '%s' (allowed: %s)",
-              fname, names[inst->core.base.mode], allowed);
-    return fmi2Error;
+    return (fmi2Status)fmu_unsupported(inst ? &inst->core.base : NULL, fname, "");
 }
 
 /* ------------------------------------------------------------------ */
@@ -162,7 +150,8 @@ fmi2Status fmi2SetupExperiment(fmi2Component c, fmi2Boolean toleranceDefined, fm
     (void)stopTimeDefined;
     (void)stopTime;
     if (inst->core.base.mode != FMU_MODE_INSTANTIATED)
-        return wrong_mode(inst, "fmi2SetupExperiment", "instantiated");
+        return (fmi2Status)fmu_wrong_mode(&inst->core.base, "fmi2SetupExperiment",
+                                          "instantiated");
     inst->core.base.time = startTime;
     return fmi2OK;
 }
@@ -170,27 +159,23 @@ fmi2Status fmi2SetupExperiment(fmi2Component c, fmi2Boolean toleranceDefined, fm
 fmi2Status fmi2EnterInitializationMode(fmi2Component c)
 {
     INSTANCE(c, "fmi2EnterInitializationMode");
-    if (inst->core.base.mode != FMU_MODE_INSTANTIATED)
-        return wrong_mode(inst, "fmi2EnterInitializationMode", "instantiated");
-    inst->core.base.mode = FMU_MODE_INITIALIZATION;
-    return fmi2OK;
+    return (fmi2Status)fmu_transition(&inst->core.base, FMU_MODE_INSTANTIATED,
+                                      FMU_MODE_INITIALIZATION, "fmi2EnterInitializationMode",
+                                      "instantiated");
 }
 
 fmi2Status fmi2ExitInitializationMode(fmi2Component c)
 {
     INSTANCE(c, "fmi2ExitInitializationMode");
-    if (inst->core.base.mode != FMU_MODE_INITIALIZATION)
-        return wrong_mode(inst, "fmi2ExitInitializationMode", "initialization mode");
-    inst->core.base.mode = FMU_MODE_STEP;
-    return fmi2OK;
+    return (fmi2Status)fmu_transition(&inst->core.base, FMU_MODE_INITIALIZATION, FMU_MODE_STEP,
+                                      "fmi2ExitInitializationMode", "initialization mode");
 }
 
 fmi2Status fmi2Terminate(fmi2Component c)
 {
     INSTANCE(c, "fmi2Terminate");
-    if (inst->core.base.mode != FMU_MODE_STEP) return wrong_mode(inst, "fmi2Terminate", "step mode");
-    inst->core.base.mode = FMU_MODE_TERMINATED;
-    return fmi2OK;
+    return (fmi2Status)fmu_transition(&inst->core.base, FMU_MODE_STEP, FMU_MODE_TERMINATED,
+                                      "fmi2Terminate", "step mode");
 }
 
 fmi2Status fmi2Reset(fmi2Component c)
@@ -248,114 +233,49 @@ NO_VARIABLES_OF_TYPE(fmi2SetString, fmi2String, const)
 /* FMU state                                                          */
 /* ------------------------------------------------------------------ */
 
-/* An FMU state is the core's flat array of doubles, allocated like the instance. */
-typedef struct {
-    size_t length;
-    double values[1];
-} State;
-
-static State *new_state(Instance *inst)
-{
-    const size_t length = fmu_core_state_length();
-    State *s = (State *)alloc_with(&inst->functions, 1, sizeof(State) + length * sizeof(double));
-    if (s) s->length = length;
-    return s;
-}
+/* An FMU state is the core's flat array of doubles, allocated like the instance
+ * (fmu_get_state and its siblings in fmu_core.c). */
 
 fmi2Status fmi2GetFMUstate(fmi2Component c, fmi2FMUstate *FMUstate)
 {
-    State *s;
     INSTANCE(c, "fmi2GetFMUstate");
-    if (!FMUstate) return unsupported(c, "fmi2GetFMUstate with a NULL pointer");
-    s = (State *)*FMUstate;
-    if (!s) s = new_state(inst); /* else: overwrite the state given (FMI 2.0 section 2.1.8) */
-    if (!s) {
-        fmu_error(&inst->core.base, FMU_ERROR, "fmi2GetFMUstate: out of memory");
-        return fmi2Error;
-    }
-    fmu_core_save(&inst->core, s->values);
-    *FMUstate = s;
-    return fmi2OK;
+    return (fmi2Status)fmu_get_state(&inst->core, FMUstate, "fmi2GetFMUstate");
 }
 
 fmi2Status fmi2SetFMUstate(fmi2Component c, fmi2FMUstate FMUstate)
 {
-    State *s = (State *)FMUstate;
     INSTANCE(c, "fmi2SetFMUstate");
-    if (!s) return unsupported(c, "fmi2SetFMUstate with a NULL state");
-    return fmu_core_load(&inst->core, s->values, s->length) == FMU_OK ? fmi2OK : fmi2Error;
+    return (fmi2Status)fmu_set_state(&inst->core, FMUstate, "fmi2SetFMUstate");
 }
 
 fmi2Status fmi2FreeFMUstate(fmi2Component c, fmi2FMUstate *FMUstate)
 {
     INSTANCE(c, "fmi2FreeFMUstate");
-    if (FMUstate && *FMUstate) {
-        free_with(&inst->functions, *FMUstate);
-        *FMUstate = NULL;
-    }
+    fmu_free_state(&inst->core, FMUstate);
     return fmi2OK;
 }
 
 fmi2Status fmi2SerializedFMUstateSize(fmi2Component c, fmi2FMUstate FMUstate, size_t *size)
 {
-    State *s = (State *)FMUstate;
     INSTANCE(c, "fmi2SerializedFMUstateSize");
-    if (!s || !size) return unsupported(c, "fmi2SerializedFMUstateSize with NULL arguments");
-    *size = s->length * sizeof(double);
-    return fmi2OK;
+    return (fmi2Status)fmu_serialized_size(&inst->core, FMUstate, size,
+                                           "fmi2SerializedFMUstateSize");
 }
 
 fmi2Status fmi2SerializeFMUstate(fmi2Component c, fmi2FMUstate FMUstate, fmi2Byte serializedState[],
                                  size_t size)
 {
-    State *s = (State *)FMUstate;
     INSTANCE(c, "fmi2SerializeFMUstate");
-    if (!s || !serializedState) return unsupported(c, "fmi2SerializeFMUstate with NULL arguments");
-    if (size < s->length * sizeof(double)) {
-        fmu_error(&inst->core.base, FMU_ERROR,
-                  "fmi2SerializeFMUstate: buffer of %lu bytes is too small, %lu are needed",
-                  (unsigned long)size, (unsigned long)(s->length * sizeof(double)));
-        return fmi2Error;
-    }
-    memcpy(serializedState, s->values, s->length * sizeof(double));
-    return fmi2OK;
+    return (fmi2Status)fmu_serialize_state(&inst->core, FMUstate, serializedState, size,
+                                           "fmi2SerializeFMUstate");
 }
 
 fmi2Status fmi2DeSerializeFMUstate(fmi2Component c, const fmi2Byte serializedState[], size_t size,
                                    fmi2FMUstate *FMUstate)
 {
-    State *s, *fresh;
-    const size_t length = fmu_core_state_length();
     INSTANCE(c, "fmi2DeSerializeFMUstate");
-    if (!serializedState || !FMUstate)
-        return unsupported(c, "fmi2DeSerializeFMUstate with NULL arguments");
-    if (size != length * sizeof(double)) {
-        fmu_error(&inst->core.base, FMU_ERROR,
-                  "fmi2DeSerializeFMUstate: %lu bytes given, a state of this FMU has %lu",
-                  (unsigned long)size, (unsigned long)(length * sizeof(double)));
-        return fmi2Error;
-    }
-    /* checked (in an aligned copy) before it replaces anything: bytes that are no
-     * valid state of this model are refused here, with the reason */
-    fresh = new_state(inst);
-    if (!fresh) {
-        fmu_error(&inst->core.base, FMU_ERROR, "fmi2DeSerializeFMUstate: out of memory");
-        return fmi2Error;
-    }
-    memcpy(fresh->values, serializedState, size);
-    if (fmu_core_check(&inst->core, fresh->values, fresh->length) != FMU_OK) {
-        free_with(&inst->functions, fresh);
-        return fmi2Error;
-    }
-    s = (State *)*FMUstate;
-    if (s) {
-        memcpy(s->values, fresh->values, size); /* overwrite the state given */
-        free_with(&inst->functions, fresh);
-    } else {
-        s = fresh;
-    }
-    *FMUstate = s;
-    return fmi2OK;
+    return (fmi2Status)fmu_deserialize_state(&inst->core, serializedState, size, FMUstate,
+                                             "fmi2DeSerializeFMUstate");
 }
 
 fmi2Status fmi2GetDirectionalDerivative(fmi2Component c, const fmi2ValueReference vUnknown_ref[],
@@ -447,7 +367,8 @@ fmi2Status fmi2DoStep(fmi2Component c, fmi2Real currentCommunicationPoint,
 {
     INSTANCE(c, "fmi2DoStep");
     (void)noSetFMUStatePriorToCurrentPoint;
-    if (inst->core.base.mode != FMU_MODE_STEP) return wrong_mode(inst, "fmi2DoStep", "step mode");
+    if (inst->core.base.mode != FMU_MODE_STEP)
+        return (fmi2Status)fmu_wrong_mode(&inst->core.base, "fmi2DoStep", "step mode");
     return fmu_core_step(&inst->core, currentCommunicationPoint, communicationStepSize) == FMU_OK
                ? fmi2OK : fmi2Error;
 }

@@ -63,23 +63,11 @@ static void log_message(void *owner, int status, const char *message)
     Instance *inst = (Instance *)(c);                                                              \
     if (!inst) return fmi3Error
 
+/* statuses of fmu_core.h are numerically those of FMI */
 static fmi3Status unsupported(fmi3Instance c, const char *fname)
 {
     Instance *inst = (Instance *)c;
-    if (inst)
-        fmu_error(&inst->core.base, FMU_ERROR, "%s is not supported by this co-simulation FMU of %s",
-                  fname, fmu_core_kind);
-    return fmi3Error;
-}
-
-static fmi3Status wrong_mode(Instance *inst, const char *fname, const char *allowed)
-{
-    static const char *names[] = {"instantiated", "initialization mode", "step mode", "terminated",
-                                  "error (after a step that gave non-finite values: reset the "
-                                  "instance or restore an FMU state)"};
-    fmu_error(&inst->core.base, FMU_ERROR, "%s is not allowed in the state '%s' (allowed: %s)",
-              fname, names[inst->core.base.mode], allowed);
-    return fmi3Error;
+    return (fmi3Status)fmu_unsupported(inst ? &inst->core.base : NULL, fname, "");
 }
 
 /* ------------------------------------------------------------------ */
@@ -185,20 +173,19 @@ fmi3Status fmi3EnterInitializationMode(fmi3Instance instance, fmi3Boolean tolera
 {
     INSTANCE(instance);
     (void)toleranceDefined; (void)tolerance; (void)stopTimeDefined; (void)stopTime;
-    if (inst->core.base.mode != FMU_MODE_INSTANTIATED)
-        return wrong_mode(inst, "fmi3EnterInitializationMode", "instantiated");
+    if (fmu_transition(&inst->core.base, FMU_MODE_INSTANTIATED, FMU_MODE_INITIALIZATION,
+                       "fmi3EnterInitializationMode", "instantiated") != FMU_OK)
+        return fmi3Error;
     inst->core.base.time = startTime;
-    inst->core.base.mode = FMU_MODE_INITIALIZATION;
     return fmi3OK;
 }
 
 fmi3Status fmi3ExitInitializationMode(fmi3Instance instance)
 {
     INSTANCE(instance);
-    if (inst->core.base.mode != FMU_MODE_INITIALIZATION)
-        return wrong_mode(inst, "fmi3ExitInitializationMode", "initialization mode");
-    inst->core.base.mode = FMU_MODE_STEP; /* no event mode: straight to step mode */
-    return fmi3OK;
+    /* no event mode: straight to step mode */
+    return (fmi3Status)fmu_transition(&inst->core.base, FMU_MODE_INITIALIZATION, FMU_MODE_STEP,
+                                      "fmi3ExitInitializationMode", "initialization mode");
 }
 
 fmi3Status fmi3EnterEventMode(fmi3Instance instance)
@@ -209,9 +196,8 @@ fmi3Status fmi3EnterEventMode(fmi3Instance instance)
 fmi3Status fmi3Terminate(fmi3Instance instance)
 {
     INSTANCE(instance);
-    if (inst->core.base.mode != FMU_MODE_STEP) return wrong_mode(inst, "fmi3Terminate", "step mode");
-    inst->core.base.mode = FMU_MODE_TERMINATED;
-    return fmi3OK;
+    return (fmi3Status)fmu_transition(&inst->core.base, FMU_MODE_STEP, FMU_MODE_TERMINATED,
+                                      "fmi3Terminate", "step mode");
 }
 
 fmi3Status fmi3Reset(fmi3Instance instance)
@@ -361,115 +347,49 @@ fmi3Status fmi3GetVariableDependencies(fmi3Instance instance, fmi3ValueReference
 /* FMU state                                                          */
 /* ------------------------------------------------------------------ */
 
-typedef struct {
-    size_t length;
-    double values[1];
-} State;
-
-static State *new_state(void)
-{
-    const size_t length = fmu_core_state_length();
-    State *s = (State *)calloc(1, sizeof(State) + length * sizeof(double));
-    if (s) s->length = length;
-    return s;
-}
+/* An FMU state is the core's flat array of doubles (fmu_get_state and its
+ * siblings in fmu_core.c). */
 
 fmi3Status fmi3GetFMUState(fmi3Instance instance, fmi3FMUState *FMUState)
 {
-    State *s;
     INSTANCE(instance);
-    if (!FMUState) return unsupported(instance, "fmi3GetFMUState with a NULL pointer");
-    s = (State *)*FMUState;
-    if (!s) s = new_state(); /* else: overwrite the state given */
-    if (!s) {
-        fmu_error(&inst->core.base, FMU_ERROR, "fmi3GetFMUState: out of memory");
-        return fmi3Error;
-    }
-    fmu_core_save(&inst->core, s->values);
-    *FMUState = s;
-    return fmi3OK;
+    return (fmi3Status)fmu_get_state(&inst->core, FMUState, "fmi3GetFMUState");
 }
 
 fmi3Status fmi3SetFMUState(fmi3Instance instance, fmi3FMUState FMUState)
 {
-    State *s = (State *)FMUState;
     INSTANCE(instance);
-    if (!s) return unsupported(instance, "fmi3SetFMUState with a NULL state");
-    return fmu_core_load(&inst->core, s->values, s->length) == FMU_OK ? fmi3OK : fmi3Error;
+    return (fmi3Status)fmu_set_state(&inst->core, FMUState, "fmi3SetFMUState");
 }
 
 fmi3Status fmi3FreeFMUState(fmi3Instance instance, fmi3FMUState *FMUState)
 {
     INSTANCE(instance);
-    (void)inst;
-    if (FMUState && *FMUState) {
-        free(*FMUState);
-        *FMUState = NULL;
-    }
+    fmu_free_state(&inst->core, FMUState);
     return fmi3OK;
 }
 
 fmi3Status fmi3SerializedFMUStateSize(fmi3Instance instance, fmi3FMUState FMUState, size_t *size)
 {
-    State *s = (State *)FMUState;
     INSTANCE(instance);
-    (void)inst;
-    if (!s || !size) return unsupported(instance, "fmi3SerializedFMUStateSize with NULL arguments");
-    *size = s->length * sizeof(double);
-    return fmi3OK;
+    return (fmi3Status)fmu_serialized_size(&inst->core, FMUState, size,
+                                           "fmi3SerializedFMUStateSize");
 }
 
-fmi3Status fmi3SerializeFMUState(fmi3Instance instance, fmi3FMUState FMUState, fmi3Byte serializedState[],
-                                 size_t size)
+fmi3Status fmi3SerializeFMUState(fmi3Instance instance, fmi3FMUState FMUState,
+                                 fmi3Byte serializedState[], size_t size)
 {
-    State *s = (State *)FMUState;
     INSTANCE(instance);
-    if (!s || !serializedState) return unsupported(instance, "fmi3SerializeFMUState with NULL arguments");
-    if (size < s->length * sizeof(double)) {
-        fmu_error(&inst->core.base, FMU_ERROR,
-                  "fmi3SerializeFMUState: buffer of %lu bytes is too small, %lu are needed",
-                  (unsigned long)size, (unsigned long)(s->length * sizeof(double)));
-        return fmi3Error;
-    }
-    memcpy(serializedState, s->values, s->length * sizeof(double));
-    return fmi3OK;
+    return (fmi3Status)fmu_serialize_state(&inst->core, FMUState, serializedState, size,
+                                           "fmi3SerializeFMUState");
 }
 
-fmi3Status fmi3DeserializeFMUState(fmi3Instance instance, const fmi3Byte serializedState[], size_t size,
-                                   fmi3FMUState *FMUState)
+fmi3Status fmi3DeserializeFMUState(fmi3Instance instance, const fmi3Byte serializedState[],
+                                   size_t size, fmi3FMUState *FMUState)
 {
-    State *s, *fresh;
-    const size_t length = fmu_core_state_length();
     INSTANCE(instance);
-    if (!serializedState || !FMUState)
-        return unsupported(instance, "fmi3DeserializeFMUState with NULL arguments");
-    if (size != length * sizeof(double)) {
-        fmu_error(&inst->core.base, FMU_ERROR,
-                  "fmi3DeserializeFMUState: %lu bytes given, a state of this FMU has %lu",
-                  (unsigned long)size, (unsigned long)(length * sizeof(double)));
-        return fmi3Error;
-    }
-    /* checked (in an aligned copy) before it replaces anything: bytes that are no
-     * valid state of this model are refused here, with the reason */
-    fresh = new_state();
-    if (!fresh) {
-        fmu_error(&inst->core.base, FMU_ERROR, "fmi3DeserializeFMUState: out of memory");
-        return fmi3Error;
-    }
-    memcpy(fresh->values, serializedState, size);
-    if (fmu_core_check(&inst->core, fresh->values, fresh->length) != FMU_OK) {
-        free(fresh);
-        return fmi3Error;
-    }
-    s = (State *)*FMUState;
-    if (s) {
-        memcpy(s->values, fresh->values, size); /* overwrite the state given */
-        free(fresh);
-    } else {
-        s = fresh;
-    }
-    *FMUState = s;
-    return fmi3OK;
+    return (fmi3Status)fmu_deserialize_state(&inst->core, serializedState, size, FMUState,
+                                             "fmi3DeserializeFMUState");
 }
 
 /* ------------------------------------------------------------------ */
@@ -655,7 +575,8 @@ fmi3Status fmi3EnterStepMode(fmi3Instance instance)
     INSTANCE(instance);
     /* reached directly from fmi3ExitInitializationMode, since there is no event mode */
     if (inst->core.base.mode == FMU_MODE_STEP) return fmi3OK;
-    return wrong_mode(inst, "fmi3EnterStepMode", "step mode (this FMU has no event mode)");
+    return (fmi3Status)fmu_wrong_mode(&inst->core.base, "fmi3EnterStepMode",
+                                      "step mode (this FMU has no event mode)");
 }
 
 fmi3Status fmi3GetOutputDerivatives(fmi3Instance instance, const fmi3ValueReference valueReferences[],
@@ -674,7 +595,8 @@ fmi3Status fmi3DoStep(fmi3Instance instance, fmi3Float64 currentCommunicationPoi
     int status;
     INSTANCE(instance);
     (void)noSetFMUStatePriorToCurrentPoint;
-    if (inst->core.base.mode != FMU_MODE_STEP) return wrong_mode(inst, "fmi3DoStep", "step mode");
+    if (inst->core.base.mode != FMU_MODE_STEP)
+        return (fmi3Status)fmu_wrong_mode(&inst->core.base, "fmi3DoStep", "step mode");
     status = fmu_core_step(&inst->core, currentCommunicationPoint, communicationStepSize);
     if (eventHandlingNeeded) *eventHandlingNeeded = fmi3False;
     if (terminateSimulation) *terminateSimulation = fmi3False;
