@@ -2,9 +2,12 @@
 
 :func:`export_native` writes an FMU (FMI 2.0 or 3.0 co-simulation) whose
 binary is compiled from fixed, hand-written C files shipped in ``fmu/c``
-(``lti_core.c`` for the numerics, ``lti_fmi2.c`` / ``lti_fmi3.c`` for the
-interfaces) plus one generated file pair, ``model_data.c`` / ``model_data.h``,
-that holds the matrices, sizes, names and value references of the system.
+(``lti_core.c`` for the numerics; the FMI wrapper ``fmu_fmi2.c`` /
+``fmu_fmi3.c`` and the bookkeeping ``fmu_core.c`` that every native FMU of
+the project shares, selected by ``lti_fmi2.c`` / ``lti_fmi3.c``; see
+:mod:`fmu._build`) plus one generated file pair, ``model_data.c`` /
+``model_data.h``, that holds the matrices, sizes, names and value references
+of the system.
 The sources and the FMI headers travel in the FMU's ``sources/`` folder, so
 ``fmpy compile`` (or any FMI build tool) can rebuild the binary on another
 platform.
@@ -34,66 +37,26 @@ site: unbalance, phase), in that order and without gaps.
 from __future__ import annotations
 
 import hashlib
-import os
-import platform
-import re
-import shutil
-import subprocess
-import tempfile
 import uuid
-import warnings
-import zipfile
 from dataclasses import dataclass
 from pathlib import Path
-from xml.sax.saxutils import quoteattr
 
 import numpy as np
 
+from . import _build
+from ._build import Variable as _Variable
+from ._build import c_array as _c_array
+from ._build import c_double as _c_double
+from ._build import c_string as _c_string  # noqa: F401 - the escaping that tests/test_fmu_faults.py checks
+from ._build import find_compiler as _find_compiler
 from ._system import (MAX_SAMPLES, SPEED, STEP_RTOL, ExportData, default_step_size,
                       export_data, printable)
 
 __all__ = ["export_native"]
 
 _OWNER = "fmu.export_native"
-_C_DIR = Path(__file__).with_name("c")
-_CORE_FILES = ("lti_core.c", "lti_core.h", "fmu_core.c", "fmu_core.h")
-_INTERFACE = {"2.0": "lti_fmi2.c", "3.0": "lti_fmi3.c"}
-_WRAPPER = {"2.0": "fmu_fmi2.c", "3.0": "fmu_fmi3.c"}
-_HEADERS = {"2.0": ("fmi2Functions.h", "fmi2FunctionTypes.h", "fmi2TypesPlatform.h"),
-            "3.0": ("fmi3Functions.h", "fmi3FunctionTypes.h", "fmi3PlatformTypes.h")}
-
-#: FMI units of the project's signals and parameters, as SI base-unit exponents.
-_UNIT_DEFINITIONS = {
-    "A": {"A": 1},
-    "N": {"kg": 1, "m": 1, "s": -2},
-    "N.m": {"kg": 1, "m": 2, "s": -2},
-    "m": {"m": 1},
-    "m/s": {"m": 1, "s": -1},
-    "rad": {"rad": 1},
-    "rad/s": {"rad": 1, "s": -1},
-    "kg.m": {"kg": 1, "m": 1},
-    "s": {"s": 1},
-}
-
-_LOG_CATEGORIES = (
-    ("logStatusError", "errors: rejected values, step sizes, calls in the wrong state"),
-    ("logStatusWarning", "warnings"),
-    ("logAll", "everything else"),
-)
-
-
-@dataclass(frozen=True)
-class _Variable:
-    name: str
-    vr: int
-    causality: str
-    variability: str
-    unit: str = ""
-    start: float | None = None
-    initial: str | None = None
-    description: str = ""
-    min: float | None = None
-    max: float | None = None
+_KIND = _build.Kind(core="lti_core.c", header="lti_core.h",
+                    interface={"2.0": "lti_fmi2.c", "3.0": "lti_fmi3.c"}, tool=_OWNER)
 
 
 @dataclass(frozen=True)
@@ -169,14 +132,6 @@ def _dependencies(data: ExportData, lay: _Layout) -> tuple[list[list[int]], list
     return step, init
 
 
-def _identifier(name: str) -> str:
-    """A C identifier (the modelIdentifier and the shared library's name)."""
-    ident = re.sub(r"[^A-Za-z0-9_]", "_", name)
-    if not ident or ident[0].isdigit():
-        ident = "fmu_" + ident
-    return ident
-
-
 def _token(data: ExportData, fmi_version: str, identifier: str) -> str:
     """GUID / instantiation token: a hash of everything the binary depends on."""
     h = hashlib.sha256()
@@ -197,60 +152,13 @@ def _token(data: ExportData, fmi_version: str, identifier: str) -> str:
 # generated C
 # --------------------------------------------------------------------------
 
-def _c_string(s: str) -> str:
-    """A C string literal of ``s`` (UTF-8) that no content can break out of.
-
-    Only printable ASCII other than ``\\``, ``"`` and ``?`` stands for itself;
-    every other byte is an octal escape (a newline cannot end the literal, and
-    ``?`` is escaped so that no trigraph such as ``??/`` forms under -std=c99).
-    """
-    out = []
-    for b in s.encode("utf-8"):
-        ch = chr(b)
-        if ch in '\\"?':
-            out.append("\\" + ch)
-        elif 0x20 <= b < 0x7F:
-            out.append(ch)
-        else:
-            out.append(f"\\{b:03o}")
-    return '"' + "".join(out) + '"'
-
-
-def _c_double(v: float) -> str:
-    v = float(v)
-    if np.isinf(v):
-        return "HUGE_VAL" if v > 0 else "(-HUGE_VAL)"
-    # %.17g round-trips every double exactly through the C parser
-    return format(v, ".17g")
-
-
-def _c_array(name: str, values, ctype: str = "double", per_line: int = 4) -> str:
-    values = list(values)
-    fmt = _c_double if ctype == "double" else str
-    lines = [", ".join(fmt(x) for x in values[i:i + per_line])
-             for i in range(0, len(values), per_line)]
-    body = ",\n    ".join(lines)
-    return f"static const {ctype} {name}[{len(values)}] = {{\n    {body}\n}};\n"
-
-
 def _model_data(data: ExportData, lay: _Layout, identifier: str, token: str) -> tuple[str, str]:
     """Text of ``model_data.h`` and ``model_data.c``."""
-    header = f"""/* model_data.h - generated by rotormodel's fmu.export_native; do not edit. */
-#ifndef MODEL_DATA_H
-#define MODEL_DATA_H
-
-#include "lti_core.h"
-
-#define MODEL_IDENTIFIER_STRING {_c_string(identifier)}
-#define MODEL_TOKEN {_c_string(token)}
-
-#endif
-"""
+    header = _build.model_data_header(_OWNER, _KIND.header, identifier, token)
     n, m, p = data.n_states, len(data.input_names), len(data.output_names)
-    parts = [f"/* model_data.c - generated by rotormodel's fmu.export_native; do not edit.\n"
-             f" * {printable(data.description)}\n"
-             f" * Matrices are row-major, every value written with %.17g (exact). */\n"
-             "#include <math.h>\n#include <stddef.h>\n\n#include \"model_data.h\"\n\n"]
+    parts = [_build.model_data_preamble(
+        _OWNER, f"{printable(data.description)}\n"
+        " * Matrices are row-major, every value written with %.17g (exact).")]
 
     def matrix(name, arr):
         arr = np.asarray(arr, dtype=float)
@@ -262,8 +170,7 @@ def _model_data(data: ExportData, lay: _Layout, identifier: str, token: str) -> 
     def strings(name, items):
         if not items:
             return "NULL"
-        body = ",\n    ".join(_c_string(s) for s in items)
-        parts.append(f"static const char *const {name}[{len(items)}] = {{\n    {body}\n}};\n")
+        parts.append(_build.c_strings(name, items))
         return name
 
     a0 = matrix("A0", data.A0)
@@ -301,185 +208,10 @@ FMU_INTERNAL const LtiModel lti_model = {{
     return header, "".join(parts)
 
 
-# --------------------------------------------------------------------------
-# XML
-# --------------------------------------------------------------------------
-
-def _xml_number(v: float) -> str:
-    return repr(float(v))
-
-
-def _attrs(**kw) -> str:
-    return "".join(f" {k}={quoteattr(str(v))}" for k, v in kw.items() if v is not None)
-
-
-def _unit_definitions() -> list[str]:
-    out = ["  <UnitDefinitions>"]
-    for name, base in _UNIT_DEFINITIONS.items():
-        exps = "".join(f' {k}="{e}"' for k, e in base.items())
-        out.append(f"    <Unit name={quoteattr(name)}><BaseUnit{exps}/></Unit>")
-    out.append("  </UnitDefinitions>")
-    out.append("  <LogCategories>")
-    for name, desc in _LOG_CATEGORIES:
-        out.append(f"    <Category{_attrs(name=name, description=desc)}/>")
-    out.append("  </LogCategories>")
-    return out
-
-
-def _default_experiment(step_size: float) -> str:
-    return f'  <DefaultExperiment startTime="0.0" stepSize="{_xml_number(step_size)}"/>'
-
-
-def _model_description_2(data, lay, identifier, model_name, token, sources, step_size) -> str:
-    out = ['<?xml version="1.0" encoding="UTF-8"?>',
-           "<fmiModelDescription" + _attrs(
-               fmiVersion="2.0", modelName=model_name, guid=token, description=data.description,
-               generationTool="rotormodel fmu.export_native", variableNamingConvention="structured",
-               numberOfEventIndicators="0") + ">",
-           "  <CoSimulation" + _attrs(
-               modelIdentifier=identifier, needsExecutionTool="false",
-               canHandleVariableCommunicationStepSize="true", canInterpolateInputs="false",
-               maxOutputDerivativeOrder="0", canRunAsynchronuously="false",
-               canBeInstantiatedOnlyOncePerProcess="false",
-               canNotUseMemoryManagementFunctions="false", canGetAndSetFMUstate="true",
-               canSerializeFMUstate="true", providesDirectionalDerivative="false") + ">",
-           "    <SourceFiles>"]
-    out += [f"      <File name={quoteattr(f)}/>" for f in sources]
-    out += ["    </SourceFiles>", "  </CoSimulation>"]
-    out += _unit_definitions()
-    out.append(_default_experiment(step_size))
-    out.append("  <ModelVariables>")
-    index = {}
-    for i, v in enumerate(lay.variables, start=1):
-        index[v.vr] = i
-        out.append("    <ScalarVariable" + _attrs(
-            name=v.name, valueReference=v.vr, description=v.description or None,
-            causality=v.causality, variability=v.variability, initial=v.initial) + ">")
-        out.append("      <Real" + _attrs(
-            unit=v.unit or None,
-            min=None if v.min is None else _xml_number(v.min),
-            max=None if v.max is None else _xml_number(v.max),
-            start=None if v.start is None else _xml_number(v.start)) + "/>")
-        out.append("    </ScalarVariable>")
-    out.append("  </ModelVariables>")
+def _outputs(data: ExportData, lay: _Layout) -> list[tuple[int, list[int], list[int]]]:
+    """(value reference, step dependencies, initial dependencies) of each output."""
     step, init = _dependencies(data, lay)
-    outputs = [lay.vr_output + i for i in range(len(data.output_names))]
-    out.append("  <ModelStructure>")
-    out.append("    <Outputs>")
-    for vr, deps in zip(outputs, step):
-        out.append(f'      <Unknown index="{index[vr]}" '
-                   f'dependencies="{" ".join(str(index[d]) for d in deps)}"/>')
-    out.append("    </Outputs>")
-    out.append("    <InitialUnknowns>")
-    for vr, deps in zip(outputs, init):
-        out.append(f'      <Unknown index="{index[vr]}" '
-                   f'dependencies="{" ".join(str(index[d]) for d in deps)}"/>')
-    out.append("    </InitialUnknowns>")
-    out.append("  </ModelStructure>")
-    out.append("</fmiModelDescription>")
-    return "\n".join(out) + "\n"
-
-
-def _model_description_3(data, lay, identifier, model_name, token, step_size) -> str:
-    out = ['<?xml version="1.0" encoding="UTF-8"?>',
-           "<fmiModelDescription" + _attrs(
-               fmiVersion="3.0", modelName=model_name, instantiationToken=token,
-               description=data.description, generationTool="rotormodel fmu.export_native",
-               variableNamingConvention="structured") + ">",
-           "  <CoSimulation" + _attrs(
-               modelIdentifier=identifier, needsExecutionTool="false",
-               canBeInstantiatedOnlyOncePerProcess="false", canGetAndSetFMUState="true",
-               canSerializeFMUState="true", providesDirectionalDerivatives="false",
-               providesAdjointDerivatives="false", providesPerElementDependencies="false",
-               canHandleVariableCommunicationStepSize="true", maxOutputDerivativeOrder="0",
-               providesIntermediateUpdate="false", mightReturnEarlyFromDoStep="false",
-               canReturnEarlyAfterIntermediateUpdate="false", hasEventMode="false",
-               providesEvaluateDiscreteStates="false") + "/>"]
-    out += _unit_definitions()
-    out.append(_default_experiment(step_size))
-    out.append("  <ModelVariables>")
-    for v in lay.variables:
-        out.append("    <Float64" + _attrs(
-            name=v.name, valueReference=v.vr, description=v.description or None,
-            causality=v.causality, variability=v.variability, initial=v.initial,
-            unit=v.unit or None,
-            min=None if v.min is None else _xml_number(v.min),
-            max=None if v.max is None else _xml_number(v.max),
-            start=None if v.start is None else _xml_number(v.start)) + "/>")
-    out.append("  </ModelVariables>")
-    step, init = _dependencies(data, lay)
-    outputs = [lay.vr_output + i for i in range(len(data.output_names))]
-    out.append("  <ModelStructure>")
-    for vr, deps in zip(outputs, step):
-        out.append(f'    <Output valueReference="{vr}" dependencies="{" ".join(map(str, deps))}"/>')
-    for vr, deps in zip(outputs, init):
-        out.append(f'    <InitialUnknown valueReference="{vr}" '
-                   f'dependencies="{" ".join(map(str, deps))}"/>')
-    out.append("  </ModelStructure>")
-    out.append("</fmiModelDescription>")
-    return "\n".join(out) + "\n"
-
-
-def _build_description(identifier: str, sources) -> str:
-    files = "\n".join(f"      <SourceFile name={quoteattr(f)}/>" for f in sources)
-    return f"""<?xml version="1.0" encoding="UTF-8"?>
-<fmiBuildDescription fmiVersion="3.0">
-  <BuildConfiguration modelIdentifier={quoteattr(identifier)}>
-    <SourceFileSet language="C99">
-{files}
-    </SourceFileSet>
-    <Library name="m" external="true" description="the C math library (cos, sin, log2; -lm)"/>
-  </BuildConfiguration>
-</fmiBuildDescription>
-"""
-
-
-# --------------------------------------------------------------------------
-# compiling
-# --------------------------------------------------------------------------
-
-def _platform(fmi_version: str) -> tuple[str, str, list[str]]:
-    """(binaries/ folder, library suffix, compiler flags) of this machine."""
-    system = platform.system().lower()
-    machine = platform.machine().lower()
-    arch = {"amd64": "x86_64", "x86_64": "x86_64", "arm64": "aarch64", "aarch64": "aarch64",
-            "i386": "x86", "i686": "x86", "x86": "x86"}.get(machine, machine)
-    bits = "64" if arch in ("x86_64", "aarch64") else "32"
-    if system == "darwin":
-        folder = "darwin" + bits if fmi_version == "2.0" else f"{arch}-darwin"
-        return folder, ".dylib", ["-dynamiclib"]
-    if system == "windows":
-        folder = "win" + bits if fmi_version == "2.0" else f"{arch}-windows"
-        return folder, ".dll", ["-shared"]
-    folder = "linux" + bits if fmi_version == "2.0" else f"{arch}-linux"
-    return folder, ".so", ["-shared", "-fPIC"]
-
-
-def _find_compiler() -> str | None:
-    for cand in (os.environ.get("CC"), "cc", "gcc", "clang"):
-        if cand and shutil.which(cand):
-            return shutil.which(cand)
-    return None
-
-
-def _compile(compiler: str, sources_dir: Path, c_files, out: Path, flags) -> None:
-    out.parent.mkdir(parents=True, exist_ok=True)
-    # -O3 (vectorizes the column-wise step) without -ffast-math and, with -std=c99,
-    # without FMA contraction: IEEE arithmetic in source order, so a rebuild
-    # from sources/ and a restored FMU state step bit for bit the same
-    cmd = [compiler, "-O3", "-std=c99", *flags, "-I", str(sources_dir),
-           *(str(sources_dir / f) for f in c_files), "-o", str(out), "-lm"]
-    # the compiler's own temporary files go to the export's build folder, which is
-    # removed however the export ends (an interrupt kills the compiler before it
-    # can delete files it put in the system's temporary directory)
-    scratch = sources_dir.parent.parent / "cc_tmp"     # beside the FMU tree, not in it
-    scratch.mkdir(exist_ok=True)
-    env = dict(os.environ, TMPDIR=str(scratch), TMP=str(scratch), TEMP=str(scratch))
-    res = subprocess.run(cmd, capture_output=True, text=True, env=env)
-    shutil.rmtree(scratch, ignore_errors=True)
-    if res.returncode != 0:
-        raise RuntimeError(f"{_OWNER}: compiling the FMU binary failed:\n  {' '.join(cmd)}\n"
-                           f"{res.stderr.strip()}")
+    return [(lay.vr_output + i, step[i], init[i]) for i in range(len(data.output_names))]
 
 
 # --------------------------------------------------------------------------
@@ -570,88 +302,23 @@ def export_native(system, path, *, fmi_version: str = "2.0", speed: float | None
     that temporary file are removed however the export ends.
     """
     path = Path(path)
-    if fmi_version not in _INTERFACE:
-        raise ValueError(f"{_OWNER}: fmi_version = {fmi_version!r}: expected '2.0' or '3.0'")
-    if path.exists() and not overwrite:
-        raise ValueError(f"{_OWNER}: {str(path)!r} already exists; pass overwrite=True to "
-                         f"replace it")
-    if path.is_dir():
-        raise ValueError(f"{_OWNER}: {str(path)!r} is a directory, expected an .fmu file path")
+    _build.check_fmi_version(fmi_version, _OWNER)
+    _build.check_target(path, overwrite, _OWNER)
     data = export_data(system, speed=speed, max_speed=max_speed,
                        extrapolate_speed=extrapolate_speed, owner=_OWNER,
                        force_inputs=force_inputs)
-    if step_size is None:
-        step_size = default_step_size(data)
-    elif not (np.isfinite(float(step_size)) and float(step_size) > 0.0):
-        raise ValueError(f"{_OWNER}: step_size = {step_size!r}: expected a positive finite number [s]")
-    step_size = float(step_size)
-
-    stem = path.name[:-4] if path.name.lower().endswith(".fmu") else path.stem
-    model_name = model_name or stem
-    if not isinstance(model_name, str) or not model_name.isprintable() or not model_name.strip():
-        raise ValueError(f"{_OWNER}: model_name = {model_name!r}: expected a non-empty name of "
-                         "printable characters")
-    identifier = _identifier(model_name)
+    step_size = _build.step_size_of(step_size, default_step_size(data), _OWNER)
+    model_name = _build.model_name_of(path, model_name, _OWNER)
+    identifier = _build.identifier(model_name)
     token = _token(data, fmi_version, identifier)
     lay = _layout(data, fmi_version)
-    c_files = [_INTERFACE[fmi_version], "lti_core.c", "fmu_core.c", "model_data.c"]
-
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = Path(tempfile.mkdtemp(prefix="rotormodel_fmu_"))
-    partial = None
-    try:
-        root = tmp / "fmu"
-        src = root / "sources"
-        src.mkdir(parents=True)
-        for f in (_INTERFACE[fmi_version], _WRAPPER[fmi_version], *_CORE_FILES, *_HEADERS[fmi_version]):
-            shutil.copyfile(_C_DIR / f, src / f)
-        header, body = _model_data(data, lay, identifier, token)
-        (src / "model_data.h").write_text(header, encoding="utf-8")
-        (src / "model_data.c").write_text(body, encoding="utf-8")
-        if fmi_version == "2.0":
-            md = _model_description_2(data, lay, identifier, model_name, token, c_files, step_size)
-        else:
-            md = _model_description_3(data, lay, identifier, model_name, token, step_size)
-            (src / "buildDescription.xml").write_text(_build_description(identifier, c_files),
-                                                       encoding="utf-8")
-        (root / "modelDescription.xml").write_text(md, encoding="utf-8")
-
-        if compile:
-            compiler = _find_compiler()
-            if compiler is None:
-                warnings.warn(f"{_OWNER}: no C compiler found ($CC, cc, gcc or clang): "
-                              f"{str(path)!r} has sources only (no binaries/); build it with "
-                              f"'fmpy compile' where a compiler exists", UserWarning,
-                              stacklevel=2)
-            else:
-                folder, suffix, flags = _platform(fmi_version)
-                _compile(compiler, src, c_files, root / "binaries" / folder / (identifier + suffix),
-                         flags)
-
-        # zip into a temporary file on the target's filesystem, then rename: an
-        # interrupted export leaves no half-written FMU at path
-        partial = _temporary_beside(path)
-        with zipfile.ZipFile(partial, "w", zipfile.ZIP_DEFLATED) as zf:
-            for f in sorted(p for p in root.rglob("*") if p.is_file()):
-                zf.write(f, f.relative_to(root).as_posix())
-        os.replace(partial, path)
-        partial = None
-    finally:
-        if partial is not None:
-            _unlink(partial)
-        shutil.rmtree(tmp, ignore_errors=True)
-    return path
-
-
-def _temporary_beside(path: Path) -> Path:
-    """A new, closed, empty file in ``path``'s folder (same filesystem: the rename is atomic)."""
-    with tempfile.NamedTemporaryFile(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp",
-                                     delete=False) as f:
-        return Path(f.name)
-
-
-def _unlink(p: Path) -> None:
-    try:
-        os.unlink(p)
-    except FileNotFoundError:
-        pass
+    md = _build.model_description(
+        fmi_version, model_name=model_name, token=token, description=data.description,
+        tool=_OWNER, ident=identifier, sources=_KIND.c_files(fmi_version),
+        units=_build.UNIT_DEFINITIONS, step_size=step_size, variables=lay.variables,
+        outputs=_outputs(data, lay))
+    return _build.write_native_fmu(path, _KIND, fmi_version=fmi_version, ident=identifier,
+                                   model_data=_model_data(data, lay, identifier, token),
+                                   model_description_xml=md,
+                                   compiler=_find_compiler() if compile else None,
+                                   compile=compile)

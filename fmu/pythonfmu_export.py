@@ -84,12 +84,6 @@ _SHIPPED_SYSTEM = "lti_system.py"
 _DATA_FILE = "lti_data.npz"
 _META_FILE = "lti_meta.json"
 
-#: SI base-unit exponents of the units the FMUs use (FMI 2.0 ``BaseUnit``).
-_BASE_UNITS = {
-    "m": {"m": 1}, "A": {"A": 1}, "N": {"kg": 1, "m": 1, "s": -2},
-    "N.m": {"kg": 1, "m": 2, "s": -2}, "rad": {"rad": 1}, "rad/s": {"rad": 1, "s": -1},
-    "kg.m": {"kg": 1, "m": 1}, "s": {"s": 1},
-}
 _IDENTIFIER = re.compile(r"^[A-Za-z_][A-Za-z0-9_]*$")
 
 
@@ -150,10 +144,8 @@ def export_pythonfmu(system, path, *, speed: float | None = None, max_speed: flo
     """
     from pythonfmu import FmuBuilder
 
-    import numpy as np
-
+    from . import _build
     from ._system import default_step_size, export_data
-    from .native import _temporary_beside, _unlink
 
     owner = "export_pythonfmu"
     path = Path(os.fspath(path))
@@ -170,14 +162,10 @@ def export_pythonfmu(system, path, *, speed: float | None = None, max_speed: flo
                          "(letters, digits, '_', not starting with a digit)")
     data = export_data(system, speed=speed, max_speed=max_speed,
                        extrapolate_speed=extrapolate_speed, owner=owner)
-    if step_size is None:
-        step_size = default_step_size(data)
-    elif not (np.isfinite(float(step_size)) and float(step_size) > 0.0):
-        raise ValueError(f"{owner}: step_size = {step_size!r}: expected a positive finite number [s]")
+    step_size = _build.step_size_of(step_size, default_step_size(data), owner)
     path.parent.mkdir(parents=True, exist_ok=True)
 
     tmp = Path(tempfile.mkdtemp(prefix="rotormodel_fmu_"))
-    partial = None
     try:
         project = tmp / "project"
         project.mkdir()
@@ -190,21 +178,17 @@ def export_pythonfmu(system, path, *, speed: float | None = None, max_speed: flo
             json.dumps({"model_name": model_name, "description": data.description}), encoding="utf-8")
         # pythonfmu instantiates the slave with resources=<its build folder>, where the project
         # files are copied: the template finds its data there at build time as at run time
-        built = _build(FmuBuilder, script, tmp / "out",
-                       [project / _SHIPPED_SYSTEM, project / _DATA_FILE, project / _META_FILE])
+        built = _run_builder(FmuBuilder, script, tmp / "out",
+                             [project / _SHIPPED_SYSTEM, project / _DATA_FILE, project / _META_FILE])
         # written on the target's filesystem and renamed: never a truncated FMU at path
-        partial = _temporary_beside(path)
-        _rewrite(built, partial, data, float(step_size))
-        os.replace(partial, path)
-        partial = None
+        with _build.atomic_file(path) as partial:
+            _rewrite(built, partial, data, step_size)
     finally:
-        if partial is not None:
-            _unlink(partial)
         shutil.rmtree(tmp, ignore_errors=True)
     return path
 
 
-def _build(builder, script: Path, dest: Path, project_files) -> Path:
+def _run_builder(builder, script: Path, dest: Path, project_files) -> Path:
     """Run pythonfmu's builder, leaving ``sys.path`` and ``sys.modules`` as they were.
 
     The builder imports the template by module name from its folder and keeps
@@ -240,6 +224,7 @@ def _model_description(xml: bytes, data, step_size: float) -> bytes:
     """pythonfmu's modelDescription.xml with units, a complete ModelStructure and true flags."""
     import math
 
+    from ._build import UNIT_DEFINITIONS
     from ._system import SPEED
 
     root = ET.fromstring(xml)
@@ -285,7 +270,7 @@ def _model_description(xml: bytes, data, step_size: float) -> bytes:
         defs = ET.Element("UnitDefinitions")
         for unit in used:
             u = ET.SubElement(defs, "Unit", name=unit)
-            ET.SubElement(u, "BaseUnit", {k: str(v) for k, v in _BASE_UNITS.get(unit, {}).items()})
+            ET.SubElement(u, "BaseUnit", {k: str(v) for k, v in UNIT_DEFINITIONS.get(unit, {}).items()})
         # schema order: CoSimulation, UnitDefinitions, TypeDefinitions, LogCategories, ...
         root.insert(list(root).index(cs) + 1, defs)
 
