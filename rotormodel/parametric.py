@@ -373,8 +373,11 @@ class ParametricModel:
             elif t["kind"] == "stagger":
                 dc = math.cos(2 * (v - c)) - 1.0
                 ds = math.sin(2 * (v - c))
+                # the row's stiffness terms scale with its modulus, the others with its density
+                fE, frho = ((values[j] / self.centre[j]) if j is not None else 1.0 for j in t["by"])
                 for k in t["c"]:
-                    out[k] += dc * t["c"][k] + ds * t["s"][k]
+                    f = fE if k == "K" else frho
+                    out[k] += f * (dc * t["c"][k] + ds * t["s"][k])
         return _with_damping(out, zeta)
 
     def reduced(self, values):
@@ -551,7 +554,8 @@ def parametric(rotor, parameters, *, reduction: dict, max_speed: float | None = 
                 d = {k: proj(X) for k, X in part.items()}
                 d["MR"] = W.T @ (part["M"] @ (R @ W))
                 cs.append(d)
-            terms.append({"kind": "stagger", "c": cs[0], "s": cs[1]})
+            terms.append({"kind": "stagger", "c": cs[0], "s": cs[1],
+                          "by": _stagger_factors(rotor, params, p)})
         elif p.field == "sensor_gain":
             amb = next(b for b in rotor_c.magnetic_bearings if b.name == p.component)
             rows = _sensor_rows(red.output_names, amb)
@@ -566,6 +570,34 @@ def parametric(rotor, parameters, *, reduction: dict, max_speed: float | None = 
                            rotor=rotor, reduction=dict(reduction), affine_residual=residual,
                            n_enrichment=n_extra, stationary=stationary, zeta=zeta,
                            damping_kind=zeta_kind)
+
+
+def _stagger_factors(rotor, params, stagger):
+    """Indices of the modulus and the density parameters that scale a stagger term (None: none).
+
+    A stagger term is the blade rows' own contribution, so it scales exactly with
+    their ``E`` (stiffness) and ``rho`` (mass, gyroscopic and spin terms) when one
+    parameter covers every row of the stagger parameter; a parameter on other
+    components leaves it alone. One covering only some of those rows is refused:
+    the product would not be affine.
+    """
+    rows = list(rotor.blade_rows)
+    mine = {i for i, r in enumerate(rows) if any(r is x for x in _components(rotor, stagger.component, "stagger"))}
+    out = []
+    for fld in MATERIAL_FIELDS:
+        found = None
+        for j, p in enumerate(params):
+            if p.field != fld or p.component == "controller":
+                continue
+            items = _components(rotor, p.component, fld)
+            theirs = {i for i, r in enumerate(rows) if any(r is x for x in items)}
+            if mine <= theirs:
+                found = j
+            elif mine & theirs:
+                raise ValueError(f"parametric: {p.name} covers some but not all rows of "
+                                 f"{stagger.name}; give them the same component")
+        out.append(found)
+    return tuple(out)
 
 
 def _damping_of(reduction: dict, params, values):
