@@ -1,0 +1,893 @@
+"""Robust stability under parameter uncertainty: sampling, worst case, what decides it.
+
+:func:`robust` answers, for a rotor whose moduli, densities, stagger, material
+damping, AMB force factors, sensor gains and controller delay and gain are known
+only to a range: how likely is the closed loop unstable somewhere in the speed
+range, what is the worst case and where is it, which parameter decides, and how
+much simultaneous gain and phase variation each loop tolerates (disk margins)
+beside its ISO 14839-3 zone.
+
+Method (``docs/robust.md``):
+
+1. a parametric reduced model (:mod:`rotormodel.parametric`): one basis, the
+   reduced matrices affine in the parameters, so a sample costs a small
+   eigen-solve per speed instead of an assembly and a reduction;
+2. quasi-random (scrambled Sobol', ``scipy.stats.qmc``) samples of the
+   parameter box; for each, the least damping ratio over the speed range with
+   the adaptive speed refinement of :func:`controllers.stability` (its
+   interval rules, so that an unstable window between grid speeds is found);
+3. the probability of instability with a Wilson score interval;
+4. a bounded local search (``scipy.optimize.minimize``, Powell) over the
+   parameters and the speed, started from the worst samples;
+5. the parametric model's error at the worst case, against a full
+   re-assembly and reduction;
+6. Spearman rank correlations of each parameter with the least damping;
+7. disk margins (balanced, skew 0) per axis over speed of the nominal loop.
+
+Samples run as tasks on a ``dask.distributed`` client when one is given (or
+``client="local"``: a local cluster, one single-threaded worker per core),
+with the model scattered once; without dask they run in this process. The
+results are the same, bit for bit, for a fixed seed.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field
+from typing import Sequence
+
+import numpy as np
+import scipy.linalg as la
+
+from rotormodel.parametric import Parameter, parametric
+
+from .stability import (MAX_ADDED_SPEEDS, SPEED_TOLERANCE, _deciding, _flag, _Point, _unstable,
+                        iso_zone, loop_gains)
+
+__all__ = ["Parameter", "RobustReport", "WorstCase", "Evaluator", "robust", "wilson_interval",
+           "disk_margin", "pump_study", "PUMP_UNCERTAINTY"]
+
+
+def wilson_interval(failures: int, n: int, confidence: float = 0.95) -> tuple[float, float]:
+    """Wilson score interval of a binomial proportion (Wilson, JASA 22, 1927).
+
+    Parameters
+    ----------
+    failures, n : int
+        Failures among ``n`` trials.
+    confidence : float
+        Two-sided confidence level, in (0, 1).
+    """
+    from scipy.stats import norm
+
+    if n <= 0:
+        return (0.0, 1.0)
+    z = float(norm.ppf(0.5 + 0.5 * confidence))
+    p = failures / n
+    den = 1 + z * z / n
+    mid = (p + z * z / (2 * n)) / den
+    half = z * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / den
+    return (max(0.0, mid - half), min(1.0, mid + half))
+
+
+# ---------------------------------------------------------------------------
+# one sample: the closed loop at a speed, and its least damping over speed
+
+
+class Evaluator:
+    """Closed-loop damping of the parametric plant with a controller (picklable, sent once).
+
+    Parameters
+    ----------
+    model : rotormodel.parametric.ParametricModel
+    controller : control.StateSpace or callable
+        Designed on the nominal plant (it is the hardware); a callable
+        ``controller(plant, speed)`` is a scheduled design, cached per speed.
+    speeds : array
+        The speed grid [rad/s].
+    delays : dict, optional
+        Controller output name -> (nominal delay [s], Pade order) of the
+        loops whose delay is a parameter; ``controller`` is then the law
+        without that delay.
+    band_hz : float, optional
+        Band of the damping figures (default: the model's cutoff).
+    """
+
+    def __init__(self, model, controller, speeds, *, delays=None, band_hz=None, refine=True,
+                 max_added_speeds: int = MAX_ADDED_SPEEDS, nominal=None):
+        self.model = model
+        self.nominal = model.centre if nominal is None else np.asarray(nominal, float)
+        self.controller = controller
+        self.speeds = np.asarray(speeds, float)
+        self.delays = dict(delays or {})
+        band = band_hz if band_hz is not None else model.base.cutoff_hz
+        self.band = np.inf if band is None else float(band)
+        self.refine = refine
+        self.max_added_speeds = int(max_added_speeds)
+        self.names = model.names
+        self._cache = {}
+        from rotormodel import control_name
+
+        base = model.base
+        self._u = [control_name(n) for n in base.input_names]
+        self._y = [control_name(n) for n in base.output_names]
+
+    def __getstate__(self):
+        d = dict(self.__dict__)
+        d["_cache"] = {}
+        return d
+
+    # -- the controller of a sample
+    def _law(self, speed: float):
+        c = self.controller
+        if callable(c) and not hasattr(c, "A"):
+            key = float(speed)
+            if key not in self._cache:
+                if len(self._cache) > 256:
+                    self._cache.clear()
+                self._cache[key] = c(self.model.reduced(self.nominal).state_space(key), key)
+            c = self._cache[key]
+        return c
+
+    def _controller(self, values, speed):
+        """(A, B, C, D, dt, input indices, output indices) of the sample's controller."""
+        import control
+
+        K = self._law(speed)
+        A, B, C, D = (np.asarray(x, float) for x in (K.A, K.B, K.C, K.D))
+        outs = list(K.output_labels)
+        gain, delay = 1.0, None
+        for p, v in zip(self.model.parameters, values):
+            if p.component == "controller" and p.field == "gain":
+                gain = float(v)
+            elif p.component == "controller" and p.field == "delay":
+                delay = float(v)
+        C, D = gain * C, gain * D
+        if delay is not None and self.delays:
+            # the loop's delay as the controller has it, a Pade block after the law
+            for name, (_, order) in self.delays.items():
+                j = outs.index(name)
+                num, den = control.pade(delay, order)
+                P = control.ss(control.tf(num, den))
+                Ap, Bp, Cp, Dp = (np.asarray(x, float) for x in (P.A, P.B, P.C, P.D))
+                n, m = A.shape[0], Ap.shape[0]
+                A2 = np.zeros((n + m, n + m))
+                A2[:n, :n] = A
+                A2[n:, n:] = Ap
+                A2[n:, :n] = Bp @ C[j:j + 1]
+                B2 = np.vstack([B, Bp @ D[j:j + 1]])
+                C2 = np.hstack([C, np.zeros((C.shape[0], m))])
+                D2 = D.copy()
+                C2[j] = np.concatenate([Dp[0, 0] * C[j], Cp[0]])
+                D2[j] = Dp[0, 0] * D[j]
+                A, B, C, D = A2, B2, C2, D2
+        iy = [self._y.index(s) for s in K.input_labels]
+        iu = [self._u.index(s) for s in outs]
+        return A, B, C, D, K.dt, iy, iu
+
+    def closed_loop(self, values, speed, reduced=None):
+        """The closed-loop state matrix at ``values`` and ``speed`` [rad/s] (continuous loops)."""
+        red = self.model.reduced(values) if reduced is None else reduced
+        lpv = red.lpv()
+        Ap = lpv.A(float(speed))
+        Ak, Bk, Ck, Dk, dt, iy, iu = self._controller(values, speed)
+        if dt:
+            from .loop import close_loop
+
+            plant = red.state_space(float(speed))
+            import control
+
+            K = control.ss(Ak, Bk, Ck, Dk, dt, inputs=[self._y[i] for i in iy],
+                           outputs=[self._u[i] for i in iu])
+            K.analog = getattr(self._law(speed), "analog", None)
+            return np.asarray(close_loop(plant, K).A, float), dt
+        Bu = lpv.B[:, iu]
+        Cy = lpv.C[iy]
+        top = np.hstack([Ap + Bu @ Dk @ Cy, Bu @ Ck])
+        bottom = np.hstack([Bk @ Cy, Ak])
+        return np.vstack([top, bottom]), 0
+
+    def point(self, values, speed, reduced=None) -> _Point:
+        """The deciding mode at one speed, as :func:`controllers.stability` keeps it."""
+        A, dt = self.closed_loop(values, speed, reduced)
+        lam = la.eigvals(A)
+        s = np.log(lam.astype(complex)) / dt if dt else lam.astype(complex)
+        s = s[s.imag >= -1e-12 * np.abs(s)]
+        mag = np.abs(s)
+        zeta = np.where(mag > 0, -s.real / np.where(mag > 0, mag, 1.0), 0.0)
+        k = _deciding(s, zeta, self.band)
+        watch = (mag / (2 * np.pi) <= self.band) | _unstable(s)
+        return _Point(float(speed), bool(np.any(_unstable(s))), float(zeta[k]),
+                      f"{mag[k] / (2 * np.pi):.1f} Hz", s[watch], zeta[watch], s)
+
+    def damping(self, values, speed) -> float:
+        """Deciding damping ratio at one speed [-] (negative: unstable)."""
+        return self.point(values, speed).damping
+
+    def over_speed(self, values, reduced=None):
+        """(speeds evaluated, deciding damping per speed) with the adaptive refinement."""
+        red = self.model.reduced(values) if reduced is None else reduced
+        pts = {float(w): self.point(values, w, red) for w in self.speeds}
+        if self.refine and self.speeds.size > 1:
+            tol = SPEED_TOLERANCE * (self.speeds[-1] - self.speeds[0])
+            added = 0
+            while added < self.max_added_speeds:
+                flagged = _flag(pts, tol)
+                if not flagged:
+                    break
+                for _, a, b in flagged[: self.max_added_speeds - added]:
+                    m = 0.5 * (a + b)
+                    pts[m] = self.point(values, m, red)
+                    added += 1
+        ws = np.array(sorted(pts))
+        return ws, np.array([pts[w].damping for w in ws])
+
+    def sample(self, values) -> tuple[float, float]:
+        """(least damping ratio over the speed range [-], the speed where it occurs [rad/s])."""
+        ws, d = self.over_speed(values)
+        k = int(np.argmin(d))
+        return float(d[k]), float(ws[k])
+
+    def samples(self, rows) -> np.ndarray:
+        """:meth:`sample` for each row of ``rows``: shape (n, 2)."""
+        from rotormodel._threads import one_blas_thread
+
+        @one_blas_thread
+        def run():
+            return np.array([self.sample(r) for r in np.atleast_2d(rows)]).reshape(-1, 2)
+
+        return run()
+
+
+def _nominal_values(model) -> np.ndarray:
+    """The parameters of the rotor as given: scale factors 1, its own stagger and damping."""
+    from rotormodel.parametric import _root_stagger, _components
+
+    out = []
+    for p, c in zip(model.parameters, model.centre):
+        if p.field == "stagger":
+            out.append(_root_stagger(_components(model.rotor, p.component, "stagger")[0]))
+        elif p.field in ("modal_damping", "loss_factor"):
+            v = model.reduction.get(p.field)
+            out.append(float(v) if v is not None else c)
+        elif p.component == "controller" and p.field == "delay":
+            out.append(c)
+        else:
+            out.append(1.0)
+    return np.array(out, float)
+
+
+# ---------------------------------------------------------------------------
+# results
+
+
+@dataclass(frozen=True)
+class WorstCase:
+    """The worst case found by the search.
+
+    Attributes
+    ----------
+    damping_ratio : float
+        Least closed-loop damping ratio found [-] (negative: unstable).
+    values : dict
+        Parameter name -> value there.
+    speed : float
+        Speed where it occurs [rad/s].
+    speeds, damping_over_speed : ndarray
+        The worst case's deciding damping over the speed range (refined).
+    full_damping_ratio : float or None
+        The same point by full re-assembly and reduction [-].
+    model_error : float or None
+        ``|damping_ratio - full_damping_ratio|``: the parametric model's error there [-].
+    starts : int
+        Local searches run.
+    """
+
+    damping_ratio: float
+    values: dict
+    speed: float
+    speeds: np.ndarray
+    damping_over_speed: np.ndarray
+    full_damping_ratio: float | None = None
+    model_error: float | None = None
+    starts: int = 0
+
+
+@dataclass(frozen=True)
+class RobustReport:
+    """Closed-loop stability of a rotor over a box of uncertain parameters.
+
+    Attributes
+    ----------
+    parameters : tuple of Parameter
+    samples : ndarray
+        Parameter values per sample, shape ``(n, n_parameters)``.
+    least_damping : ndarray
+        Least damping ratio over the speed range per sample [-].
+    worst_speed : ndarray
+        Where it occurs [rad/s].
+    probability : float
+        Share of unstable samples (least damping < 0) [-].
+    interval : (float, float)
+        Wilson score interval of the probability at ``confidence``.
+    confidence : float
+    worst : WorstCase or None
+    spearman : dict
+        Parameter -> Spearman rank correlation with the least damping [-].
+    disk_margins : dict
+        Axis -> per speed of ``speeds``: balanced disk margin ``alpha`` [-]
+        (NaN where the nominal loop is unstable).
+    disk_gain_margin, disk_phase_margin_deg : dict
+        Axis -> the worst over speed: gain factor range ``(1/g, g)`` tolerated
+        together with a phase variation up to the phase margin [deg].
+    iso_zones : dict
+        Axis -> ISO 14839-3 zone of the nominal loop's worst |S| over speed.
+    speeds : ndarray
+        The speed grid [rad/s].
+    complete : bool
+        False when the run was interrupted (the samples finished are kept).
+    wall_time : float
+        [s].
+    """
+
+    parameters: tuple
+    samples: np.ndarray
+    least_damping: np.ndarray
+    worst_speed: np.ndarray
+    probability: float
+    interval: tuple
+    confidence: float
+    worst: WorstCase | None
+    spearman: dict
+    disk_margins: dict = field(default_factory=dict)
+    disk_gain_margin: dict = field(default_factory=dict)
+    disk_phase_margin_deg: dict = field(default_factory=dict)
+    iso_zones: dict = field(default_factory=dict)
+    speeds: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    complete: bool = True
+    wall_time: float = 0.0
+    n_states: int = 0
+    affine_residual: dict = field(default_factory=dict)
+
+    @property
+    def failures(self) -> np.ndarray:
+        """Indices of the unstable samples."""
+        return np.flatnonzero(self.least_damping < 0)
+
+    @property
+    def deciding_parameter(self) -> str | None:
+        """The parameter with the largest |Spearman correlation| with the least damping."""
+        good = {k: v for k, v in self.spearman.items() if np.isfinite(v)}
+        return max(good, key=lambda k: abs(good[k])) if good else None
+
+    def summary(self) -> str:
+        """A few lines: probability, worst case, model error, deciding parameter, margins."""
+        n = self.least_damping.size
+        lo, hi = self.interval
+        lines = [f"{n} samples{'' if self.complete else ' (INTERRUPTED: the samples finished)'} x "
+                 f"{self.speeds.size} speeds ({self.speeds[0]:.0f}-{self.speeds[-1]:.0f} rad/s, "
+                 f"refined), {self.n_states}-state parametric plant, {self.wall_time:.1f} s",
+                 f"unstable: {self.failures.size} of {n}: P = {self.probability:.3f} "
+                 f"({100 * self.confidence:.0f} % Wilson interval {lo:.3f}-{hi:.3f})",
+                 f"least damping ratio of the samples: {self.least_damping.min():.3e} (median "
+                 f"{np.median(self.least_damping):.3e})"]
+        if self.worst is not None:
+            w = self.worst
+            vals = ", ".join(f"{k} = {v:.4g}" for k, v in w.values.items())
+            lines.append(f"worst case found: damping ratio {w.damping_ratio:.3e} at "
+                         f"{w.speed:.0f} rad/s, {vals}")
+            if w.model_error is not None:
+                lines.append(f"  full re-reduction there: {w.full_damping_ratio:.3e} (parametric "
+                             f"model error {w.model_error:.1e})")
+        if self.spearman:
+            ranked = sorted(self.spearman.items(), key=lambda kv: -abs(np.nan_to_num(kv[1])))
+            lines.append("Spearman rank correlation with the least damping: " +
+                         ", ".join(f"{k} {v:+.2f}" for k, v in ranked))
+        for axis, g in self.disk_gain_margin.items():
+            pm = self.disk_phase_margin_deg[axis]
+            z = self.iso_zones.get(axis)
+            if np.isfinite(g):
+                lines.append(f"{axis}: disk margin gain x{1 / g:.2f}..x{g:.2f} with +-{pm:.1f} deg "
+                             f"(nominal, worst over speed); ISO 14839-3 zone {z}")
+            else:
+                lines.append(f"{axis}: nominal loop unstable at some speed: no disk margin, no zone")
+        return "\n".join(lines)
+
+    def to_dict(self) -> dict:
+        """Plain data for ``--json``."""
+        def num(x):
+            x = float(x)
+            return None if not np.isfinite(x) else x
+
+        d = {"parameters": [{"name": p.name, "component": p.component, "field": p.field,
+                             "range": [p.low, p.high], "distribution": p.distribution}
+                            for p in self.parameters],
+             "n_samples": int(self.least_damping.size), "complete": self.complete,
+             "speeds": self.speeds.tolist(), "probability_unstable": self.probability,
+             "interval": list(self.interval), "confidence": self.confidence,
+             "failures": [{"values": dict(zip([p.name for p in self.parameters], map(float, self.samples[i]))),
+                           "least_damping": float(self.least_damping[i]),
+                           "speed": float(self.worst_speed[i])} for i in self.failures],
+             "least_damping_min": float(self.least_damping.min()),
+             "spearman": {k: num(v) for k, v in self.spearman.items()},
+             "deciding_parameter": self.deciding_parameter,
+             "disk_margins": {a: [num(x) for x in v] for a, v in self.disk_margins.items()},
+             "disk_gain_margin": {a: num(v) for a, v in self.disk_gain_margin.items()},
+             "disk_phase_margin_deg": {a: num(v) for a, v in self.disk_phase_margin_deg.items()},
+             "iso_zones": self.iso_zones, "wall_time": self.wall_time,
+             "affine_residual": {k: float(v) for k, v in self.affine_residual.items()}}
+        if self.worst is not None:
+            w = self.worst
+            d["worst"] = {"damping_ratio": w.damping_ratio, "values": w.values, "speed": w.speed,
+                          "full_damping_ratio": w.full_damping_ratio, "model_error": w.model_error,
+                          "speeds": w.speeds.tolist(), "damping_over_speed": w.damping_over_speed.tolist()}
+        return d
+
+    def plot(self, axes=None):
+        """Histogram of the least damping (zero line), the deciding parameter against it,
+        and the worst case's damping over speed."""
+        import matplotlib.pyplot as plt
+
+        if axes is None:
+            _, axes = plt.subplots(1, 3, figsize=(15, 4.2))
+        a0, a1, a2 = axes
+        a0.hist(self.least_damping, bins=min(50, max(10, self.least_damping.size // 10)), color="C0")
+        a0.axvline(0.0, color="r", lw=1.2, label="stability limit")
+        a0.set_xlabel("least closed-loop damping ratio over speed [-]")
+        a0.set_ylabel("samples")
+        lo, hi = self.interval
+        a0.set_title(f"P(unstable) = {self.probability:.3f} [{lo:.3f}, {hi:.3f}]")
+        a0.legend(fontsize="x-small")
+        name = self.deciding_parameter
+        if name is not None:
+            j = [p.name for p in self.parameters].index(name)
+            bad = self.least_damping < 0
+            a1.plot(self.samples[~bad, j], self.least_damping[~bad], ".", ms=3, color="C0", label="stable")
+            a1.plot(self.samples[bad, j], self.least_damping[bad], ".", ms=3, color="r", label="unstable")
+            if self.worst is not None:
+                a1.plot([self.worst.values[name]], [self.worst.damping_ratio], "k*", ms=10,
+                        label="worst case")
+            a1.axhline(0.0, color="r", lw=0.8)
+            a1.set_xlabel(f"{name} (Spearman {self.spearman[name]:+.2f})")
+            a1.set_ylabel("least damping ratio [-]")
+            a1.set_title("the deciding parameter")
+            a1.legend(fontsize="x-small")
+        if self.worst is not None:
+            rpm = 60 / (2 * np.pi)
+            a2.plot(self.worst.speeds * rpm, self.worst.damping_over_speed, "o-", ms=3, color="k")
+            a2.axhline(0.0, color="r", lw=0.8)
+            a2.set_xlabel("speed [rpm]")
+            a2.set_ylabel("deciding damping ratio [-]")
+            a2.set_title("worst case over speed")
+        for a in axes:
+            a.grid(True, alpha=0.3)
+        return axes
+
+
+# ---------------------------------------------------------------------------
+# disk margins
+
+
+def disk_margin(L: np.ndarray) -> tuple[float, float, float]:
+    """Balanced (skew 0) disk margin of a SISO loop from ``L(j omega)`` samples.
+
+    ``alpha = 1 / max |S - 1/2|`` with ``S = 1 / (1 + L)`` (Seiler, Packard and
+    Gahinet, IEEE Control Systems 40(5), 2020, eq. 10 with sigma = 0): every
+    simultaneous gain and phase variation in the disk ``(2 + alpha delta) /
+    (2 - alpha delta)``, ``|delta| <= 1`` keeps the loop stable, in particular
+    a gain within ``[(2 - alpha)/(2 + alpha), (2 + alpha)/(2 - alpha)]`` or a
+    phase within ``+-2 atan(alpha / 2)``.
+
+    Returns
+    -------
+    (alpha, gain_margin, phase_margin_deg)
+    """
+    with np.errstate(divide="ignore", invalid="ignore"):
+        peak = float(np.max(np.abs(1.0 / (1.0 + L) - 0.5)))
+    return _disk(1.0 / peak)
+
+
+def _disk(alpha: float) -> tuple[float, float, float]:
+    """(alpha, gain margin factor, phase margin [deg]) of a balanced disk margin ``alpha``."""
+    gm = (2 + alpha) / (2 - alpha) if alpha < 2 else np.inf
+    return alpha, gm, math.degrees(2 * math.atan(alpha / 2))
+
+
+def _disk_margins(reduced, controller_at, speeds, band_hz):
+    """Per axis and speed: the balanced disk margin and |S| peak of the nominal loop."""
+    from .loop import close_loop
+
+    f_top = band_hz if np.isfinite(band_hz) else 1e4
+    grid = np.geomspace(1.0, f_top, 1200)
+    alpha, peaks = {}, {}
+    for w in speeds:
+        plant = reduced.state_space(float(w))
+        K = controller_at(plant, float(w))
+        loop = close_loop(plant, K)
+        lam = la.eigvals(np.asarray(loop.A, float))
+        s = np.log(lam.astype(complex)) / loop.dt if loop.dt else lam
+        stable = not np.any(_unstable(s))
+        # local points at the lightly damped closed-loop poles, where |S| peaks narrowly
+        light = s[(s.imag > 0) & (np.abs(s) / (2 * np.pi) < f_top)]
+        local = [np.abs(p.imag) / (2 * np.pi) + np.linspace(-5, 5, 21) * abs(p.real) / (2 * np.pi)
+                 for p in light]
+        f = np.unique(np.concatenate([grid] + local))
+        f = f[(f > 0) & (f <= f_top)]
+        L = loop_gains(plant, K, f)
+        for axis, Lj in L.items():
+            with np.errstate(divide="ignore", invalid="ignore"):
+                S = np.abs(1 / (1 + Lj))
+            a = disk_margin(Lj)[0] if stable else np.nan
+            alpha.setdefault(axis, []).append(a)
+            peaks.setdefault(axis, []).append(float(S.max()) if stable else np.nan)
+    return ({k: np.array(v) for k, v in alpha.items()}, {k: np.array(v) for k, v in peaks.items()})
+
+
+# ---------------------------------------------------------------------------
+# running the samples
+
+
+def _local_client():
+    """A local dask cluster: one single-threaded worker per core, one BLAS thread each."""
+    import os
+
+    from dask.distributed import Client, LocalCluster
+
+    n = os.cpu_count() or 1
+    env = {"OPENBLAS_NUM_THREADS": "1", "OMP_NUM_THREADS": "1", "MKL_NUM_THREADS": "1"}
+    cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
+                           dashboard_address=None, env=env)
+    return Client(cluster)
+
+
+def _run(evaluator, rows, client, chunk: int, progress: bool):
+    """Least damping and its speed per row; the rows finished if interrupted."""
+    n = rows.shape[0]
+    out = np.full((n, 2), np.nan)
+    bar = None
+    if progress:
+        from tqdm import tqdm
+
+        bar = tqdm(total=n, desc="robust", unit="sample")
+    complete = True
+    try:
+        if client is None:
+            for i in range(0, n, chunk):
+                out[i:i + chunk] = evaluator.samples(rows[i:i + chunk])
+                if bar is not None:
+                    bar.update(min(chunk, n - i))
+        else:
+            from dask.distributed import as_completed
+
+            ev = client.scatter(evaluator, broadcast=True)
+            futures = {}
+            for i in range(0, n, chunk):
+                fut = client.submit(_task, ev, rows[i:i + chunk], pure=False)
+                futures[fut] = i
+            try:
+                for fut in as_completed(futures):
+                    i = futures[fut]
+                    res = fut.result()
+                    out[i:i + res.shape[0]] = res
+                    if bar is not None:
+                        bar.update(res.shape[0])
+            finally:
+                for fut in futures:
+                    fut.cancel()
+    except KeyboardInterrupt:
+        complete = False
+    finally:
+        if bar is not None:
+            bar.close()
+    done = ~np.isnan(out[:, 0])
+    return out, done, complete and bool(done.all())
+
+
+def _task(evaluator, rows):
+    return evaluator.samples(rows)
+
+
+def _search(evaluator, start_values, start_speed, speeds, maxfev: int):
+    """Bounded local search (Powell) over the unit parameter box and the speed."""
+    from scipy.optimize import minimize
+
+    ps = evaluator.model.parameters
+    lo, hi = float(speeds[0]), float(speeds[-1])
+    span = max(hi - lo, 1e-300)
+
+    def x_of(z):
+        return np.array([p.value(np.clip(zi, 0, 1)) for p, zi in zip(ps, z[:-1])]), \
+            lo + np.clip(z[-1], 0, 1) * span
+
+    def f(z):
+        v, w = x_of(z)
+        return evaluator.damping(v, w)
+
+    z0 = np.concatenate([[float(p.unit(v)) for p, v in zip(ps, start_values)], [(start_speed - lo) / span]])
+    z0 = np.clip(z0, 0.0, 1.0)
+    res = minimize(f, z0, method="Powell", bounds=[(0.0, 1.0)] * z0.size,
+                   options={"maxfev": int(maxfev), "xtol": 1e-4, "ftol": 1e-10})
+    z = res.x if res.fun <= f(z0) else z0
+    v, w = x_of(z)
+    return float(min(res.fun, f(z0))), v, float(w)
+
+
+def _search_task(evaluator, start_values, start_speed, speeds, maxfev):
+    from rotormodel._threads import one_blas_thread
+
+    return one_blas_thread(_search)(evaluator, start_values, start_speed, speeds, maxfev)
+
+
+def _sobol_rows(parameters, n: int, seed: int) -> np.ndarray:
+    """``n`` scrambled Sobol' points of the box, mapped through each parameter's distribution."""
+    from scipy.stats import qmc
+
+    d = len(parameters)
+    sampler = qmc.Sobol(d, scramble=True, seed=np.random.default_rng(seed))
+    m = int(math.ceil(math.log2(max(n, 1))))
+    u = sampler.random_base2(m)[:n]
+    return np.column_stack([p.value(u[:, j]) for j, p in enumerate(parameters)])
+
+
+def robust(rotor, controller, speeds: Sequence[float], parameters: Sequence[Parameter], *,
+           reduction: dict, samples: int = 256, seed: int = 0, confidence: float = 0.95,
+           client=None, chunk: int = 8, worst_starts: int = 3, search_evaluations: int = 200,
+           check_model: bool = True, margins: bool = True, schedule: bool = False,
+           progress: bool = False, parametric_model=None) -> RobustReport:
+    """Closed-loop stability of ``rotor`` with ``controller`` over a box of uncertain parameters.
+
+    Parameters
+    ----------
+    rotor : rotormodel.Rotor
+        The nominal rotor (scale factors are relative to it).
+    controller : dict or control.StateSpace or callable
+        Settings (a rotor file's ``[controller]``: designed on the nominal
+        reduced plant; needed for a ``controller.delay`` parameter), a fixed
+        controller, or ``controller(plant, speed)``.
+    speeds : sequence of float
+        Speed grid [rad/s], ascending (refined per sample as in
+        :func:`controllers.stability`).
+    parameters : sequence of Parameter
+    reduction : dict
+        Keyword arguments of :func:`rotormodel.reduce`.
+    samples : int
+        Quasi-random samples of the box.
+    seed : int
+        Seed of the Sobol' scrambling (same seed: same samples and results).
+    confidence : float
+        Level of the interval on the probability of instability.
+    client : dask.distributed.Client, "local" or None
+        Run the samples as tasks on that client (``"local"``: a local cluster
+        of one single-threaded worker per core, closed afterwards); None:
+        in this process.
+    chunk : int
+        Samples per task.
+    worst_starts : int
+        Local searches, from the worst samples (0: no search).
+    search_evaluations : int
+        Function evaluations per search.
+    check_model : bool
+        Re-assemble and re-reduce the worst case to measure the parametric model's error.
+    margins : bool
+        Disk margins and ISO zones of the nominal loop per axis over ``speeds``.
+    schedule : bool
+        With settings: redesign at each speed (gain scheduling, on the nominal plant).
+    progress : bool
+        Progress bar (tqdm).
+    parametric_model : ParametricModel, optional
+        Reuse one already built for the same rotor, parameters and reduction.
+    """
+    t0 = time.perf_counter()
+    speeds = np.asarray(speeds, float)
+    if speeds.ndim != 1 or speeds.size < 1 or np.any(np.diff(speeds) <= 0):
+        raise ValueError(f"robust: speeds = {speeds!r}: expected ascending speeds [rad/s]")
+    if isinstance(samples, bool) or not isinstance(samples, (int, np.integer)) or samples < 1:
+        raise ValueError(f"robust: samples = {samples!r}: expected an integer >= 1")
+    if not 0 < confidence < 1:
+        raise ValueError(f"robust: confidence = {confidence!r}: expected a level in (0, 1)")
+    params = tuple(parameters)
+    if not params:
+        raise ValueError("robust: parameters = (): give at least one uncertain parameter")
+    pm = parametric_model if parametric_model is not None else \
+        parametric(rotor, params, reduction=reduction, max_speed=float(np.max(np.abs(speeds))) or None)
+    nominal = _nominal_values(pm)
+    red0 = pm.reduced(nominal)
+    law, delays = _controller_of(controller, red0, rotor, params, schedule)
+    ev = Evaluator(pm, law, speeds, delays=delays, nominal=nominal)
+    rows = _sobol_rows(params, int(samples), int(seed))
+
+    own = client == "local"
+    if own:
+        client = _local_client()
+    try:
+        out, done, complete = _run(ev, rows, client, max(1, int(chunk)), progress)
+        rows, out = rows[done], out[done]
+        least, wspeed = out[:, 0], out[:, 1]
+        worst = None
+        if worst_starts and rows.shape[0]:
+            order = np.argsort(least)[: int(worst_starts)]
+            if client is None:
+                found = [_search_task(ev, rows[i], wspeed[i], speeds, search_evaluations) for i in order]
+            else:
+                evf = client.scatter(ev, broadcast=True)
+                futs = [client.submit(_search_task, evf, rows[i], wspeed[i], speeds, search_evaluations,
+                                      pure=False) for i in order]
+                found = client.gather(futs)
+            best = min(found, key=lambda r: r[0])
+            if best[0] > least.min():
+                k = int(np.argmin(least))
+                best = (float(least[k]), rows[k], float(wspeed[k]))
+            worst = _worst_case(ev, best, pm, check_model, len(order))
+    finally:
+        if own:
+            cluster = client.cluster
+            client.close()
+            cluster.close()
+    failures = int(np.count_nonzero(least < 0))
+    n = int(least.size)
+    spearman = {}
+    if n > 2:
+        from scipy.stats import spearmanr
+
+        for j, p in enumerate(params):
+            spearman[p.name] = float(spearmanr(rows[:, j], least).statistic) \
+                if np.ptp(rows[:, j]) > 0 and np.ptp(least) > 0 else float("nan")
+    dm, gm, pmg, zones = {}, {}, {}, {}
+    if margins:
+        at = law if callable(law) and not hasattr(law, "A") else (lambda p, w: law)
+        dm, peaks = _disk_margins(red0, lambda p, w: _with_delay(ev, nominal, at(p, w), w), speeds, ev.band)
+        for axis, a in dm.items():
+            amin = float(np.min(a)) if np.all(np.isfinite(a)) else np.nan
+            _, g, ph = _disk(amin) if np.isfinite(amin) else (0, np.nan, np.nan)
+            gm[axis], pmg[axis] = g, ph
+            zones[axis] = iso_zone(float(np.max(peaks[axis]))) if np.all(np.isfinite(peaks[axis])) else None
+    return RobustReport(parameters=params, samples=rows, least_damping=least, worst_speed=wspeed,
+                        probability=failures / n if n else float("nan"),
+                        interval=wilson_interval(failures, n, confidence), confidence=confidence,
+                        worst=worst, spearman=spearman, disk_margins=dm, disk_gain_margin=gm,
+                        disk_phase_margin_deg=pmg, iso_zones=zones, speeds=speeds, complete=complete,
+                        wall_time=time.perf_counter() - t0, n_states=pm.base.n_states,
+                        affine_residual=dict(pm.affine_residual))
+
+
+def _with_delay(ev, values, K, speed):
+    """The nominal controller with its delay put back (for the margins)."""
+    import control
+
+    if not ev.delays:
+        return K
+    saved = ev.controller
+    try:
+        ev.controller = K
+        A, B, C, D, dt, iy, iu = ev._controller(values, speed)
+    finally:
+        ev.controller = saved
+    return control.ss(A, B, C, D, dt, inputs=list(K.input_labels), outputs=list(K.output_labels),
+                      name=K.name)
+
+
+def _worst_case(ev, best, pm, check_model: bool, starts: int) -> WorstCase:
+    d, values, w = best
+    ws, dv = ev.over_speed(values)
+    k = int(np.argmin(dv))
+    if dv[k] < d:
+        d, w = float(dv[k]), float(ws[k])
+    full_d = err = None
+    if check_model:
+        full = pm.full(values)
+        full_d = float(ev.point(values, w, reduced=full).damping)
+        err = abs(full_d - d)
+    return WorstCase(float(d), {p.name: float(v) for p, v in zip(pm.parameters, values)}, float(w),
+                     ws, dv, full_d, err, starts)
+
+
+def _controller_of(controller, red0, rotor, params, schedule: bool):
+    """(law, delays): the controller designed on the nominal plant, its parameterized delays."""
+    has_delay = any(p.component == "controller" and p.field == "delay" for p in params)
+    if isinstance(controller, dict):
+        from .settings import design
+
+        settings = dict(controller)
+        delays = {}
+        if has_delay:
+            settings, delays = _without_delay(settings, red0, rotor)
+        if schedule:
+            def law(plant, speed, _s=settings):
+                return design(red0, dict(_s, design_speed=float(speed)), rotor=rotor)
+            return law, delays
+        return design(red0, settings, rotor=rotor), delays
+    if has_delay:
+        raise ValueError("robust: a controller.delay parameter needs the controller as settings "
+                         "(a [controller] table or dict), so that its delay can be varied")
+    return controller, {}
+
+
+def _without_delay(settings: dict, red0, rotor):
+    """Settings without the delay of the loops that have one, and those loops' outputs."""
+    from .settings import design
+
+    loops = settings.get("loops")
+    if not loops:
+        if settings.get("delay") is None:
+            raise ValueError("robust: controller.delay: the controller has no delay to vary")
+        K = design(red0, settings, rotor=rotor)
+        order = int(settings.get("pade_order") or 2)
+        return ({k: v for k, v in settings.items() if k != "delay"},
+                {o: (settings["delay"], order) for o in K.output_labels})
+    new, delays = dict(settings), {}
+    new_loops = []
+    top = settings.get("delay")
+    for loop in loops:
+        T = loop.get("delay", top)
+        if T is not None:
+            part = design(red0, {**{k: v for k, v in settings.items() if k != "loops"}, **loop},
+                          rotor=rotor)
+            order = int(loop.get("pade_order", settings.get("pade_order")) or 2)
+            delays.update({o: (T, order) for o in part.output_labels})
+        new_loops.append({k: v for k, v in loop.items() if k != "delay"})
+    new["loops"] = new_loops
+    new.pop("delay", None)
+    if not delays:
+        raise ValueError("robust: controller.delay: the controller has no delay to vary")
+    return new, delays
+
+
+# ---------------------------------------------------------------------------
+# the pump study
+
+
+#: Uncertainty of the turbomolecular pump example: blade rows' modulus and density
+#: +-3 % (alloy and temper), disc modulus +-3 %, stagger +-2 degrees about 0.6 rad
+#: (machining and assembly), material damping 1e-4..1e-3 log-uniform (blade joints and
+#: alloy are known to an order of magnitude), each AMB's k_i +-10 % and k_s +-20 %
+#: (air gap and bias current tolerance), loop delay 60..90 us, controller gain +-5 %.
+PUMP_UNCERTAINTY = (
+    Parameter("blade_rows", "E", 0.97, 1.03),
+    Parameter("blade_rows", "rho", 0.97, 1.03),
+    Parameter("discs", "E", 0.97, 1.03),
+    Parameter("blade_rows", "stagger", 0.6 - math.radians(2), 0.6 + math.radians(2)),
+    Parameter("rotor", "modal_damping", 1e-4, 1e-3, "log-uniform"),
+    Parameter("amb_a", "k_i", 0.9, 1.1), Parameter("amb_a", "k_s", 0.8, 1.2),
+    Parameter("amb_b", "k_i", 0.9, 1.1), Parameter("amb_b", "k_s", 0.8, 1.2),
+    Parameter("amb_z", "k_i", 0.9, 1.1), Parameter("amb_z", "k_s", 0.8, 1.2),
+    Parameter("controller", "delay", 6e-5, 9e-5),
+    Parameter("controller", "gain", 0.95, 1.05),
+)
+
+
+def pump_study(*, quick: bool = True, client=None, progress: bool = False) -> dict:
+    """The turbomolecular pump with the PID and the scheduled LQG under :data:`PUMP_UNCERTAINTY`.
+
+    Parameters
+    ----------
+    quick : bool
+        64 samples x 5 speeds and one search (a minute or two) instead of
+        512 samples x 9 speeds and three searches.
+    client : dask client, "local" or None
+    progress : bool
+
+    Returns
+    -------
+    dict
+        ``{"pid": RobustReport, "lqg": RobustReport}``; each report's
+        ``worst`` is the worst case found.
+    """
+    from rotormodel.cases import load_case, reduction_of
+
+    from .examples import PUMP_PID
+
+    case = load_case("turbomolecular-pump")
+    speeds = np.linspace(0.0, 4000.0, 5 if quick else 9)
+    n = 64 if quick else 512
+    red_kw = reduction_of(case)
+    pm = parametric(case.rotor, PUMP_UNCERTAINTY, reduction=red_kw, max_speed=4000.0)
+    pid_report = robust(case.rotor, dict(PUMP_PID), speeds, PUMP_UNCERTAINTY, reduction=red_kw,
+                        samples=n, client=client, worst_starts=1 if quick else 3,
+                        progress=progress, parametric_model=pm)
+    lq_params = tuple(p for p in PUMP_UNCERTAINTY if not (p.component == "controller" and p.field == "delay"))
+    pm_lq = parametric(case.rotor, lq_params, reduction=red_kw, max_speed=4000.0)
+    lq_report = robust(case.rotor, {"type": "lq"}, speeds, lq_params, reduction=red_kw,
+                       samples=n // 2 if quick else n, client=client, schedule=True,
+                       worst_starts=1 if quick else 3, progress=progress, parametric_model=pm_lq)
+    return {"pid": pid_report, "lqg": lq_report}
