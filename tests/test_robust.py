@@ -1,0 +1,200 @@
+"""Robust stability under uncertainty (controllers.robust, rotormodel.parametric).
+
+References are independent of the code under test: fresh finite-element
+assemblies and full reductions of the perturbed rotor (controllers.examples.warning_case,
+rotormodel.reduce), controllers.stability on them, python-control's interconnection
+and disk_margins, and the closed form of the Wilson interval.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+import scipy.linalg as la
+
+import controllers
+from controllers.examples import staggered_rotor, warning_case
+from controllers.robust import Evaluator, Parameter, disk_margin, robust, wilson_interval
+from rotormodel.parametric import apply_to_rotor, parametric
+
+REDUCTION = dict(cutoff_hz=2500.0, modal_damping=1e-3)     # as warning_case reduces
+STAGGER = Parameter("row1", "stagger", 0.0, 0.9)
+DAMPING = Parameter("rotor", "modal_damping", 1e-4, 1e-3, "log-uniform")
+SPEEDS = [0.0, 1500.0, 3000.0]
+
+
+@pytest.fixture(scope="module")
+def paper():
+    """The paper's stagger case: parametric model over stagger x damping, and its controller."""
+    pm = parametric(staggered_rotor(0.0), [STAGGER, DAMPING], reduction=REDUCTION, max_speed=3000.0)
+    ctrl = warning_case(0.45, 1e-3).controller
+    return pm, ctrl
+
+
+def test_wilson_interval_closed_form():
+    # 0 failures of n: the upper end is z^2 / (n + z^2) (Wilson 1927), z = 1.959964 at 95 %
+    z = 1.959963984540054
+    lo, hi = wilson_interval(0, 10, 0.95)
+    assert lo == 0.0 and hi == pytest.approx(z**2 / (10 + z**2), rel=1e-12)
+    # symmetric case p = 1/2: centre 1/2, half-width z sqrt(1/(4n) + z^2/(4n^2)) / (1 + z^2/n)
+    lo, hi = wilson_interval(50, 100, 0.95)
+    half = z * math.sqrt(0.25 / 100 + z**2 / (4 * 100**2)) / (1 + z**2 / 100)
+    assert (lo, hi) == pytest.approx((0.5 - half, 0.5 + half), rel=1e-12)
+
+
+def test_disk_margin_against_python_control():
+    import control
+
+    # a stable third-order loop; python-control 0.10.2's disk_margins is the reference
+    L = control.tf([2.0], [1.0, 3.0, 3.0, 1.0])
+    w = np.geomspace(1e-3, 1e3, 20001)
+    dm, dgm, dpm = control.disk_margins(L, w, skew=0.0)
+    resp = L(1j * w)
+    alpha, gm, pm = disk_margin(resp)
+    assert alpha == pytest.approx(dm, rel=1e-9)
+    assert 20 * np.log10(gm) == pytest.approx(dgm, rel=1e-9)      # python-control: dB
+    assert pm == pytest.approx(dpm, rel=1e-9)
+
+
+def test_parametric_matrices_equal_fresh_assembly():
+    """Every term of the affine model against the assembly of the perturbed rotor, on the same basis."""
+    rotor = staggered_rotor(0.0)
+    ps = [STAGGER, Parameter("row1", "E", 0.97, 1.03), Parameter("row1", "rho", 0.97, 1.03),
+          Parameter("shaft", "E", 0.97, 1.03), Parameter("amb_z", "k_s", 0.8, 1.2),
+          Parameter("amb_a", "k_i", 0.9, 1.1)]
+    pm = parametric(rotor, ps, reduction=dict(cutoff_hz=2500.0), max_speed=3000.0)
+    W = pm.base.basis
+    for x in ([0.0, 1.03, 0.97, 0.97, 1.2, 0.9], [0.9, 0.97, 1.03, 1.03, 0.8, 1.1]):
+        model = apply_to_rotor(rotor, ps, x).assemble()
+        got = pm.matrices(x)
+        for k in ("M", "K", "G", "K_w", "M_ni", "K_amb"):
+            ref = W.T @ (getattr(model, k) @ W)
+            # round-off of sums of sparse products: 1e-10 of the largest entry
+            assert np.abs(got[k] - ref).max() <= 1e-10 * np.abs(ref).max(), k
+        refB = W.T @ model.B.toarray()
+        assert np.abs(got["B"] - refB).max() <= 1e-12 * np.abs(refB).max()
+    assert pm.affine_residual["row1.stagger"] < 1e-12
+
+
+def test_closed_loop_equals_python_control_interconnection(paper):
+    pm, ctrl = paper
+    ev = Evaluator(pm, ctrl, SPEEDS)
+    x = np.array([0.7, 2e-4])
+    A, _ = ev.closed_loop(x, 2000.0)
+    ref = controllers.close_loop(pm.reduced(x).state_space(2000.0), ctrl)   # control.interconnect
+    s = np.sort_complex(la.eigvals(A))
+    r = np.sort_complex(la.eigvals(np.asarray(ref.A, float)))
+    assert s.size == r.size
+    assert np.abs(s - r).max() <= 1e-8 * np.abs(r).max()
+
+
+def _full_least_damping(stagger, zeta, ctrl, speeds):
+    """Brute force: full assembly and reduction of the perturbed rotor, controllers.stability."""
+    import rotormodel as rm
+
+    reduced = rm.reduce(staggered_rotor(stagger).assemble(), cutoff_hz=2500.0, modal_damping=zeta)
+    return controllers.stability(reduced, ctrl, speeds, sensitivity_speeds=[]).min_damping_ratio
+
+
+def _grid_check(pm, ctrl, staggers, zetas, speeds):
+    ev = Evaluator(pm, ctrl, speeds)
+    for psi in staggers:
+        for z in zetas:
+            ref = _full_least_damping(psi, z, ctrl, speeds)
+            got, _ = ev.sample([psi, z])
+            # the parametric model against the full re-reduction: 1e-6 in damping ratio
+            # (measured 1e-8; the verdicts must agree)
+            assert abs(got - ref) <= 1e-6, (psi, z, got, ref)
+            assert (got < 0) == (ref < 0)
+
+
+def test_least_damping_matches_full_reductions_coarse(paper):
+    pm, ctrl = paper
+    _grid_check(pm, ctrl, [0.0, 0.9], [1e-4], [0.0, 3000.0])
+
+
+@pytest.mark.slow
+def test_least_damping_matches_full_reductions_dense(paper):
+    pm, ctrl = paper
+    _grid_check(pm, ctrl, np.linspace(0.0, 0.9, 5), np.geomspace(1e-4, 1e-3, 4), SPEEDS)
+
+
+def _study(pm, ctrl, n, speeds, **kw):
+    return robust(None, ctrl, speeds, [STAGGER, DAMPING], reduction=REDUCTION, samples=n,
+                  parametric_model=pm, margins=False, **kw)
+
+
+def test_probability_and_worst_case_against_brute_force(paper):
+    _brute_force(*paper, 3, 2)
+
+
+@pytest.mark.slow
+def test_probability_and_worst_case_against_brute_force_dense(paper):
+    _brute_force(*paper, 6, 4)
+
+
+def _brute_force(pm, ctrl, n_stagger, n_zeta):
+    """Probability and worst case of the study against a grid of full reductions."""
+    speeds = [0.0, 3000.0]
+    rep = _study(pm, ctrl, 16, speeds, worst_starts=1)
+    # brute force: full reductions on a grid (stagger uniform, damping log-uniform)
+    staggers = np.linspace(0.0, 0.9, n_stagger)
+    zetas = np.geomspace(1e-4, 1e-3, n_zeta)
+    grid = np.array([[_full_least_damping(p, z, ctrl, speeds) for z in zetas] for p in staggers])
+    # the worst case found is at least as bad as every grid point (within the model's error)
+    assert rep.worst.damping_ratio <= grid.min() + 1e-6
+    # and it is real: the full re-reduction there agrees to 1e-3 (the required accuracy)
+    assert rep.worst.model_error <= 1e-3
+    assert abs(_full_least_damping(rep.worst.values["row1.stagger"], rep.worst.values["rotor.modal_damping"],
+                                   ctrl, [rep.worst.speed]) - rep.worst.damping_ratio) <= 1e-3
+    # probability: the grid's share of unstable points (a different sample of the same box)
+    # lies within the study's Wilson interval widened by the grid's own resolution
+    p_grid = float(np.mean(grid < 0))
+    lo, hi = rep.interval
+    assert lo - 1 / grid.size <= p_grid <= hi + 1 / grid.size
+
+
+@pytest.mark.slow
+def test_search_beats_ten_times_the_samples(paper):
+    pm, ctrl = paper
+    speeds = [0.0, 1500.0, 3000.0]
+    found = _study(pm, ctrl, 16, speeds, worst_starts=2)
+    many = _study(pm, ctrl, 160, speeds, worst_starts=0, seed=1)
+    assert found.worst.damping_ratio <= many.least_damping.min() + 1e-9
+
+
+def test_search_beats_ten_times_the_samples_fast(paper):
+    pm, ctrl = paper
+    speeds = [0.0, 3000.0]
+    found = _study(pm, ctrl, 2, speeds, worst_starts=1, check_model=False)
+    many = _study(pm, ctrl, 20, speeds, worst_starts=0, seed=1)
+    assert found.worst.damping_ratio <= many.least_damping.min() + 1e-9
+
+
+def test_bad_parameters_are_refused():
+    with pytest.raises(ValueError, match="low < high"):
+        Parameter("row1", "E", 1.03, 0.97)
+    with pytest.raises(ValueError, match="field"):
+        Parameter("row1", "youngs", 0.97, 1.03)
+    with pytest.raises(ValueError, match="log-uniform"):
+        Parameter("rotor", "modal_damping", 0.0, 1e-3, "log-uniform")
+    with pytest.raises(ValueError, match="no component 'row9'"):
+        parametric(staggered_rotor(0.0), [Parameter("row9", "E", 0.97, 1.03)], reduction=REDUCTION)
+
+
+def test_dask_local_cluster_equals_serial(paper):
+    """A real dask.distributed LocalCluster (2 workers) gives the serial result bit for bit."""
+    distributed = pytest.importorskip("dask.distributed")
+    pm, ctrl = paper
+    speeds = [0.0, 3000.0]
+    serial = _study(pm, ctrl, 8, speeds, worst_starts=1, check_model=False, chunk=2)
+    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=False,
+                                  dashboard_address=None) as cluster, distributed.Client(cluster) as client:
+        remote = _study(pm, ctrl, 8, speeds, worst_starts=1, check_model=False, chunk=2, client=client)
+    assert np.array_equal(serial.samples, remote.samples)
+    assert np.array_equal(serial.least_damping, remote.least_damping)
+    assert np.array_equal(serial.worst_speed, remote.worst_speed)
+    assert serial.worst.damping_ratio == remote.worst.damping_ratio
+    assert serial.worst.values == remote.worst.values
