@@ -31,6 +31,7 @@ from .loop import AnalogEnds, close_loop, closed_loop_poles, sampled_plant
 from .lq import lq
 from .pid import PIDGains, pid, tune_pid
 from .settings import design
+from . import _uncertainty  # noqa: F401  (registers the rotor file's [uncertainty] table)
 from .simulation import TimeResponse, simulate
 from .stability import (ISO_14839_3_ZONES, AxisSensitivity, StabilityMap, StabilityReport, iso_zone,
                         loop_gains, sensitivity, stability, stability_map)

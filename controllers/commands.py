@@ -279,3 +279,6 @@ def register(sub, add_case_arguments) -> None:
     sp.add_argument("--out", help="image of the response (PNG unless the name says otherwise)")
     sp.add_argument("--force", action="store_true", help="overwrite --out if it exists")
     sp.set_defaults(func=cmd_simulate)
+
+    from .commands_robust import register as register_robust
+    register_robust(sub, add_case_arguments)

@@ -41,6 +41,9 @@ class RotorFile:
         or of ``controllers.lq`` (``[controller]``); built by ``controllers.settings.design``.
     check : dict
         Acceptance criteria, e.g. ``{"zone": "B"}`` (ISO 14839-3).
+    uncertainty : dict
+        Uncertain parameters of ``controllers.robust`` (``[uncertainty]``,
+        registered by ``controllers``).
     source : Path or None
         The file read (None for a document built in memory).
     name, description : str or None
@@ -56,6 +59,7 @@ class RotorFile:
     reduction: dict = field(default_factory=dict)
     controller: dict = field(default_factory=dict)
     check: dict = field(default_factory=dict)
+    uncertainty: dict = field(default_factory=dict)
     source: Path | None = None
     name: str | None = None
     description: str | None = None

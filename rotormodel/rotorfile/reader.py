@@ -25,7 +25,7 @@ if sys.version_info >= (3, 11):
 else:  # pragma: no cover - pyproject installs tomli there
     import tomli as tomllib
 
-_EMPTY_SETTINGS = {"speeds": None, "reduction": {}, "controller": {}, "check": {}}
+_EMPTY_SETTINGS = {"speeds": None, "reduction": {}, "controller": {}, "check": {}, "uncertainty": {}}
 
 
 def rotor_from_dict(doc: Mapping, source: str | Path = "<dict>") -> RotorFile:

@@ -112,7 +112,7 @@ class SettingsTable:
 
 _SETTINGS: dict[str, SettingsTable] = {}
 
-SETTINGS_TABLES = ("speeds", "reduction", "controller", "check")
+SETTINGS_TABLES = ("speeds", "reduction", "controller", "check", "uncertainty")
 """The settings tables of schema_version 1, in the order a file holds them."""
 
 TOP_KEYS = ("schema_version", *TOP_LEVEL_KEYS, "materials", *ROTOR_GROUPS, "rotating_damping",

@@ -166,6 +166,7 @@ def rotor_to_dict(rotor: Rotor | RotorFile, *, speeds=None, reduction=None, cont
     dict
         Loadable by :func:`rotor_from_dict`; every float exact.
     """
+    uncertainty = None
     if isinstance(rotor, RotorFile):
         rf = rotor
         rotor = rf.rotor
@@ -173,6 +174,7 @@ def rotor_to_dict(rotor: Rotor | RotorFile, *, speeds=None, reduction=None, cont
         reduction = rf.reduction if reduction is None else reduction
         controller = rf.controller if controller is None else controller
         check = rf.check if check is None else check
+        uncertainty = rf.uncertainty
         name = rf.name if name is None else name
         description = rf.description if description is None else description
         materials = rf.materials if materials is None else materials
@@ -203,13 +205,18 @@ def rotor_to_dict(rotor: Rotor | RotorFile, *, speeds=None, reduction=None, cont
     if rotor.rotating_damping is not None:
         doc["rotating_damping"] = entries.entry(rotor.rotating_damping,
                                                 derive(type(rotor.rotating_damping)))
-    settings = {"speeds": speeds, "reduction": reduction, "controller": controller, "check": check}
+    settings = {"speeds": speeds, "reduction": reduction, "controller": controller, "check": check,
+                "uncertainty": uncertainty}
     for key in SETTINGS_TABLES:
         value = settings[key]
         if key == "speeds":
             if value is not None:
                 doc[key] = _speeds(value)
         elif value:
+            if key == "uncertainty":
+                value = {**value, "parameters": [
+                    {"component": p.component, "field": p.field, "range": [p.low, p.high],
+                     "distribution": p.distribution} for p in value.get("parameters", ())]}
             doc[key] = plain_values(_ordered(key, value))
     return doc
 
