@@ -213,7 +213,10 @@ class Evaluator:
             tol = SPEED_TOLERANCE * (self.speeds[-1] - self.speeds[0])
             added = 0
             while added < self.max_added_speeds:
-                flagged = _flag(pts, tol)
+                # onsets are not bracketed (priority 0): a sample is unstable as soon as one
+                # speed is, and the least damping is not at an onset; the interval rules
+                # that find an unstable window between stable speeds stay
+                flagged = [f for f in _flag(pts, tol) if f[0] != 0]
                 if not flagged:
                     break
                 for _, a, b in flagged[: self.max_added_speeds - added]:
@@ -541,8 +544,11 @@ def _local_client():
     return Client(cluster)
 
 
-def _run(evaluator, rows, client, chunk: int, progress: bool):
-    """Least damping and its speed per row; the rows finished if interrupted."""
+def _run(evaluator, rows, client, chunk: int, progress: bool, scattered=None):
+    """Least damping and its speed per row; the rows finished if interrupted.
+
+    With a client, ``scattered`` is the evaluator already on the workers (sent once).
+    """
     n = rows.shape[0]
     out = np.full((n, 2), np.nan)
     bar = None
@@ -560,7 +566,8 @@ def _run(evaluator, rows, client, chunk: int, progress: bool):
         else:
             from dask.distributed import as_completed
 
-            ev = client.scatter(evaluator, broadcast=True)
+            ev = scattered if scattered is not None else client.scatter(evaluator, broadcast=True,
+                                                                        hash=False)
             futures = {}
             for i in range(0, n, chunk):
                 fut = client.submit(_task, ev, rows[i:i + chunk], pure=False)
@@ -573,8 +580,10 @@ def _run(evaluator, rows, client, chunk: int, progress: bool):
                     if bar is not None:
                         bar.update(res.shape[0])
             finally:
+                # an interrupted run: what is still queued is dropped
                 for fut in futures:
-                    fut.cancel()
+                    if not fut.done():
+                        fut.cancel()
     except KeyboardInterrupt:
         complete = False
     finally:
@@ -701,7 +710,9 @@ def robust(rotor, controller, speeds: Sequence[float], parameters: Sequence[Para
     if own:
         client = _local_client()
     try:
-        out, done, complete = _run(ev, rows, client, max(1, int(chunk)), progress)
+        # the model goes to every worker once; each task gets a reference to it
+        evf = client.scatter(ev, broadcast=True, hash=False) if client is not None else None
+        out, done, complete = _run(ev, rows, client, max(1, int(chunk)), progress, evf)
         rows, out = rows[done], out[done]
         least, wspeed = out[:, 0], out[:, 1]
         worst = None
@@ -710,7 +721,6 @@ def robust(rotor, controller, speeds: Sequence[float], parameters: Sequence[Para
             if client is None:
                 found = [_search_task(ev, rows[i], wspeed[i], speeds, search_evaluations) for i in order]
             else:
-                evf = client.scatter(ev, broadcast=True)
                 futs = [client.submit(_search_task, evf, rows[i], wspeed[i], speeds, search_evaluations,
                                       pure=False) for i in order]
                 found = client.gather(futs)
