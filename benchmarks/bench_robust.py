@@ -1,0 +1,77 @@
+"""Robust-stability throughput: the pump with its PID, N samples x 9 speeds, on 1 and 2 workers.
+
+    python benchmarks/bench_robust.py [--samples 1000] [--workers 1,2]
+
+Prints (not timed in CI): the parametric model's build time, the wall time of
+the sampling on a dask LocalCluster of 1 and of 2 single-threaded worker
+processes, the cost per sample, the scaling efficiency ``t_1 / (n t_n)``, and a
+modelled time on 32 workers (``build + scatter + N t_sample / (32 e)`` with the
+measured efficiency ``e`` of 2 workers). The sampling includes the adaptive speed
+refinement; the worst-case search and the margins are left out (they do not
+scale with N).
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import time
+
+os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
+
+import numpy as np  # noqa: E402
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--samples", type=int, default=1000)
+    ap.add_argument("--workers", default="1,2")
+    args = ap.parse_args()
+
+    from dask.distributed import Client, LocalCluster
+
+    from controllers.examples import PUMP_PID
+    from controllers.robust import (PUMP_UNCERTAINTY, Evaluator, _controller_of, _nominal_values,
+                                    _run, _sobol_rows)
+    from rotormodel.cases import load_case, reduction_of
+    from rotormodel.parametric import parametric
+
+    case = load_case("turbomolecular-pump")
+    speeds = np.linspace(0.0, 4000.0, 9)
+    t0 = time.perf_counter()
+    pm = parametric(case.rotor, PUMP_UNCERTAINTY, reduction=reduction_of(case), max_speed=4000.0)
+    nominal = _nominal_values(pm)
+    law, delays = _controller_of(dict(PUMP_PID), pm.reduced(nominal), case.rotor, PUMP_UNCERTAINTY, False)
+    ev = Evaluator(pm, law, speeds, delays=delays, nominal=nominal)
+    build = time.perf_counter() - t0
+    rows = _sobol_rows(PUMP_UNCERTAINTY, args.samples, 0)
+    print(f"pump, PID, {len(PUMP_UNCERTAINTY)} parameters, {pm.base.n_states}-state parametric plant "
+          f"({pm.n_enrichment} enrichment vectors); build {build:.1f} s; os.cpu_count() = {os.cpu_count()}")
+    times = {}
+    for n in (int(x) for x in args.workers.split(",")):
+        env = {"OPENBLAS_NUM_THREADS": "1", "OMP_NUM_THREADS": "1", "MKL_NUM_THREADS": "1"}
+        with LocalCluster(n_workers=n, threads_per_worker=1, processes=True, dashboard_address=None,
+                          env=env) as cluster, Client(cluster) as client:
+            t = time.perf_counter()
+            evf = client.scatter(ev, broadcast=True, hash=False)
+            scatter = time.perf_counter() - t
+            t = time.perf_counter()
+            out, done, _ = _run(ev, rows, client, 8, False, evf)
+            wall = time.perf_counter() - t
+        times[n] = wall
+        unstable = int(np.count_nonzero(out[done, 0] < 0))
+        print(f"{n} worker(s): {args.samples} samples x {speeds.size} speeds in {wall:.1f} s "
+              f"(scatter {scatter:.2f} s); {wall * n / args.samples:.3f} s per sample per worker; "
+              f"{unstable} unstable")
+    if 1 in times:
+        for n, t in times.items():
+            if n > 1:
+                e = times[1] / (n * t)
+                per = times[1] / args.samples
+                t32 = build + args.samples * per / (32 * e)
+                print(f"scaling efficiency on {n} workers: {e:.2f}; modelled 32 workers "
+                      f"({args.samples} samples): {t32:.0f} s including the {build:.0f} s build")
+
+
+if __name__ == "__main__":
+    main()
