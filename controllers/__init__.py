@@ -22,6 +22,10 @@ outputs (``amb_a_x`` [m]) and whose outputs are its current inputs
   loop with the nonlinear actuators and touchdown bearings of
   :mod:`controllers.actuators` (current-limited step, large unbalance, drop,
   lift-off).
+- :mod:`controllers.robust`: robust stability over a box of uncertain
+  parameters (the rotor file's ``[uncertainty]``): probability of
+  instability, worst case, deciding parameter, disk margins; serial or on
+  ``dask.distributed``.
 
 This package depends on ``rotormodel`` and never the other way round.
 """

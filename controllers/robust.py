@@ -95,7 +95,7 @@ class Evaluator:
     """
 
     def __init__(self, model, controller, speeds, *, delays=None, band_hz=None, refine=True,
-                 max_added_speeds: int = MAX_ADDED_SPEEDS, nominal=None):
+                 max_added_speeds: int = MAX_ADDED_SPEEDS, nominal=None, converge: bool = True):
         self.model = model
         self.nominal = model.centre if nominal is None else np.asarray(nominal, float)
         self.controller = controller
@@ -104,6 +104,7 @@ class Evaluator:
         band = band_hz if band_hz is not None else model.base.cutoff_hz
         self.band = np.inf if band is None else float(band)
         self.refine = refine
+        self.converge = converge
         self.max_added_speeds = int(max_added_speeds)
         self.names = model.names
         self._cache = {}
@@ -227,10 +228,26 @@ class Evaluator:
         return ws, np.array([pts[w].damping for w in ws])
 
     def sample(self, values) -> tuple[float, float]:
-        """(least damping ratio over the speed range [-], the speed where it occurs [rad/s])."""
-        ws, d = self.over_speed(values)
+        """(least damping ratio over the speed range [-], the speed where it occurs [rad/s]).
+
+        The least of the refined speeds, then converged: a bounded Brent search
+        (``scipy.optimize.minimize_scalar``) between the neighbours of the lowest
+        speed, to ``SPEED_TOLERANCE`` of the range.
+        """
+        from scipy.optimize import minimize_scalar
+
+        red = self.model.reduced(values)
+        ws, d = self.over_speed(values, red)
         k = int(np.argmin(d))
-        return float(d[k]), float(ws[k])
+        best, at = float(d[k]), float(ws[k])
+        if self.converge and ws.size > 1:
+            lo, hi = float(ws[max(k - 1, 0)]), float(ws[min(k + 1, ws.size - 1)])
+            tol = SPEED_TOLERANCE * (ws[-1] - ws[0])
+            res = minimize_scalar(lambda w: self.point(values, w, red).damping, bounds=(lo, hi),
+                                  method="bounded", options={"xatol": tol})
+            if res.fun < best:
+                best, at = float(res.fun), float(res.x)
+        return best, at
 
     def samples(self, rows) -> np.ndarray:
         """:meth:`sample` for each row of ``rows``: shape (n, 2)."""
@@ -700,13 +717,19 @@ def robust(rotor, controller, speeds: Sequence[float], parameters: Sequence[Para
         raise ValueError("robust: parameters = (): give at least one uncertain parameter")
     pm = parametric_model if parametric_model is not None else \
         parametric(rotor, params, reduction=reduction, max_speed=float(np.max(np.abs(speeds))) or None)
+    rotor = pm.rotor if rotor is None else rotor
     nominal = _nominal_values(pm)
     red0 = pm.reduced(nominal)
-    law, delays = _controller_of(controller, red0, rotor, params, schedule)
+    # the controller is the hardware: designed on the nominal rotor's own reduction
+    law, delays = _controller_of(controller, _design_plant(rotor, reduction, controller), rotor,
+                                 params, schedule)
     ev = Evaluator(pm, law, speeds, delays=delays, nominal=nominal)
     rows = _sobol_rows(params, int(samples), int(seed))
 
-    own = client == "local"
+    own = isinstance(client, str)
+    if own and client != "local":
+        raise ValueError(f"robust: client = {client!r}: expected a dask.distributed.Client, "
+                         "'local' or None")
     if own:
         client = _local_client()
     try:
@@ -714,6 +737,8 @@ def robust(rotor, controller, speeds: Sequence[float], parameters: Sequence[Para
         evf = client.scatter(ev, broadcast=True, hash=False) if client is not None else None
         out, done, complete = _run(ev, rows, client, max(1, int(chunk)), progress, evf)
         rows, out = rows[done], out[done]
+        if not rows.shape[0]:
+            raise KeyboardInterrupt("robust: interrupted before any sample finished")
         least, wspeed = out[:, 0], out[:, 1]
         worst = None
         if worst_starts and rows.shape[0]:
@@ -790,6 +815,15 @@ def _worst_case(ev, best, pm, check_model: bool, starts: int) -> WorstCase:
         err = abs(full_d - d)
     return WorstCase(float(d), {p.name: float(v) for p, v in zip(pm.parameters, values)}, float(w),
                      ws, dv, full_d, err, starts)
+
+
+def _design_plant(rotor, reduction: dict, controller):
+    """The nominal rotor's reduction, on which settings are designed (None for a given controller)."""
+    if not isinstance(controller, dict):
+        return None
+    from rotormodel import reduce
+
+    return reduce(rotor.assemble(), **reduction)
 
 
 def _controller_of(controller, red0, rotor, params, schedule: bool):

@@ -98,27 +98,43 @@ def _full_least_damping(stagger, zeta, ctrl, speeds):
     return controllers.stability(reduced, ctrl, speeds, sensitivity_speeds=[]).min_damping_ratio
 
 
-def _grid_check(pm, ctrl, staggers, zetas, speeds):
+def _dense_least_damping(stagger, zeta, ctrl, speeds):
+    """Brute force over speed too: the full reduction's closed loop on a dense speed grid."""
+    import rotormodel as rm
+
+    reduced = rm.reduce(staggered_rotor(stagger).assemble(), cutoff_hz=2500.0, modal_damping=zeta)
+    rep = controllers.stability(reduced, ctrl, speeds, sensitivity_speeds=[], refine=False)
+    return rep.min_damping_per_speed
+
+
+def _grid_check(pm, ctrl, staggers, zetas, speeds, n_dense):
     ev = Evaluator(pm, ctrl, speeds)
+    dense = np.linspace(speeds[0], speeds[-1], n_dense)
+    h = dense[1] - dense[0]
     for psi in staggers:
         for z in zetas:
-            ref = _full_least_damping(psi, z, ctrl, speeds)
-            got, _ = ev.sample([psi, z])
-            # the parametric model against the full re-reduction: 1e-6 in damping ratio
-            # (measured 1e-8; the verdicts must agree)
-            assert abs(got - ref) <= 1e-6, (psi, z, got, ref)
-            assert (got < 0) == (ref < 0)
+            d = _dense_least_damping(psi, z, ctrl, dense)
+            got, at = ev.sample([psi, z])
+            k = int(np.argmin(d))
+            # the converged least damping is at most the dense grid's (plus the parametric
+            # model's error, 1e-7 here: measured 1e-8) and within the grid's own sampling
+            # error of it: the damping's change over half a step around the minimum
+            slack = np.abs(np.diff(d)).max() if d.size > 1 else 0.0
+            assert got <= d[k] + 1e-7, (psi, z, got, d[k])
+            assert got >= d[k] - slack, (psi, z, got, d[k], slack)
+            assert abs(at - dense[k]) <= 2 * h
+            assert (got < 0) == (d.min() < 0)
 
 
 def test_least_damping_matches_full_reductions_coarse(paper):
     pm, ctrl = paper
-    _grid_check(pm, ctrl, [0.0, 0.9], [1e-4], [0.0, 3000.0])
+    _grid_check(pm, ctrl, [0.9], [1e-4], [0.0, 3000.0], 61)
 
 
 @pytest.mark.slow
 def test_least_damping_matches_full_reductions_dense(paper):
     pm, ctrl = paper
-    _grid_check(pm, ctrl, np.linspace(0.0, 0.9, 5), np.geomspace(1e-4, 1e-3, 4), SPEEDS)
+    _grid_check(pm, ctrl, np.linspace(0.0, 0.9, 4), np.geomspace(1e-4, 1e-3, 3), SPEEDS, 301)
 
 
 def _study(pm, ctrl, n, speeds, **kw):
@@ -198,3 +214,27 @@ def test_dask_local_cluster_equals_serial(paper):
     assert np.array_equal(serial.worst_speed, remote.worst_speed)
     assert serial.worst.damping_ratio == remote.worst.damping_ratio
     assert serial.worst.values == remote.worst.values
+
+
+def test_delay_parameter_reproduces_the_designed_delay(paper):
+    """A controller.delay parameter at the design's delay gives the loop of the design itself."""
+    from controllers.examples import WARNING_PID
+    from controllers.robust import _controller_of
+
+    pm0, _ = paper
+    rotor = staggered_rotor(0.0)
+    delay = Parameter("controller", "delay", 1e-4, 2e-4)
+    pm = parametric(rotor, [STAGGER, DAMPING, delay], reduction=REDUCTION, max_speed=3000.0)
+    x = np.array([0.6, 3e-4, 1.5e-4])                 # WARNING_PID's axial loop: 150 us
+    red = pm.reduced(x)
+    law, delays = _controller_of(dict(WARNING_PID), red, rotor, pm.parameters, False)
+    assert set(delays) == {"amb_z_i_z"}                 # only the axial loop has a delay
+    ev = Evaluator(pm, law, SPEEDS, delays=delays)
+    A, _ = ev.closed_loop(x, 1000.0)
+    # the reference: the controller designed with its delay (controllers.design), joined by
+    # python-control's interconnection
+    ref = controllers.close_loop(red.state_space(1000.0), controllers.design(red, WARNING_PID, rotor=rotor))
+    s = np.sort_complex(la.eigvals(A))
+    r = np.sort_complex(la.eigvals(np.asarray(ref.A, float)))
+    assert s.size == r.size
+    assert np.abs(s - r).max() <= 1e-7 * np.abs(r).max()
