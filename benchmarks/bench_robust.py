@@ -26,13 +26,16 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--samples", type=int, default=1000)
     ap.add_argument("--workers", default="1,2")
+    ap.add_argument("--samples-1", type=int, default=None,
+                    help="samples of the 1-worker run (default: --samples); its rate is what the "
+                         "efficiency and the 32-worker model use")
     args = ap.parse_args()
 
     from dask.distributed import Client, LocalCluster
 
     from controllers.examples import PUMP_PID
-    from controllers.robust import (PUMP_UNCERTAINTY, Evaluator, _controller_of, _nominal_values,
-                                    _run, _sobol_rows)
+    from controllers.robust import (PUMP_UNCERTAINTY, Evaluator, _controller_of, _design_plant,
+                                    _nominal_values, _run, _sobol_rows)
     from rotormodel.cases import load_case, reduction_of
     from rotormodel.parametric import parametric
 
@@ -41,14 +44,16 @@ def main() -> None:
     t0 = time.perf_counter()
     pm = parametric(case.rotor, PUMP_UNCERTAINTY, reduction=reduction_of(case), max_speed=4000.0)
     nominal = _nominal_values(pm)
-    law, delays = _controller_of(dict(PUMP_PID), pm.reduced(nominal), case.rotor, PUMP_UNCERTAINTY, False)
+    red = _design_plant(case.rotor, reduction_of(case), dict(PUMP_PID))
+    law, delays = _controller_of(dict(PUMP_PID), red, case.rotor, PUMP_UNCERTAINTY, False)
     ev = Evaluator(pm, law, speeds, delays=delays, nominal=nominal)
     build = time.perf_counter() - t0
     rows = _sobol_rows(PUMP_UNCERTAINTY, args.samples, 0)
     print(f"pump, PID, {len(PUMP_UNCERTAINTY)} parameters, {pm.base.n_states}-state parametric plant "
           f"({pm.n_enrichment} enrichment vectors); build {build:.1f} s; os.cpu_count() = {os.cpu_count()}")
-    times = {}
+    times, rates = {}, {}
     for n in (int(x) for x in args.workers.split(",")):
+        m = args.samples_1 if (n == 1 and args.samples_1) else args.samples
         env = {"OPENBLAS_NUM_THREADS": "1", "OMP_NUM_THREADS": "1", "MKL_NUM_THREADS": "1"}
         with LocalCluster(n_workers=n, threads_per_worker=1, processes=True, dashboard_address=None,
                           env=env) as cluster, Client(cluster) as client:
@@ -56,21 +61,24 @@ def main() -> None:
             evf = client.scatter(ev, broadcast=True, hash=False)
             scatter = time.perf_counter() - t
             t = time.perf_counter()
-            out, done, _ = _run(ev, rows, client, 8, False, evf)
+            out, done, _ = _run(ev, rows[:m], client, 8, False, evf)
             wall = time.perf_counter() - t
         times[n] = wall
+        rates[n] = m / wall
         unstable = int(np.count_nonzero(out[done, 0] < 0))
-        print(f"{n} worker(s): {args.samples} samples x {speeds.size} speeds in {wall:.1f} s "
-              f"(scatter {scatter:.2f} s); {wall * n / args.samples:.3f} s per sample per worker; "
+        print(f"{n} worker(s): {m} samples x {speeds.size} speeds in {wall:.1f} s "
+              f"(scatter {scatter:.2f} s); {wall * n / m:.3f} s per sample per worker; "
               f"{unstable} unstable")
-    if 1 in times:
-        for n, t in times.items():
+    if 1 in rates:
+        per = 1 / rates[1]
+        for n in rates:
             if n > 1:
-                e = times[1] / (n * t)
-                per = times[1] / args.samples
+                e = rates[n] / (n * rates[1])
                 t32 = build + args.samples * per / (32 * e)
                 print(f"scaling efficiency on {n} workers: {e:.2f}; modelled 32 workers "
-                      f"({args.samples} samples): {t32:.0f} s including the {build:.0f} s build")
+                      f"({args.samples} samples, that efficiency): {t32:.0f} s including the "
+                      f"{build:.0f} s build; at efficiency 0.9: "
+                      f"{build + args.samples * per / (32 * 0.9):.0f} s")
 
 
 if __name__ == "__main__":

@@ -469,6 +469,8 @@ class RobustReport:
                 a1.plot([self.worst.values[name]], [self.worst.damping_ratio], "k*", ms=10,
                         label="worst case")
             a1.axhline(0.0, color="r", lw=0.8)
+            if self.parameters[j].distribution == "log-uniform":
+                a1.set_xscale("log")
             a1.set_xlabel(f"{name} (Spearman {self.spearman[name]:+.2f})")
             a1.set_ylabel("least damping ratio [-]")
             a1.set_title("the deciding parameter")
@@ -482,6 +484,7 @@ class RobustReport:
             a2.set_title("worst case over speed")
         for a in axes:
             a.grid(True, alpha=0.3)
+        a0.figure.tight_layout()
         return axes
 
 
@@ -808,6 +811,13 @@ def _worst_case(ev, best, pm, check_model: bool, starts: int) -> WorstCase:
     k = int(np.argmin(dv))
     if dv[k] < d:
         d, w = float(dv[k]), float(ws[k])
+    # the curve of the report: the refined speeds, a plotting grid and the worst point
+    red = ev.model.reduced(values)
+    extra = np.setdiff1d(np.concatenate([np.linspace(ws[0], ws[-1], 41), [w]]), ws)
+    ws = np.concatenate([ws, extra])
+    dv = np.concatenate([dv, [ev.point(values, x, red).damping for x in extra]])
+    order = np.argsort(ws)
+    ws, dv = ws[order], dv[order]
     full_d = err = None
     if check_model:
         full = pm.full(values)

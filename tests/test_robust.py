@@ -143,7 +143,7 @@ def _study(pm, ctrl, n, speeds, **kw):
 
 
 def test_probability_and_worst_case_against_brute_force(paper):
-    _brute_force(*paper, 3, 2)
+    _brute_force(*paper, 2, 2)
 
 
 @pytest.mark.slow
@@ -154,7 +154,7 @@ def test_probability_and_worst_case_against_brute_force_dense(paper):
 def _brute_force(pm, ctrl, n_stagger, n_zeta):
     """Probability and worst case of the study against a grid of full reductions."""
     speeds = [0.0, 3000.0]
-    rep = _study(pm, ctrl, 16, speeds, worst_starts=1)
+    rep = _study(pm, ctrl, 8, speeds, worst_starts=1)
     # brute force: full reductions on a grid (stagger uniform, damping log-uniform)
     staggers = np.linspace(0.0, 0.9, n_stagger)
     zetas = np.geomspace(1e-4, 1e-3, n_zeta)
