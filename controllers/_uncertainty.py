@@ -67,14 +67,7 @@ def read_uncertainty(r: TableReader, t) -> dict:
         rng = p["range"]
         if len(rng) != 2:
             raise r.key_error(w, "range", list(rng), "expected [low, high]")
-        if p["component"] not in ("controller", "rotor", "shaft", "discs", "blade_rows"):
-            names = [x.name for x in r.magnetic_bearings or ()] + \
-                [getattr(x, "name", None) for x in r.discs] + \
-                [row.get("name") for row in r.doc.get("blade_rows", []) if isinstance(row, dict)]
-            if r.magnetic_bearings is not None and p["component"] not in names:
-                raise r.key_error(w, "component", p["component"], "no such component; expected "
-                                  "'shaft', 'discs', 'blade_rows', 'rotor', 'controller' or one of "
-                                  f"{[n for n in names if n]}{suggest(p['component'], [n for n in names if n])}")
+        _check_component(r, w, p["component"], p["field"])
         try:
             params.append(Parameter(p["component"], p["field"], rng[0], rng[1],
                                     p.get("distribution", "uniform")))
@@ -86,6 +79,27 @@ def read_uncertainty(r: TableReader, t) -> dict:
         raise r.error(where, f"parameters {dup} given more than once")
     kw["parameters"] = params
     return kw
+
+
+def _check_component(r: TableReader, where: str, component: str, fld: str) -> None:
+    """The component must be one the field applies to (when the rotor is known)."""
+    if r.magnetic_bearings is None or component == "controller":
+        return
+    ambs = [b.name for b in r.magnetic_bearings]
+    discs = [getattr(d, "name", None) for d in r.discs if hasattr(d, "material")]
+    rows = [t.get("name") for t in r.doc.get("blade_rows", []) if isinstance(t, dict)]
+    if fld in ("k_i", "k_s", "sensor_gain"):
+        allowed = ambs
+    elif fld in ("modal_damping", "loss_factor"):
+        allowed = ["rotor"]
+    elif fld == "stagger":
+        allowed = ["blade_rows"] + rows
+    else:
+        allowed = ["shaft", "discs", "blade_rows"] + discs + rows
+    allowed = [a for a in allowed if a]
+    if component not in allowed:
+        raise r.key_error(where, "component", component, f"no such component for field {fld!r}; "
+                          f"expected one of {', '.join(allowed)}{suggest(component, allowed)}")
 
 
 def uncertainty_keys(settings) -> dict:

@@ -52,6 +52,7 @@ def test_uncertainty_table_is_read_and_saved_again(tmp_path):
     (TABLE.replace('field = "stagger"', 'field = "stager"'), "#1: field = \"stager\""),
     (TABLE.replace("[0.0, 0.9]", "[0.9, 0.0]"), "#1: "),
     (TABLE.replace('component = "row1"', 'component = "row9"'), "#1: component = \"row9\": no such"),
+    (TABLE.replace('component = "rotor"', 'component = "amb_a"'), "#2: component = \"amb_a\": no such"),
     (TABLE.replace('distribution = "log-uniform"', 'distribution = "normal"'), "#2: "),
     (TABLE.replace("samples = 4", "samples = 0"), "[uncertainty]: samples = 0"),
 ])
