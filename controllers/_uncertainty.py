@@ -25,7 +25,7 @@ from __future__ import annotations
 import dataclasses
 from dataclasses import dataclass
 
-from rotormodel.rotorfile import SettingsTable, TableReader, register_settings_table, show, suggest
+from rotormodel.rotorfile import SettingsTable, TableReader, register_settings_table, suggest
 from rotormodel.schema import derive, spec
 
 

@@ -123,7 +123,10 @@ class Evaluator:
     def _law(self, speed: float):
         c = self.controller
         if callable(c) and not hasattr(c, "A"):
-            key = float(speed)
+            # a scheduled controller is a table over speed: designed on a grid of
+            # SPEED_TOLERANCE of the range (the refinement's resolution), held between
+            step = SPEED_TOLERANCE * max(float(self.speeds[-1] - self.speeds[0]), 1e-300)
+            key = float(self.speeds[0] + step * round((float(speed) - self.speeds[0]) / step))
             if key not in self._cache:
                 if len(self._cache) > 256:
                     self._cache.clear()
@@ -916,8 +919,9 @@ def pump_study(*, quick: bool = True, client=None, progress: bool = False) -> di
     Parameters
     ----------
     quick : bool
-        64 samples x 5 speeds and one search (a minute or two) instead of
-        512 samples x 9 speeds and three searches.
+        PID: 64 samples x 5 speeds and one search instead of 512 samples x 9
+        speeds and three; the scheduled LQG (a redesign per speed, a larger
+        loop) a quarter (quick) or half as many samples.
     client : dask client, "local" or None
     progress : bool
 
@@ -942,6 +946,6 @@ def pump_study(*, quick: bool = True, client=None, progress: bool = False) -> di
     lq_params = tuple(p for p in PUMP_UNCERTAINTY if not (p.component == "controller" and p.field == "delay"))
     pm_lq = parametric(case.rotor, lq_params, reduction=red_kw, max_speed=4000.0)
     lq_report = robust(case.rotor, {"type": "lq"}, speeds, lq_params, reduction=red_kw,
-                       samples=n // 2 if quick else n, client=client, schedule=True,
+                       samples=n // 4 if quick else n // 2, client=client, schedule=True,
                        worst_starts=1 if quick else 3, progress=progress, parametric_model=pm_lq)
     return {"pid": pid_report, "lqg": lq_report}
