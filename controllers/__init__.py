@@ -27,6 +27,10 @@ outputs (``amb_a_x`` [m]) and whose outputs are its current inputs
 - :func:`notch`, :func:`synchronous_rejection` (:mod:`controllers.filters`):
   notch filters (``pid(..., notches=...)``) and the generalized notch at the
   spin speed (unbalance rejection).
+- :mod:`controllers.robust`: robust stability over a box of uncertain
+  parameters (the rotor file's ``[uncertainty]``): probability of
+  instability, worst case, deciding parameter, disk margins; serial or on
+  ``dask.distributed``.
 
 This package depends on ``rotormodel`` and never the other way round.
 """
@@ -37,6 +41,7 @@ from .loop import AnalogEnds, close_loop, closed_loop_poles, sampled_plant
 from .lq import lq
 from .pid import PIDGains, pid, tune_pid
 from .settings import design
+from . import _uncertainty  # noqa: F401  (registers the rotor file's [uncertainty] table)
 from .simulation import TimeResponse, simulate
 from .unbalance import ISO_14839_2_ZONES, Unbalance, UnbalanceResponse, unbalance_response
 from .stability import (ISO_14839_3_ZONES, AxisSensitivity, StabilityMap, StabilityReport, iso_zone,

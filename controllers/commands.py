@@ -367,3 +367,6 @@ def register(sub, add_case_arguments) -> None:
     sp.add_argument("--plot", help="image: amplitude vs speed per bearing with the zone bands")
     sp.add_argument("--force", action="store_true", help="overwrite --plot if it exists")
     sp.set_defaults(func=cmd_unbalance)
+
+    from .commands_robust import register as register_robust
+    register_robust(sub, add_case_arguments)
