@@ -10,7 +10,7 @@ from typing import Sequence
 import numpy as np
 import scipy.sparse as sp
 
-from .modal import build_result
+from .modal import sweep_point
 
 LOST_MAC = 0.2
 """Below this modal assurance criterion a branch is considered lost (NaN)."""
@@ -161,16 +161,20 @@ def _align_clusters(prev: np.ndarray, s: np.ndarray, Phi: np.ndarray, M) -> np.n
     at rest, or rigid-body modes) the solver returns an arbitrary basis; the
     basis closest to the previous speed's vectors keeps MAC tracking continuous.
     """
-    Phi = Phi.copy()
     n = s.size
-    order = np.argsort(np.abs(s))
-    used = np.zeros(n, bool)
     tol = 1e-7
+    mag = np.abs(s)
+    close = (np.abs(s[:, None] - s[None, :]) <= tol * np.maximum(np.maximum(mag[:, None], mag[None, :]), 1e-30)) \
+        | ((mag[:, None] == 0.0) & (mag[None, :] == 0.0))
+    if np.count_nonzero(close) == n:       # no two eigenvalues alike: nothing to rotate
+        return Phi
+    Phi = Phi.copy()
+    order = np.argsort(mag)
+    used = np.zeros(n, bool)
     for a in order:
         if used[a]:
             continue
-        cl = [b for b in range(n) if not used[b] and abs(s[b] - s[a]) <= tol * max(abs(s[a]), abs(s[b]), 1e-30)
-              or (not used[b] and abs(s[a]) == 0.0 and abs(s[b]) == 0.0)]
+        cl = np.flatnonzero(close[a] & ~used).tolist()
         used[cl] = True
         if len(cl) < 2:
             continue
@@ -219,6 +223,10 @@ def _assign(score: np.ndarray):
     n_r, n_c = score.shape
     if n_r == 0 or n_c == 0:
         return np.zeros(0, int), np.zeros(0, int)
+    best = np.argmax(score, axis=1)
+    if n_r <= n_c and np.unique(best).size == n_r:
+        # every row gets its own largest score: no assignment can total more
+        return np.arange(n_r), best
     if n_r > n_c:
         c, r = _assign(score.T)
         o = np.argsort(r)
@@ -273,7 +281,7 @@ def _sweep(model, speeds, n_modes, n_comp, method, it, match) -> CampbellResult:
         # couple), so that a family whose modes rise never runs short of them
         sol = model._solve(float(speeds[k]), n_comp, method, truncate=prev is None,
                            sweep=True)
-        res = build_result(model, float(speeds[k]), sol.s, sol.Phi, sol.rigid, sol.family)
+        res = sweep_point(model, float(speeds[k]), sol.s, sol.Phi, sol.rigid, sol.family)
         if prev is None:
             assign = np.arange(n_modes)
             family0 = res.family[:n_modes]

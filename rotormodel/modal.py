@@ -1009,26 +1009,24 @@ def _families_and_shares(Phi: np.ndarray, M, dofs: DofMap):
 
 def _whirl(Phi: np.ndarray, s: np.ndarray, family, dofs: DofMap, speed: float, rigid):
     """Whirl direction from the orbit at the node of largest lateral amplitude."""
-    out = []
     pairs = _lateral_pairs(dofs)
-    if not pairs or speed == 0.0:
-        return tuple(None for _ in range(Phi.shape[1]))
-    a_idx = np.array([p[0] for p in pairs])
-    b_idx = np.array([p[1] for p in pairs])
-    b_sign = np.array([p[2] for p in pairs])
-    for j in range(Phi.shape[1]):
-        if family[j] != LATERAL or rigid[j] or s[j].imag <= 0:
-            out.append(None)
-            continue
-        X = Phi[a_idx, j]
-        Y = Phi[b_idx, j] * b_sign
-        amp = np.abs(X) ** 2 + np.abs(Y) ** 2
-        k = int(np.argmax(amp))
-        ell = 2.0 * np.imag(X[k] * np.conj(Y[k])) / max(amp[k], 1e-300)
-        if abs(ell) < 1e-3:
+    n = Phi.shape[1]
+    if not pairs or speed == 0.0 or n == 0:
+        return tuple(None for _ in range(n))
+    a_idx, b_idx, b_sign = (np.array(c) for c in zip(*pairs))
+    X = Phi[a_idx]
+    Y = Phi[b_idx] * b_sign[:, None]
+    amp = np.abs(X) ** 2 + np.abs(Y) ** 2
+    k = np.argmax(amp, axis=0)
+    j = np.arange(n)
+    # ellipticity of the orbit x + i y at that node: +1 forward circle, -1 backward
+    ell = 2.0 * np.imag(X[k, j] * np.conj(Y[k, j])) / np.maximum(amp[k, j], 1e-300)
+    out = []
+    for i in range(n):
+        if family[i] != LATERAL or rigid[i] or s[i].imag <= 0 or abs(ell[i]) < 1e-3:
             out.append(None)
         else:
-            out.append("forward" if ell > 0 else "backward")
+            out.append("forward" if ell[i] > 0 else "backward")
     return tuple(out)
 
 
@@ -1070,6 +1068,56 @@ def _split_rigid(Phi: np.ndarray, rigid: np.ndarray, dofs: DofMap) -> np.ndarray
     return Phi
 
 
+def _modal_figures(s: np.ndarray, rigid: np.ndarray):
+    """``s`` (round-off damping removed), frequency [Hz], damping ratio, log decrement."""
+    freq = np.maximum(s.imag, 0.0) / (2 * np.pi)
+    mag = np.abs(s)
+    zeta = np.where(mag > 0, -s.real / np.where(mag > 0, mag, 1.0), 0.0)
+    # round-off of an undamped conservative system is ~1e-14; it is not damping
+    noise = np.abs(zeta) < 1e-11
+    zeta = np.where(noise, 0.0, zeta)
+    s = np.where(noise, 1j * s.imag, s)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        logdec = np.where(rigid, 0.0, np.where(s.imag > 0, -2 * np.pi * s.real / s.imag, np.inf))
+    return s, freq, zeta, logdec
+
+
+@dataclass(frozen=True)
+class SweepPoint:
+    """What a speed sweep keeps of the modes at one speed (no kinetic shares).
+
+    ``mode_shapes`` are not normalized: the tracking measures (MAC) are
+    scale-free.
+    """
+
+    eigenvalues: np.ndarray
+    frequencies_hz: np.ndarray
+    damping_ratio: np.ndarray
+    family: tuple
+    whirl: tuple
+    mode_shapes: np.ndarray
+
+
+def sweep_point(model, speed: float, s: np.ndarray, Phi: np.ndarray, rigid: np.ndarray,
+                family: tuple) -> SweepPoint:
+    """Eigenvalues, frequencies, damping, family and whirl as :func:`build_result` gives them.
+
+    The sweep's per-speed result: the same figures without the per-component
+    kinetic shares and the normalization (the cost of a speed on a large
+    model is then the eigen-solve).
+    """
+    s = np.where(rigid, 0.0, s)
+    Phi = np.asarray(Phi, complex)
+    if any(f is None for f in family):
+        Phi = _split_rigid(Phi, rigid, model.dofs)
+        energy_family, _ = _families_and_shares(_normalize(Phi, model.M), model.M, model.dofs)
+        family = tuple(f if f is not None else g for f, g in zip(family, energy_family))
+    whirl = _whirl(Phi, s, family, model.dofs, speed, rigid)
+    s, freq, zeta, _ = _modal_figures(s, rigid)
+    return SweepPoint(eigenvalues=s, frequencies_hz=freq, damping_ratio=zeta, family=family,
+                      whirl=whirl, mode_shapes=Phi)
+
+
 def build_result(model, speed: float, s: np.ndarray, Phi: np.ndarray, rigid: np.ndarray,
                  family: tuple | None = None) -> ModalResult:
     """The :class:`ModalResult` of eigenpairs on the model's free DOFs.
@@ -1090,15 +1138,7 @@ def build_result(model, speed: float, s: np.ndarray, Phi: np.ndarray, rigid: np.
     else:
         family = tuple(f if f is not None else g for f, g in zip(family, energy_family))
     whirl = _whirl(Phi, s, family, model.dofs, speed, rigid)
-    freq = np.maximum(s.imag, 0.0) / (2 * np.pi)
-    mag = np.abs(s)
-    zeta = np.where(mag > 0, -s.real / np.where(mag > 0, mag, 1.0), 0.0)
-    # round-off of an undamped conservative system is ~1e-14; it is not damping
-    noise = np.abs(zeta) < 1e-11
-    zeta = np.where(noise, 0.0, zeta)
-    s = np.where(noise, 1j * s.imag, s)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        logdec = np.where(rigid, 0.0, np.where(s.imag > 0, -2 * np.pi * s.real / s.imag, np.inf))
+    s, freq, zeta, logdec = _modal_figures(s, rigid)
     comps = list(shares)
     dominant = []
     for j in range(Phi.shape[1]):
