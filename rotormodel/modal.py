@@ -713,6 +713,8 @@ class ProjectedSolver:
         prods["K_q"] = np.asarray(Xq @ V) if Xq.nnz else zero
         self._prods = prods
         self._inv_prods = None
+        self._r_factors = {}
+        self._uses = 0
 
     def _inverse(self, X: np.ndarray) -> np.ndarray:
         """``K~^-1 (I - M N N^T) X``: the flexible response to ``X`` (complex or real).
@@ -767,29 +769,68 @@ class ProjectedSolver:
     def _weighted_norm(self, X: np.ndarray, w: np.ndarray) -> np.ndarray:
         return np.sqrt(np.abs(w @ (np.abs(X) ** 2)))
 
+    @staticmethod
+    def _r_factor_of(prods: dict, weight: np.ndarray):
+        """``R`` of the QR factorization of ``W^1/2 [M V, C V, G V, K V, K_c V, K_q V]``.
+
+        The residual ``r = X c`` of a mode ``V y`` is the products ``X`` times
+        a stack ``c`` of speed and eigenvalue multiples of ``y``, so its
+        weighted norm is ``||R c||``: exact (the orthogonal factor keeps
+        norms; a Gram matrix ``X^T W X`` would square them and its round-off
+        would hide residuals below 1e-8) and, once factorized, free of the
+        model's size. Zero products are left out. Returns ``(names, R)``.
+        """
+        names = [k for k in ("M", "C", "G", "K", "K_c", "K_q") if np.any(prods[k])]
+        P = np.concatenate([prods[k] for k in names], axis=1) * np.sqrt(weight)[:, None]
+        return names, la.qr(P, mode="r", check_finite=False)[0]
+
+    def _norms(self, which: int, speed: float, s: np.ndarray, Y: np.ndarray):
+        """Weighted norms of ``r`` and of its three terms, per mode: measure 1 or 2 of :meth:`_residuals`."""
+        prods, weight = (self._prods, self._w) if which == 1 else (self._inverse_prods(), self._m_diag)
+        factor = self._r_factors.get(which)
+        if factor is None and self._uses > R_FACTOR_AFTER:
+            factor = self._r_factors[which] = self._r_factor_of(prods, weight)
+        if factor is None:
+            a, b, c = self._terms(prods, speed, s, Y)
+            nrm = lambda X: self._weighted_norm(X, weight)   # noqa: E731
+            return nrm(a + b + c), nrm(a), nrm(b), nrm(c)
+        names, R = factor
+        m = Y.shape[0]
+        one = np.ones_like(s)
+        coef = {"M": s**2, "C": s, "G": speed * s, "K": one, "K_c": speed * one, "K_q": speed**2 * one}
+        term = {"M": 0, "C": 1, "G": 1, "K": 2, "K_c": 2, "K_q": 2}
+        parts = [np.zeros((R.shape[0], s.size), complex) for _ in range(3)]
+        for i, k in enumerate(names):
+            parts[term[k]] = parts[term[k]] + R[:, i * m:(i + 1) * m] @ (Y * coef[k])
+        nrm = lambda X: np.linalg.norm(X, axis=0)   # noqa: E731
+        return nrm(parts[0] + parts[1] + parts[2]), nrm(parts[0]), nrm(parts[1]), nrm(parts[2])
+
     def _residuals(self, speed, s, Y, N, rigid):
-        """Relative residual of each mode (``RESIDUAL_TOL``) and its correction ``K~^-1 r``."""
+        """Relative residual of each mode (``RESIDUAL_TOL``) and, if any is above, the corrections ``K~^-1 r``."""
+        self._uses += 1
         eta = np.full(s.size, np.inf)
         if self._w is not None:
-            a, b, c = self._terms(self._prods, speed, s, Y)
-            nrm = lambda X: self._weighted_norm(X, self._w)   # noqa: E731
-            eta = nrm(a + b + c) / np.maximum(nrm(a) + nrm(b) + nrm(c), 1e-300)
+            r, a, b, c = self._norms(1, speed, s, Y)
+            eta = r / np.maximum(a + b + c, 1e-300)
         eta = np.where(rigid, 0.0, eta)
-        corr = None
         if np.any(eta > RESIDUAL_TOL):
             # the shift-inverted measure: terms of the size of the mode itself
             # however light or stiff the DOFs it leaves at rest
-            a, b, c = self._terms(self._inverse_prods(), speed, s, Y)
-            corr = a + b + c
-            nrm = lambda X: self._weighted_norm(X, self._m_diag)   # noqa: E731
-            eta2 = nrm(corr) / np.maximum(nrm(a) + nrm(b) + nrm(c), 1e-300)
+            r, a, b, c = self._norms(2, speed, s, Y)
+            eta2 = r / np.maximum(a + b + c, 1e-300)
             if N.shape[1]:
                 # the rigid-body rows apart (K~^-1 has none): s^2 a + s D_N. phi
-                MP, DP, _ = self._terms(self._prods, speed, s, Y)
-                rn = np.linalg.norm(N.T @ (MP + DP), axis=0)
-                eta2 = np.maximum(eta2, rn / np.maximum(np.linalg.norm(N.T @ MP, axis=0)
-                                                        + np.linalg.norm(N.T @ DP, axis=0), 1e-300))
+                NM = N.T @ self._prods["M"]
+                ND = N.T @ (self._prods["C"] + speed * self._prods["G"])
+                MP, DP = NM @ (Y * s**2), ND @ (Y * s)
+                rn = np.linalg.norm(MP + DP, axis=0)
+                eta2 = np.maximum(eta2, rn / np.maximum(np.linalg.norm(MP, axis=0)
+                                                        + np.linalg.norm(DP, axis=0), 1e-300))
             eta = np.where(rigid, 0.0, np.minimum(eta, eta2))
+        corr = None
+        if np.any(eta > RESIDUAL_TOL):
+            a, b, c = self._terms(self._inverse_prods(), speed, s, Y)
+            corr = a + b + c
         return eta, corr
 
     def _solve(self, speed: float, n_modes: int, max_enrich: int):
@@ -881,6 +922,11 @@ class Solution:
     residual: float = 0.0
     residuals: np.ndarray | None = None
 
+
+R_FACTOR_AFTER = 3
+"""A Ritz basis that has served this many residual checks unchanged has its
+residual products factorized (:meth:`ProjectedSolver._r_factor_of`): one QR
+of ``n x 6m`` instead of ``n x m`` products per mode at every later speed."""
 
 ENRICH_RTOL = 1e-3
 """Residual corrections added to a Ritz basis: directions below this share of
