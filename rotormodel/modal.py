@@ -492,7 +492,7 @@ def _low_modes_scaled(M, D, K, N, n_modes):
     X = la.lu_solve(la.lu_factor(H, check_finite=False), R, check_finite=False)
     T = np.concatenate([X, np.concatenate([np.zeros((m, r)), np.eye(m), np.zeros((m, m))], axis=1)
                         + sigma * X[r:]], axis=0)
-    theta, W = la.eig(T)
+    theta, W = la.eig(T, overwrite_a=True, check_finite=False)
     big = np.abs(theta).max(initial=0.0)
     finite_ = np.abs(theta) > 1e-13 * big
     zero = finite_ & (np.abs(1.0 + sigma * theta) <= ZERO_CLUSTER_RTOL) if r else np.zeros(theta.size, bool)
@@ -782,7 +782,8 @@ class ProjectedSolver:
         """
         names = [k for k in ("M", "C", "G", "K", "K_c", "K_q") if np.any(prods[k])]
         P = np.concatenate([prods[k] for k in names], axis=1) * np.sqrt(weight)[:, None]
-        return names, la.qr(P, mode="r", check_finite=False)[0]
+        R = la.qr(P, mode="r", check_finite=False)[0]
+        return names, R[:min(P.shape)]
 
     def _norms(self, which: int, speed: float, s: np.ndarray, Y: np.ndarray):
         """Weighted norms of ``r`` and of its three terms, per mode: measure 1 or 2 of :meth:`_residuals`."""
@@ -923,10 +924,13 @@ class Solution:
     residuals: np.ndarray | None = None
 
 
-R_FACTOR_AFTER = 3
+R_FACTOR_AFTER = 8
 """A Ritz basis that has served this many residual checks unchanged has its
 residual products factorized (:meth:`ProjectedSolver._r_factor_of`): one QR
-of ``n x 6m`` instead of ``n x m`` products per mode at every later speed."""
+of ``n x 6m`` (about ``32 n m^2`` flops for four nonzero products) instead
+of ``n x m`` products per mode at every later check (about ``150 n m`` for
+twelve modes); it pays off after ``m / 5`` checks, and a basis that has
+served eight is likely to stay."""
 
 ENRICH_RTOL = 1e-3
 """Residual corrections added to a Ritz basis: directions below this share of
