@@ -79,3 +79,67 @@ def test_mode_shape_lookup_and_plots(tmp_path):
     assert (tmp_path / "mode.png").stat().st_size > 1000
     assert (tmp_path / "campbell.png").stat().st_size > 1000
     assert "forward" in res.table() or "backward" in res.table()
+
+
+def test_factorized_residuals_equal_the_full_space_residual():
+    # Internal: once a Ritz basis has served R_FACTOR_AFTER checks, the residual
+    # norms come from the R factor of its weighted products. Reference built here
+    # with scipy alone: r = (s^2 M + s (C + w G) + K) phi on the block's sparse
+    # matrices, weighted 2-norms ||W^1/2 x|| with W = diag(M)^-1 (measure 1) and,
+    # for measure 2, the same terms through K~^-1 = (K_s + tau M)^-1 (spsolve)
+    # weighted by diag(M). QR keeps norms to round-off: 1e-7 relative.
+    import scipy.sparse as sp
+    import scipy.sparse.linalg as spla
+
+    from rotormodel import modal
+
+    model = _rotor(n_el=24).assemble()
+    blk = modal.family_blocks(model)[0]
+    solver = modal.ProjectedSolver(blk, 12)
+    w = 4000.0
+    for speed in [0.0, 2000.0] + [w] * (modal.R_FACTOR_AFTER + 2):
+        solver.solve(speed, 10)                     # the basis settles, then serves unchanged
+    assert 1 in solver._r_factors                   # the factorized path was taken
+    s, Phi, rigid, _ = solver.solve(w, 10)
+    Y = solver.V.T @ (blk.M @ Phi)                  # M-orthonormal basis: coordinates
+    D = (blk.C + w * blk.G).tocsr()
+    K = (blk.K + w**2 * (blk.K_w - blk.M_ni)).tocsr()
+    m_diag = blk.M.diagonal()
+    Ks = (0.5 * (blk.K + blk.K.T)).tocsc()
+    lu = spla.splu(sp.csc_array(Ks + solver.shift * blk.M))
+    for which, weight, op in ((1, 1.0 / m_diag, lambda x: x), (2, m_diag, lambda x: lu.solve(x.real) + 1j * lu.solve(x.imag))):
+        if which not in solver._r_factors:
+            solver._norms(which, w, s, Y)           # builds it (uses > R_FACTOR_AFTER)
+        a = op(np.asarray(blk.M @ Phi) * s**2)
+        b = op(np.asarray(D @ Phi) * s)
+        c = op(np.asarray(K @ Phi))
+        nrm = lambda X: np.sqrt(weight @ np.abs(X) ** 2)   # noqa: E731
+        ref = np.array([nrm(a + b + c), nrm(a), nrm(b), nrm(c)])
+        got = np.array(solver._norms(which, w, s, Y))
+        # the residual norm itself is a difference of terms 1e5-1e12 larger: its
+        # accuracy is round-off of the terms, not of itself
+        assert np.all(np.abs(got[1:] - ref[1:]) <= 1e-9 * ref[1:])
+        assert np.all(np.abs(got[0] - ref[0]) <= 1e-7 * ref[0] + 1e-14 * ref[1:].sum(axis=0))
+
+
+def test_assignment_is_the_maximum_total_mac():
+    # Internal: the branch assignment (row maxima when distinct, bipartite
+    # matching otherwise) against brute force over every one-to-one map.
+    from itertools import permutations
+
+    from rotormodel.campbell import _assign
+
+    rng = np.random.default_rng(7)
+    for trial in range(60):
+        n_r, n_c = int(rng.integers(1, 5)), int(rng.integers(1, 6))
+        score = rng.random((n_r, n_c)) ** (1 + trial % 3 * 4)   # some near-diagonal, some flat
+        if trial % 4 == 0:
+            score[:, : min(n_r, n_c)] += np.eye(n_r, n_c)[:, : min(n_r, n_c)]
+        r, c = _assign(score)
+        assert r.size == c.size == min(n_r, n_c)
+        assert np.unique(r).size == r.size and np.unique(c).size == c.size
+        if n_r <= n_c:
+            best = max(sum(score[i, p[i]] for i in range(n_r)) for p in permutations(range(n_c), n_r))
+        else:
+            best = max(sum(score[p[j], j] for j in range(n_c)) for p in permutations(range(n_r), n_c))
+        assert score[r, c].sum() == pytest.approx(best, rel=1e-12)
