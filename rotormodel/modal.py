@@ -493,7 +493,7 @@ def _low_modes_scaled(M, D, K, N, n_modes):
     X = la.lu_solve(la.lu_factor(H, check_finite=False), R, check_finite=False)
     T = np.concatenate([X, np.concatenate([np.zeros((m, r)), np.eye(m), np.zeros((m, m))], axis=1)
                         + sigma * X[r:]], axis=0)
-    theta, W = la.eig(T)
+    theta, W = la.eig(T, overwrite_a=True, check_finite=False)
     big = np.abs(theta).max(initial=0.0)
     finite_ = np.abs(theta) > 1e-13 * big
     zero = finite_ & (np.abs(1.0 + sigma * theta) <= ZERO_CLUSTER_RTOL) if r else np.zeros(theta.size, bool)
@@ -714,6 +714,8 @@ class ProjectedSolver:
         prods["K_q"] = np.asarray(Xq @ V) if Xq.nnz else zero
         self._prods = prods
         self._inv_prods = None
+        self._r_factors = {}
+        self._uses = 0
 
     def _inverse(self, X: np.ndarray) -> np.ndarray:
         """``K~^-1 (I - M N N^T) X``: the flexible response to ``X`` (complex or real).
@@ -768,29 +770,69 @@ class ProjectedSolver:
     def _weighted_norm(self, X: np.ndarray, w: np.ndarray) -> np.ndarray:
         return np.sqrt(np.abs(w @ (np.abs(X) ** 2)))
 
+    @staticmethod
+    def _r_factor_of(prods: dict, weight: np.ndarray):
+        """``R`` of the QR factorization of ``W^1/2 [M V, C V, G V, K V, K_c V, K_q V]``.
+
+        The residual ``r = X c`` of a mode ``V y`` is the products ``X`` times
+        a stack ``c`` of speed and eigenvalue multiples of ``y``, so its
+        weighted norm is ``||R c||``: exact (the orthogonal factor keeps
+        norms; a Gram matrix ``X^T W X`` would square them and its round-off
+        would hide residuals below 1e-8) and, once factorized, free of the
+        model's size. Zero products are left out. Returns ``(names, R)``.
+        """
+        names = [k for k in ("M", "C", "G", "K", "K_c", "K_q") if np.any(prods[k])]
+        P = np.concatenate([prods[k] for k in names], axis=1) * np.sqrt(weight)[:, None]
+        R = la.qr(P, mode="r", check_finite=False)[0]
+        return names, R[:min(P.shape)]
+
+    def _norms(self, which: int, speed: float, s: np.ndarray, Y: np.ndarray):
+        """Weighted norms of ``r`` and of its three terms, per mode: measure 1 or 2 of :meth:`_residuals`."""
+        prods, weight = (self._prods, self._w) if which == 1 else (self._inverse_prods(), self._m_diag)
+        factor = self._r_factors.get(which)
+        if factor is None and self._uses > R_FACTOR_AFTER:
+            factor = self._r_factors[which] = self._r_factor_of(prods, weight)
+        if factor is None:
+            a, b, c = self._terms(prods, speed, s, Y)
+            nrm = lambda X: self._weighted_norm(X, weight)   # noqa: E731
+            return nrm(a + b + c), nrm(a), nrm(b), nrm(c)
+        names, R = factor
+        m = Y.shape[0]
+        one = np.ones_like(s)
+        coef = {"M": s**2, "C": s, "G": speed * s, "K": one, "K_c": speed * one, "K_q": speed**2 * one}
+        term = {"M": 0, "C": 1, "G": 1, "K": 2, "K_c": 2, "K_q": 2}
+        parts = [np.zeros((R.shape[0], s.size), complex) for _ in range(3)]
+        for i, k in enumerate(names):
+            parts[term[k]] = parts[term[k]] + R[:, i * m:(i + 1) * m] @ (Y * coef[k])
+        nrm = lambda X: np.linalg.norm(X, axis=0)   # noqa: E731
+        return nrm(parts[0] + parts[1] + parts[2]), nrm(parts[0]), nrm(parts[1]), nrm(parts[2])
+
     def _residuals(self, speed, s, Y, N, rigid):
-        """Relative residual of each mode (``RESIDUAL_TOL``) and its correction ``K~^-1 r``."""
+        """Relative residual of each mode (``RESIDUAL_TOL``) and, if any is above, the corrections ``K~^-1 r``."""
+        self._uses += 1
         eta = np.full(s.size, np.inf)
         if self._w is not None:
-            a, b, c = self._terms(self._prods, speed, s, Y)
-            nrm = lambda X: self._weighted_norm(X, self._w)   # noqa: E731
-            eta = nrm(a + b + c) / np.maximum(nrm(a) + nrm(b) + nrm(c), 1e-300)
+            r, a, b, c = self._norms(1, speed, s, Y)
+            eta = r / np.maximum(a + b + c, 1e-300)
         eta = np.where(rigid, 0.0, eta)
-        corr = None
         if np.any(eta > RESIDUAL_TOL):
             # the shift-inverted measure: terms of the size of the mode itself
             # however light or stiff the DOFs it leaves at rest
-            a, b, c = self._terms(self._inverse_prods(), speed, s, Y)
-            corr = a + b + c
-            nrm = lambda X: self._weighted_norm(X, self._m_diag)   # noqa: E731
-            eta2 = nrm(corr) / np.maximum(nrm(a) + nrm(b) + nrm(c), 1e-300)
+            r, a, b, c = self._norms(2, speed, s, Y)
+            eta2 = r / np.maximum(a + b + c, 1e-300)
             if N.shape[1]:
                 # the rigid-body rows apart (K~^-1 has none): s^2 a + s D_N. phi
-                MP, DP, _ = self._terms(self._prods, speed, s, Y)
-                rn = np.linalg.norm(N.T @ (MP + DP), axis=0)
-                eta2 = np.maximum(eta2, rn / np.maximum(np.linalg.norm(N.T @ MP, axis=0)
-                                                        + np.linalg.norm(N.T @ DP, axis=0), 1e-300))
+                NM = N.T @ self._prods["M"]
+                ND = N.T @ (self._prods["C"] + speed * self._prods["G"])
+                MP, DP = NM @ (Y * s**2), ND @ (Y * s)
+                rn = np.linalg.norm(MP + DP, axis=0)
+                eta2 = np.maximum(eta2, rn / np.maximum(np.linalg.norm(MP, axis=0)
+                                                        + np.linalg.norm(DP, axis=0), 1e-300))
             eta = np.where(rigid, 0.0, np.minimum(eta, eta2))
+        corr = None
+        if np.any(eta > RESIDUAL_TOL):
+            a, b, c = self._terms(self._inverse_prods(), speed, s, Y)
+            corr = a + b + c
         return eta, corr
 
     def _solve(self, speed: float, n_modes: int, max_enrich: int):
@@ -882,6 +924,14 @@ class Solution:
     residual: float = 0.0
     residuals: np.ndarray | None = None
 
+
+R_FACTOR_AFTER = 8
+"""A Ritz basis that has served this many residual checks unchanged has its
+residual products factorized (:meth:`ProjectedSolver._r_factor_of`): one QR
+of ``n x 6m`` (about ``32 n m^2`` flops for four nonzero products) instead
+of ``n x m`` products per mode at every later check (about ``150 n m`` for
+twelve modes); it pays off after ``m / 5`` checks, and a basis that has
+served eight is likely to stay."""
 
 ENRICH_RTOL = 1e-3
 """Residual corrections added to a Ritz basis: directions below this share of
@@ -1010,26 +1060,24 @@ def _families_and_shares(Phi: np.ndarray, M, dofs: DofMap):
 
 def _whirl(Phi: np.ndarray, s: np.ndarray, family, dofs: DofMap, speed: float, rigid):
     """Whirl direction from the orbit at the node of largest lateral amplitude."""
-    out = []
     pairs = _lateral_pairs(dofs)
-    if not pairs or speed == 0.0:
-        return tuple(None for _ in range(Phi.shape[1]))
-    a_idx = np.array([p[0] for p in pairs])
-    b_idx = np.array([p[1] for p in pairs])
-    b_sign = np.array([p[2] for p in pairs])
-    for j in range(Phi.shape[1]):
-        if family[j] != LATERAL or rigid[j] or s[j].imag <= 0:
-            out.append(None)
-            continue
-        X = Phi[a_idx, j]
-        Y = Phi[b_idx, j] * b_sign
-        amp = np.abs(X) ** 2 + np.abs(Y) ** 2
-        k = int(np.argmax(amp))
-        ell = 2.0 * np.imag(X[k] * np.conj(Y[k])) / max(amp[k], 1e-300)
-        if abs(ell) < 1e-3:
+    n = Phi.shape[1]
+    if not pairs or speed == 0.0 or n == 0:
+        return tuple(None for _ in range(n))
+    a_idx, b_idx, b_sign = (np.array(c) for c in zip(*pairs))
+    X = Phi[a_idx]
+    Y = Phi[b_idx] * b_sign[:, None]
+    amp = np.abs(X) ** 2 + np.abs(Y) ** 2
+    k = np.argmax(amp, axis=0)
+    j = np.arange(n)
+    # ellipticity of the orbit x + i y at that node: +1 forward circle, -1 backward
+    ell = 2.0 * np.imag(X[k, j] * np.conj(Y[k, j])) / np.maximum(amp[k, j], 1e-300)
+    out = []
+    for i in range(n):
+        if family[i] != LATERAL or rigid[i] or s[i].imag <= 0 or abs(ell[i]) < 1e-3:
             out.append(None)
         else:
-            out.append("forward" if ell > 0 else "backward")
+            out.append("forward" if ell[i] > 0 else "backward")
     return tuple(out)
 
 
@@ -1071,6 +1119,56 @@ def _split_rigid(Phi: np.ndarray, rigid: np.ndarray, dofs: DofMap) -> np.ndarray
     return Phi
 
 
+def _modal_figures(s: np.ndarray, rigid: np.ndarray):
+    """``s`` (round-off damping removed), frequency [Hz], damping ratio, log decrement."""
+    freq = np.maximum(s.imag, 0.0) / (2 * np.pi)
+    mag = np.abs(s)
+    zeta = np.where(mag > 0, -s.real / np.where(mag > 0, mag, 1.0), 0.0)
+    # round-off of an undamped conservative system is ~1e-14; it is not damping
+    noise = np.abs(zeta) < 1e-11
+    zeta = np.where(noise, 0.0, zeta)
+    s = np.where(noise, 1j * s.imag, s)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        logdec = np.where(rigid, 0.0, np.where(s.imag > 0, -2 * np.pi * s.real / s.imag, np.inf))
+    return s, freq, zeta, logdec
+
+
+@dataclass(frozen=True)
+class SweepPoint:
+    """What a speed sweep keeps of the modes at one speed (no kinetic shares).
+
+    ``mode_shapes`` are not normalized: the tracking measures (MAC) are
+    scale-free.
+    """
+
+    eigenvalues: np.ndarray
+    frequencies_hz: np.ndarray
+    damping_ratio: np.ndarray
+    family: tuple
+    whirl: tuple
+    mode_shapes: np.ndarray
+
+
+def sweep_point(model, speed: float, s: np.ndarray, Phi: np.ndarray, rigid: np.ndarray,
+                family: tuple) -> SweepPoint:
+    """Eigenvalues, frequencies, damping, family and whirl as :func:`build_result` gives them.
+
+    The sweep's per-speed result: the same figures without the per-component
+    kinetic shares and the normalization (the cost of a speed on a large
+    model is then the eigen-solve).
+    """
+    s = np.where(rigid, 0.0, s)
+    Phi = np.asarray(Phi, complex)
+    if any(f is None for f in family):
+        Phi = _split_rigid(Phi, rigid, model.dofs)
+        energy_family, _ = _families_and_shares(_normalize(Phi, model.M), model.M, model.dofs)
+        family = tuple(f if f is not None else g for f, g in zip(family, energy_family))
+    whirl = _whirl(Phi, s, family, model.dofs, speed, rigid)
+    s, freq, zeta, _ = _modal_figures(s, rigid)
+    return SweepPoint(eigenvalues=s, frequencies_hz=freq, damping_ratio=zeta, family=family,
+                      whirl=whirl, mode_shapes=Phi)
+
+
 def build_result(model, speed: float, s: np.ndarray, Phi: np.ndarray, rigid: np.ndarray,
                  family: tuple | None = None) -> ModalResult:
     """The :class:`ModalResult` of eigenpairs on the model's free DOFs.
@@ -1091,15 +1189,7 @@ def build_result(model, speed: float, s: np.ndarray, Phi: np.ndarray, rigid: np.
     else:
         family = tuple(f if f is not None else g for f, g in zip(family, energy_family))
     whirl = _whirl(Phi, s, family, model.dofs, speed, rigid)
-    freq = np.maximum(s.imag, 0.0) / (2 * np.pi)
-    mag = np.abs(s)
-    zeta = np.where(mag > 0, -s.real / np.where(mag > 0, mag, 1.0), 0.0)
-    # round-off of an undamped conservative system is ~1e-14; it is not damping
-    noise = np.abs(zeta) < 1e-11
-    zeta = np.where(noise, 0.0, zeta)
-    s = np.where(noise, 1j * s.imag, s)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        logdec = np.where(rigid, 0.0, np.where(s.imag > 0, -2 * np.pi * s.real / s.imag, np.inf))
+    s, freq, zeta, logdec = _modal_figures(s, rigid)
     comps = list(shares)
     dominant = []
     for j in range(Phi.shape[1]):
