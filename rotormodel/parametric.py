@@ -30,9 +30,10 @@ reduced matrix is written as an affine function of the parameters:
   damping matrix ``C_r = M Psi diag(2 zeta omega) Psi^T M`` and its
   circulatory partner ``K_c`` are linear in ``zeta``.
 
-Several parameters add their terms; products of two (a row's modulus times
-its stagger) are left out (second order in the deviations; the check at the
-worst case measures what that costs).
+Several parameters add their terms; a row's stagger terms scale with that
+row's modulus and density parameters (exact); other products are left out
+(second order in the deviations; the check at the worst case measures what
+that costs).
 
 The basis is the reduction of the rotor at the centre of the parameter box,
 enriched with the derivative vectors: for each in-band mode ``phi`` (frequency
@@ -40,13 +41,15 @@ enriched with the derivative vectors: for each in-band mode ``phi`` (frequency
 dM) phi`` over the parameter's half-range (and the spin terms at the top
 speed), made M-orthogonal to the basis and to the rigid-body modes and
 truncated where it moves a unit mode by less than ``ENRICHMENT_TOL``. The
-modal damping acts on the original basis only (``C_r`` is an operator
-``M V X V^T M``; the added vectors are M-orthogonal to ``V``, so it pads with
-zeros), as it would on the nominal rotor.
+material damping is rebuilt per sample on that basis, from the sample's own
+free-rotor modes at rest, as :func:`rotormodel.reduce` builds it (a fixed
+nominal damping operator was off by 5.8e-4 in damping ratio at the end of a
+0-0.9 rad stagger range: the modes' shapes change, and the operator weighs each
+mode by its own frequency).
 
-Error. The model is exact in the matrices for every term but the damping
-operator (which keeps the nominal rotor's modes) and the neglected products;
-the remaining error is that of one basis for all samples. :meth:`ParametricModel.full`
+Error. The model is exact in the matrices for every term (a product of two
+terms is exact for a row's stagger with its own modulus or density, and left
+out otherwise); the remaining error is that of one basis for all samples. :meth:`ParametricModel.full`
 re-assembles and re-reduces a sample, so the error can be measured where it
 matters (``controllers.robust`` does it at the worst case and reports it).
 """
