@@ -152,13 +152,9 @@ def _foh_response(M, D, K, B, Cq, t, u):
     return y
 
 
-def test_forced_response_equals_exact_first_order_hold_solution():
-    # Independent reference (fast variant of the Radau test below): the FE equations'
-    # exact solution for inputs linear between samples, by the matrix exponential of the
-    # second-order system built in the test; python-control's forced_response of the
-    # full-order plant interpolates inputs the same way and must agree to 1e-10 of the peak
-    # (observed 5.7e-12 to 9e-12; 1e-10 leaves 10x for expm and BLAS differences; the same
-    # reference at 1400 instead of 1500 rad/s differs by 9e-3).
+def _forced_case():
+    """A stable AMB rotor (springs stiffer than k_s) at 1500 rad/s, a sine current and a step
+    force: the model, speed, time grid, inputs and python-control's forced_response outputs."""
     model = amb_rotor(n=8, blades=False, springs=2e6).assemble()
     speed = 1500.0
     P = model.state_space(speed)
@@ -166,7 +162,17 @@ def test_forced_response_equals_exact_first_order_hold_solution():
     u = np.zeros((P.ninputs, t.size))
     u[model.input_names.index("amb_a.i_x")] = np.sin(2 * np.pi * 300 * t)
     u[model.input_names.index("unbalance.f_y")] = 5.0 * (t >= 0.005)
-    y = control.forced_response(P, T=t, U=u).outputs
+    return model, speed, t, u, control.forced_response(P, T=t, U=u).outputs
+
+
+def test_forced_response_equals_exact_first_order_hold_solution():
+    # Independent reference (fast variant of the Radau test below): the FE equations'
+    # exact solution for inputs linear between samples, by the matrix exponential of the
+    # second-order system built in the test; python-control's forced_response of the
+    # full-order plant interpolates inputs the same way and must agree to 1e-10 of the peak
+    # (observed 5.7e-12 to 9e-12; 1e-10 leaves 10x for expm and BLAS differences; the same
+    # reference at 1400 instead of 1500 rad/s differs by 9e-3).
+    model, speed, t, u, y = _forced_case()
     M, D, K = (X.toarray() for X in model.dynamic_matrices(speed))
     y_ref = _foh_response(M, D, K + model.K_amb.toarray(), model.B.toarray(), model.C_out.toarray(), t, u)
     assert np.max(np.abs(y - y_ref)) < 1e-10 * np.max(np.abs(y_ref))
@@ -177,14 +183,7 @@ def test_forced_response_equals_independent_integration():
     # Independent reference: the second-order FE equations integrated by scipy's
     # Radau solver; python-control's forced_response of the (full-order) plant must agree
     # to 1e-5 of the peak response. Mechanical springs stiffer than k_s make it stable.
-    model = amb_rotor(n=8, blades=False, springs=2e6).assemble()
-    speed = 1500.0
-    P = model.state_space(speed)
-    t = np.linspace(0.0, 0.02, 401)
-    u = np.zeros((P.ninputs, t.size))
-    u[model.input_names.index("amb_a.i_x")] = np.sin(2 * np.pi * 300 * t)
-    u[model.input_names.index("unbalance.f_y")] = 5.0 * (t >= 0.005)
-    y = control.forced_response(P, T=t, U=u).outputs
+    model, speed, t, u, y = _forced_case()
     M, D, K = (X.toarray() for X in model.dynamic_matrices(speed))
     K = K + model.K_amb.toarray()
     B = model.B.toarray()
