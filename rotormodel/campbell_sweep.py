@@ -76,6 +76,7 @@ from .modal import (
     _whirl,
     family_blocks,
     low_modes,
+    stiffness_null_space,
 )
 
 if TYPE_CHECKING:  # annotations only
@@ -90,9 +91,14 @@ branch (the estimate of the module notes; a factor 10 below the 1e-8 the
 sweep promises, for the estimate's own error)."""
 
 WINDOW = 12
-"""Speeds whose reduced problems are solved in one stacked call: a basis
-enlargement discards the rest of its window (at most ``WINDOW - 1`` solves),
-a longer window saves more call overhead."""
+"""Most speeds whose reduced problems are solved in one stacked call. A basis
+enlargement discards the rest of its window, so windows start short after
+one (``FIRST_WINDOW``) and double while the basis holds: on the torsion-free
+benchmark rotor the enlargements come at 4 of the first 26 speeds, and fixed
+windows of 12 solved 84 speeds for 50."""
+
+FIRST_WINDOW = 2
+"""Speeds of the first window after the basis has grown (and of the sweep's first)."""
 
 MAX_ENRICH = 6
 """Basis enlargements per speed before a branch is reported with a warning."""
@@ -319,6 +325,7 @@ class _ProjectedSweep:
         self.fixed = fixed        # speed-independent: certified at the first speed, then kept
         self._cert = None
         self._win = None
+        self._width = FIRST_WINDOW // 2
 
     @property
     def M(self) -> np.ndarray:
@@ -342,9 +349,11 @@ class _ProjectedSweep:
         return low_modes(r["M"], Dr, Kr, Nr, self.n_comp)
 
     def candidates_at(self, k: int, speeds: np.ndarray):
-        """The candidates at ``speeds[k]``, from a batch over the next ``WINDOW`` speeds."""
+        """The candidates at ``speeds[k]``, from a batch over the next speeds (``WINDOW``)."""
         win = self._win
         if win is None or win["size"] != self.solver.V.shape[1] or not win["k0"] <= k < win["k1"]:
+            grown = win is not None and win["size"] != self.solver.V.shape[1]
+            self._width = FIRST_WINDOW if grown else min(2 * self._width, WINDOW)
             win = self._win = self._batch(k, speeds)
         if win is None:
             return self.candidates(float(speeds[k]))
@@ -360,7 +369,7 @@ class _ProjectedSweep:
         return self.estimate(float(speeds[k]), s[assign], Y[:, assign], rigid[assign], s)
 
     def _batch(self, k0: int, speeds: np.ndarray):
-        """Candidates and their error estimates at ``WINDOW`` speeds from ``k0``, stacked.
+        """Candidates and their error estimates at the window's speeds from ``k0``, stacked.
 
         The per-speed work of :func:`reduced_low_modes` and :meth:`estimate`
         as stacked LAPACK calls (one ``geev``, one ``gesv`` per kind of
@@ -374,7 +383,7 @@ class _ProjectedSweep:
         sv = self.solver
         if sv.null.shape[1]:
             return None
-        ws = np.asarray(speeds[k0:k0 + WINDOW], float)
+        ws = np.asarray(speeds[k0:k0 + self._width], float)
         W, nc = ws.size, self.n_comp
         r = sv.reduced
         m = sv.V.shape[1]
@@ -446,6 +455,26 @@ class _ProjectedSweep:
         return V @ Y.real + 1j * (V @ Y.imag)
 
 
+def _dense_candidates(block, speed: float, n_modes: int):
+    """Dense solve of a small block at ``speed``: ``(s, Phi, rigid)``.
+
+    Without rigid-body modes, by :func:`reduced_low_modes` (eigenvalues of the
+    companion matrix, vectors by inverse iteration: a third of the cost of
+    the companion's eigenvectors, measured 4 against 13 ms for the 62-DOF
+    axial-torsional block of the benchmark rotor); with them, or for a
+    singular stiffness, by :func:`rotormodel.modal._dense_block`, which
+    deflates them exactly.
+    """
+    M, D, K = block.dynamic_matrices(speed)
+    Kd = K.toarray()
+    if stiffness_null_space(Kd).shape[1] == 0:
+        try:
+            return reduced_low_modes(M.toarray(), D.toarray(), Kd, n_modes)
+        except np.linalg.LinAlgError:
+            pass
+    return _dense_block(block, speed, n_modes, limit_threads=False)
+
+
 class _DenseSweep:
     """A small block (or ``method='dense'``), solved densely at every speed."""
 
@@ -459,7 +488,7 @@ class _DenseSweep:
     def candidates(self, speed: float):
         if self.fixed and self._memo is not None:
             return self._memo
-        out = _dense_block(self.block, speed, self.n_comp, limit_threads=False)
+        out = _dense_candidates(self.block, speed, self.n_comp)
         if self.fixed:
             self._memo = out
         return out

@@ -64,7 +64,16 @@ def stiffness_null_space(K: np.ndarray | sp.sparray) -> np.ndarray:
     tol = NULL_RTOL * bound
     if n <= DENSE_NULL_LIMIT:
         Sd = S.toarray() if sp.issparse(S) else S
-        lam, U = la.eigh(0.5 * (Sd + Sd.T))
+        Sd = 0.5 * (Sd + Sd.T)
+        # a Cholesky factorization of S - tol I that succeeds proves every
+        # eigenvalue above tol (to its backward error, n eps |S|, far below
+        # tol): no null direction, for a fortieth of the eigen-solve's cost
+        try:
+            la.cholesky(Sd - tol * np.eye(n), lower=True, check_finite=False)
+            return np.zeros((n, 0))
+        except la.LinAlgError:
+            pass
+        lam, U = la.eigh(Sd)
         null = np.abs(lam) <= tol
         return sc[:, None] * U[:, null]
     k = min(n - 2, 12)
