@@ -59,6 +59,7 @@ multiples of ``y`` and ``z``: nothing of the model's size per speed.
 
 from __future__ import annotations
 
+import functools
 import warnings
 from typing import TYPE_CHECKING, Callable, Iterable
 
@@ -149,6 +150,14 @@ class _Certificate:
         return cr, cl
 
 
+@functools.lru_cache(maxsize=64)
+def _start(seed: int, k: int, m: int) -> np.ndarray:
+    """The fixed random starts of :func:`_null_vectors` (read-only, kept: a window's shapes repeat)."""
+    b = np.random.default_rng(seed).standard_normal((k, m, 1)) + 0j
+    b.setflags(write=False)
+    return b
+
+
 def _null_vectors(A: np.ndarray, seed: int = 7, adjoint: bool = False) -> np.ndarray:
     """A null vector of each (numerically singular) ``A[i]``, by one step of inverse iteration.
 
@@ -168,7 +177,7 @@ def _null_vectors(A: np.ndarray, seed: int = 7, adjoint: bool = False) -> np.nda
     largest entry and solved again. Returns ``(m, k)``.
     """
     k, m, _ = A.shape
-    b = np.random.default_rng(seed).standard_normal((k, m, 1)) + 0j   # real: its own conjugate
+    b = _start(seed, k, m)                  # real: its own conjugate
     At = A.transpose(0, 2, 1) if adjoint else A
     try:
         z = np.linalg.solve(At, b)
@@ -316,16 +325,55 @@ def _select(mu: np.ndarray, n_modes: int) -> np.ndarray:
     return s[idx[np.lexsort((np.abs(s[idx]), freq))]]
 
 
+def _select_rows(mu: np.ndarray, n_modes: int) -> np.ndarray | None:
+    """:func:`_select` of each row of ``mu`` (``(W, p)``), in one pass; ``None`` if a row has too few.
+
+    The same choice and order: smallest ``|s|`` first, an oscillating mode
+    before a real one of the same ``|s|``, then position; the chosen ones by
+    ascending damped frequency, then ``|s|``.
+    """
+    a = np.abs(mu)
+    valid = a > 1e-13 * a.max(axis=1, keepdims=True, initial=0.0)
+    s = 1.0 / np.where(valid, mu, 1.0)
+    mag = np.abs(s)
+    imag_tol = 1e-9 * mag
+    osc = valid & (s.imag > imag_tol)
+    real = valid & (np.abs(s.imag) <= imag_tol)
+    take = osc | real
+    if np.any(np.count_nonzero(take, axis=1) < n_modes):
+        return None
+    pos = np.broadcast_to(np.arange(mu.shape[1]), mu.shape)
+    order = np.lexsort((pos, real, np.where(take, mag, np.inf)), axis=-1)[:, :n_modes]
+    sel = np.take_along_axis(s, order, axis=1)
+    smag = np.take_along_axis(mag, order, axis=1)
+    freq = np.where(np.abs(sel.imag) <= 1e-9 * smag, 0.0, sel.imag)
+    return np.take_along_axis(sel, np.lexsort((smag, freq), axis=-1), axis=1)
+
+
 class _ProjectedSweep:
     """One family block swept on its Ritz basis, with the tracked branches certified."""
 
     def __init__(self, solver: ProjectedSolver, n_comp: int, fixed: bool = False):
         self.solver = solver
-        self.n_comp = n_comp
+        self.n_comp = n_comp      # candidates at the first speed, where the branches are chosen
+        self.n_cand = n_comp      # candidates at the later speeds (:meth:`track`)
+        self.n_left = n_comp      # of which the batch estimates the lowest
         self.fixed = fixed        # speed-independent: certified at the first speed, then kept
         self._cert = None
         self._win = None
         self._width = FIRST_WINDOW // 2
+
+    def track(self, n_branches: int) -> None:
+        """After the first speed: the block holds ``n_branches`` branches.
+
+        Its later candidates are those and the margin of the whole sweep's
+        rule (``n + max(4, n // 2)``), applied to the block: a branch crosses
+        only modes of its own block. The batch estimates the lowest
+        ``n_branches`` (the assigned ones but at a crossing with a mode from
+        above; such a speed is estimated on its own).
+        """
+        self.n_cand = min(self.n_comp, n_branches + max(4, n_branches // 2))
+        self.n_left = max(n_branches, 1)
 
     @property
     def M(self) -> np.ndarray:
@@ -343,10 +391,10 @@ class _ProjectedSweep:
             Nr = np.zeros((sv.V.shape[1], 0))
         if Nr.shape[1] == 0:
             try:
-                return reduced_low_modes(r["M"], Dr, Kr, self.n_comp)
+                return reduced_low_modes(r["M"], Dr, Kr, self.n_cand)
             except np.linalg.LinAlgError:     # a zero-frequency mode at this speed
                 pass
-        return low_modes(r["M"], Dr, Kr, Nr, self.n_comp)
+        return low_modes(r["M"], Dr, Kr, Nr, self.n_cand)
 
     def candidates_at(self, k: int, speeds: np.ndarray):
         """The candidates at ``speeds[k]``, from a batch over the next speeds (``WINDOW``)."""
@@ -358,13 +406,13 @@ class _ProjectedSweep:
         if win is None:
             return self.candidates(float(speeds[k]))
         i = k - win["k0"]
-        return win["s"][i], win["Y"][i], np.zeros(self.n_comp, bool)
+        return win["s"][i], win["Y"][i], np.zeros(win["s"][i].size, bool)
 
     def estimate_at(self, k: int, speeds: np.ndarray, s, Y, rigid, assign):
         """:meth:`estimate` of the assigned modes, from the batch where it holds them."""
         win = self._win
         if (win is not None and win["size"] == self.solver.V.shape[1] and win["k0"] <= k < win["k1"]
-                and not win["cluster"][k - win["k0"]]):
+                and not win["cluster"][k - win["k0"]] and not np.any(np.isnan(win["est"][k - win["k0"]][assign]))):
             return win["est"][k - win["k0"]][assign], None
         return self.estimate(float(speeds[k]), s[assign], Y[:, assign], rigid[assign], s)
 
@@ -384,7 +432,8 @@ class _ProjectedSweep:
         if sv.null.shape[1]:
             return None
         ws = np.asarray(speeds[k0:k0 + self._width], float)
-        W, nc = ws.size, self.n_comp
+        W, nc = ws.size, self.n_cand
+        nl = min(self.n_left, nc)
         r = sv.reduced
         m = sv.V.shape[1]
         w3 = ws[:, None, None]
@@ -400,27 +449,41 @@ class _ProjectedSweep:
         T = np.zeros((W, 2 * m, 2 * m))
         T[:, :m, m:] = np.eye(m)
         T[:, m:] = -X
-        mu = np.linalg.eigvals(T)
-        sel = [_select(mu[i], nc) for i in range(W)]
-        if any(x.size != nc for x in sel):
+        sh = _select_rows(np.linalg.eigvals(T), nc)       # scaled eigenvalues s / om
+        if sh is None:
             return None
-        sh = np.array(sel)                                  # scaled eigenvalues s / om
         s = sh * om[:, None]
         A = _qr_stacks(Mr, Ds, Ks, sh).reshape(W * nc, m, m)
         Y = _null_vectors(A).T.reshape(W, nc, m).transpose(0, 2, 1)
-        Z = _null_vectors(A, seed=11, adjoint=True).T.reshape(W, nc, m).transpose(0, 2, 1)
+        Al = A.reshape(W, nc, m, m)[:, :nl].reshape(W * nl, m, m)
+        Z = _null_vectors(Al, seed=11, adjoint=True).T.reshape(W, nl, m).transpose(0, 2, 1)
+        Yl, sl = Y[:, :, :nl], s[:, :nl]
         if self._cert is None or self._cert.size != m:
             self._cert = _Certificate(sv)
         cert = self._cert
-        cr = np.concatenate([c[:, None, :] * Y for c in _coefficients(s, ws[:, None], cert.names)], axis=1)
-        cl = np.concatenate([c[:, None, :] * Z for c in _coefficients(np.conj(s), ws[:, None], cert.names)],
+        cr = np.concatenate([c[:, None, :] * Yl for c in _coefficients(sl, ws[:, None], cert.names)], axis=1)
+        cl = np.concatenate([c[:, None, :] * Z for c in _coefficients(np.conj(sl), ws[:, None], cert.names)],
                             axis=1)
         num = np.abs(np.sum(np.conj(cl) * _real_times(cert.B, cr), axis=1))
-        den = np.abs(s) * np.abs(np.sum(np.conj(Z) * (2 * s[:, None, :] * (Mr @ Y) + Dr @ Y), axis=1))
-        est = np.where(den > 0, num / np.where(den > 0, den, 1.0), np.inf)
+        den = np.abs(sl) * np.abs(np.sum(np.conj(Z) * (2 * sl[:, None, :] * (Mr @ Yl) + Dr @ Yl), axis=1))
+        est = np.full((W, nc), np.nan)      # NaN: not estimated in the batch
+        est[:, :nl] = np.where(den > 0, num / np.where(den > 0, den, 1.0), np.inf)
         close = np.abs(s[:, :, None] - s[:, None, :]) <= CLUSTER_RTOL * np.abs(s)[:, :, None]
         cluster = np.count_nonzero(close, axis=(1, 2)) > nc
-        return {"k0": k0, "k1": k0 + W, "size": m, "s": s, "Y": Y, "est": est, "cluster": cluster}
+        return {"k0": k0, "k1": k0 + W, "size": m, "s": s, "Y": Y, "Z": Z, "est": est, "cluster": cluster}
+
+    def work_at(self, k: int, speed: float, assign: np.ndarray):
+        """What :meth:`enrich` needs for the assigned modes at ``speeds[k]``, from the batch's vectors.
+
+        For a speed whose estimates came from the batch (:meth:`estimate_at`
+        returned them): its right and left vectors are those the estimates were
+        built from, so no left vector is solved again.
+        """
+        win = self._win
+        i = k - win["k0"]
+        cert = self._cert
+        s, Y, Z = win["s"][i][assign], win["Y"][i][:, assign], win["Z"][i][:, assign]
+        return (cert, *cert.stacks(s, speed, Y, Z))
 
     def estimate(self, speed: float, s, Y, rigid, s_all):
         """Estimated relative eigenvalue error of each mode (module notes), and what enrichment needs."""
@@ -589,6 +652,10 @@ def sweep_by_blocks(model: Model, speeds: np.ndarray, n_modes: int, n_comp: int,
     last = {}
     for k in it:
         speed = float(speeds[k])
+        if k == 1:       # the branches are chosen: each block needs candidates for its own
+            for b, sw in enumerate(sweeps):
+                if isinstance(sw, _ProjectedSweep):
+                    sw.track(branch_pos[b].size)
         for b, sw in enumerate(sweeps):
             pos = branch_pos[b]
             if pos.size == 0:
@@ -631,9 +698,8 @@ def sweep_by_blocks(model: Model, speeds: np.ndarray, n_modes: int, n_comp: int,
                 if not np.any(bad) or attempt == MAX_ENRICH:
                     worst = max(worst, float(est.max(initial=0.0)))
                     break
-                if work is None:          # estimated in the batch: the corrections need the vectors
-                    est, work = sw.estimate(speed, s[assign], Y[:, assign], rigid[assign], s)
-                    bad = np.where(mk < LOST_MAC, 0.0, est) > EIG_RTOL
+                if work is None:          # estimated in the batch: the corrections from its vectors
+                    work = sw.work_at(k, speed, assign)
                 with _refuse_absurd(model):
                     if sw.enrich(work, bad) == 0:
                         worst = max(worst, float(est.max(initial=0.0)))
@@ -671,10 +737,12 @@ def sweep_by_blocks(model: Model, speeds: np.ndarray, n_modes: int, n_comp: int,
         Phi = sw.shapes_rows(rows, Ys)
         s_flat = np.where(rigid_out[:, pos], 0.0, np.nan_to_num(S[:, pos])).ravel()
         fam = (blk.family,) * s_flat.size
-        for k in range(n_s):
-            sl = slice(k * pos.size, (k + 1) * pos.size)
-            whirl[k, pos] = _whirl(Phi[:, sl], s_flat[sl], fam[: pos.size], blk.dofs, float(speeds[k]),
-                                   rigid_out[k, pos])
+        # one call for every speed: the speed only decides that nothing whirls at rest
+        w = np.empty(s_flat.size, object)
+        w[:] = _whirl(Phi, s_flat, fam, blk.dofs, 1.0, rigid_out[:, pos].ravel())
+        w = w.reshape(n_s, pos.size)
+        w[speeds == 0.0] = None
+        whirl[:, pos] = w
     S = np.where(rigid_out, 0.0, S)
     s_fig, F, Z, _ = _modal_figures(np.nan_to_num(S), rigid_out)
     lost = np.isnan(S)
