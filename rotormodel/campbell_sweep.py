@@ -357,7 +357,7 @@ class _ProjectedSweep:
         self.solver = solver
         self.n_comp = n_comp      # candidates at the first speed, where the branches are chosen
         self.n_cand = n_comp      # candidates at the later speeds (:meth:`track`)
-        self.n_left = n_comp      # of which the batch estimates the lowest
+        self.hint = None          # candidates the last speed assigned: the batch estimates those
         self.fixed = fixed        # speed-independent: certified at the first speed, then kept
         self._cert = None
         self._win = None
@@ -368,12 +368,11 @@ class _ProjectedSweep:
 
         Its later candidates are those and the margin of the whole sweep's
         rule (``n + max(4, n // 2)``), applied to the block: a branch crosses
-        only modes of its own block. The batch estimates the lowest
-        ``n_branches`` (the assigned ones but at a crossing with a mode from
-        above; such a speed is estimated on its own).
+        only modes of its own block. The batch estimates the candidates in
+        ``hint``, those the previous speed assigned (the same ones but where
+        a branch crosses another mode; such a speed is estimated on its own).
         """
         self.n_cand = min(self.n_comp, n_branches + max(4, n_branches // 2))
-        self.n_left = max(n_branches, 1)
 
     @property
     def M(self) -> np.ndarray:
@@ -433,7 +432,8 @@ class _ProjectedSweep:
             return None
         ws = np.asarray(speeds[k0:k0 + self._width], float)
         W, nc = ws.size, self.n_cand
-        nl = min(self.n_left, nc)
+        cols = np.arange(nc) if self.hint is None else np.unique(self.hint[self.hint < nc])
+        nl = cols.size
         r = sv.reduced
         m = sv.V.shape[1]
         w3 = ws[:, None, None]
@@ -455,19 +455,21 @@ class _ProjectedSweep:
         s = sh * om[:, None]
         A = _qr_stacks(Mr, Ds, Ks, sh).reshape(W * nc, m, m)
         Y = _null_vectors(A).T.reshape(W, nc, m).transpose(0, 2, 1)
-        Al = A.reshape(W, nc, m, m)[:, :nl].reshape(W * nl, m, m)
-        Z = _null_vectors(Al, seed=11, adjoint=True).T.reshape(W, nl, m).transpose(0, 2, 1)
-        Yl, sl = Y[:, :, :nl], s[:, :nl]
+        Al = A.reshape(W, nc, m, m)[:, cols].reshape(W * nl, m, m)
+        Zl = _null_vectors(Al, seed=11, adjoint=True).T.reshape(W, nl, m).transpose(0, 2, 1)
+        Yl, sl = Y[:, :, cols], s[:, cols]
         if self._cert is None or self._cert.size != m:
             self._cert = _Certificate(sv)
         cert = self._cert
         cr = np.concatenate([c[:, None, :] * Yl for c in _coefficients(sl, ws[:, None], cert.names)], axis=1)
-        cl = np.concatenate([c[:, None, :] * Z for c in _coefficients(np.conj(sl), ws[:, None], cert.names)],
+        cl = np.concatenate([c[:, None, :] * Zl for c in _coefficients(np.conj(sl), ws[:, None], cert.names)],
                             axis=1)
         num = np.abs(np.sum(np.conj(cl) * _real_times(cert.B, cr), axis=1))
-        den = np.abs(sl) * np.abs(np.sum(np.conj(Z) * (2 * sl[:, None, :] * (Mr @ Yl) + Dr @ Yl), axis=1))
+        den = np.abs(sl) * np.abs(np.sum(np.conj(Zl) * (2 * sl[:, None, :] * (Mr @ Yl) + Dr @ Yl), axis=1))
         est = np.full((W, nc), np.nan)      # NaN: not estimated in the batch
-        est[:, :nl] = np.where(den > 0, num / np.where(den > 0, den, 1.0), np.inf)
+        est[:, cols] = np.where(den > 0, num / np.where(den > 0, den, 1.0), np.inf)
+        Z = np.zeros_like(Y)
+        Z[:, :, cols] = Zl
         close = np.abs(s[:, :, None] - s[:, None, :]) <= CLUSTER_RTOL * np.abs(s)[:, :, None]
         cluster = np.count_nonzero(close, axis=(1, 2)) > nc
         return {"k0": k0, "k1": k0 + W, "size": m, "s": s, "Y": Y, "Z": Z, "est": est, "cluster": cluster}
@@ -712,6 +714,8 @@ def sweep_by_blocks(model: Model, speeds: np.ndarray, n_modes: int, n_comp: int,
             S[k, pos] = np.where(lost, np.nan, s[assign])
             rigid_out[k, pos] = rigid[assign]
             assign_of[b] = assign
+            if isinstance(sw, _ProjectedSweep):
+                sw.hint = assign[~lost]
             last[b] = (s, Y, rigid)
             new = Y[:, assign]
             if k == 0:
