@@ -70,7 +70,6 @@ from .modal import (
     DENSE_LIMIT,
     SWEEP_DENSE_LIMIT,
     ProjectedSolver,
-    _dense_block,
     _merge_order,
     _modal_figures,
     _refuse_absurd,
@@ -527,17 +526,17 @@ def _dense_candidates(block, speed: float, n_modes: int):
     companion matrix, vectors by inverse iteration: a third of the cost of
     the companion's eigenvectors, measured 4 against 13 ms for the 62-DOF
     axial-torsional block of the benchmark rotor); with them, or for a
-    singular stiffness, by :func:`rotormodel.modal._dense_block`, which
-    deflates them exactly.
+    singular stiffness, by :func:`rotormodel.modal.low_modes`, which deflates
+    them exactly (vectors by inverse iteration too).
     """
-    M, D, K = block.dynamic_matrices(speed)
-    Kd = K.toarray()
-    if stiffness_null_space(Kd).shape[1] == 0:
+    M, D, K = (X.toarray() for X in block.dynamic_matrices(speed))
+    N = stiffness_null_space(K)
+    if N.shape[1] == 0:
         try:
-            return reduced_low_modes(M.toarray(), D.toarray(), Kd, n_modes)
+            return reduced_low_modes(M, D, K, n_modes)
         except np.linalg.LinAlgError:
             pass
-    return _dense_block(block, speed, n_modes, limit_threads=False)
+    return low_modes(M, D, K, N, n_modes, vectors="inverse")
 
 
 class _DenseSweep:
