@@ -74,6 +74,8 @@ class Block:
 
     def dynamic_matrices(self, speed: float) -> tuple[sp.csr_array, sp.csr_array, sp.csr_array]:
         """``M``, ``C + speed G`` and ``K + speed K_c + speed^2 (K_w - M_ni)``."""
+        if speed == 0.0:      # at rest: the matrices as they are (no sparse sums of zero terms)
+            return self.M, self.C, self.K
         K = self.K + speed**2 * (self.K_w - self.M_ni)
         if self.K_c is not None:
             K = K + speed * self.K_c
@@ -85,13 +87,16 @@ def _coo(X):
     return X.row, X.col, X.data
 
 
-def family_coupling(model: Model) -> dict:
+def family_coupling(model: Model, entries: dict | None = None) -> dict:
     """Largest cross-family entry of each matrix, relative to its largest entry.
 
     Parameters
     ----------
     model : rotormodel.Model
         An assembled model.
+    entries : dict, optional
+        The matrices' coordinate form (row, column, value) by name, if
+        already at hand.
 
     Returns
     -------
@@ -106,7 +111,7 @@ def family_coupling(model: Model) -> dict:
         X = getattr(model, name, None)
         if X is None or X.nnz == 0:
             continue
-        row, col, data = _coo(X)
+        row, col, data = entries[name] if entries is not None else _coo(X)
         mag = np.abs(data)
         top = float(mag.max(initial=0.0))
         if top == 0.0:
@@ -140,7 +145,11 @@ def family_blocks(model: Model) -> tuple[Block, ...]:
     cache = getattr(model, "_cache", None)
     if cache is not None and "family_blocks" in cache:
         return cache["family_blocks"]
-    coupling = family_coupling(model)
+    entries = {}
+    for name in _MATRICES:
+        X = getattr(model, name, None)
+        entries[name] = None if X is None else _coo(X)
+    coupling = family_coupling(model, entries)
     coupled = {k: v for k, v in coupling.items() if v > FAMILY_COUPLING_RTOL}
     n = model.n_dofs
     if coupled:
@@ -158,10 +167,6 @@ def family_blocks(model: Model) -> tuple[Block, ...]:
     for g, (_, idx) in enumerate(groups):
         owner[idx] = g
         local[idx] = np.arange(idx.size)
-    entries = {}
-    for name in _MATRICES:
-        X = getattr(model, name, None)
-        entries[name] = None if X is None else _coo(X)
     blocks = []
     for g, (fam, idx) in enumerate(groups):
         mats = {}
