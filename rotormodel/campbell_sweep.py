@@ -103,12 +103,14 @@ FIRST_WINDOW = 2
 MAX_ENRICH = 6
 """Basis enlargements per speed before a branch is reported with a warning."""
 
-SWEEP_ENRICH_RTOL = 1e-2
+SWEEP_ENRICH_RTOL = 1e-1
 """Corrections added to the basis of a sweep: directions below this share of
 the largest new one (M-norm, outside the basis) are left out. Each speed is
-certified on its own, so a direction left out comes back where it matters;
-1e-2 against 1e-3 gave 28 against 29 vectors and a fifth less time on the
-benchmark rotor."""
+certified on its own, so a direction left out comes back where it matters.
+On the benchmark rotor 1e-2 against 1e-3 gave 28 against 29 vectors and a
+fifth less time; 1e-1 keeps the 28 there and gives the torsion-free rotor 32
+vectors where 1e-2 gave 34 (38 against 32 at 300 elements), with the same
+number of enlargements."""
 
 _NAMES = ("M", "C", "G", "K", "K_c", "K_q")
 
