@@ -129,11 +129,18 @@ class _Certificate:
         blk = solver.model
         V = solver.V
         self.size = V.shape[1]
-        mats = {"M": blk.M, "C": blk.C, "G": blk.G, "K": blk.K, "K_c": blk.K_c,
-                "K_q": (blk.K_w - blk.M_ni)}
-        self.names = [k for k in _NAMES if mats[k] is not None and mats[k].nnz and abs(mats[k]).max() > 0]
+        derived = solver._derived
+        mats = {"M": blk.M, "C": blk.C, "G": blk.G, "K": blk.K, "K_c": blk.K_c, "K_q": derived["K_q"]}
+        if "names" not in derived:
+            derived["names"] = [k for k in _NAMES if mats[k] is not None and mats[k].nnz
+                                and abs(mats[k]).max() > 0]
+        self.names = derived["names"]
+        trans = derived["T"]
+        for k in self.names:
+            if k not in trans:
+                trans[k] = mats[k].T.tocsr()
         P = np.concatenate([np.asarray(mats[k] @ V) for k in self.names], axis=1)
-        PL = np.concatenate([np.asarray(mats[k].T @ V) for k in self.names], axis=1)
+        PL = np.concatenate([np.asarray(trans[k] @ V) for k in self.names], axis=1)
         self._solver = solver
         self.inv_P = solver._inverse(P)
         self._PL = PL

@@ -54,6 +54,21 @@ the largest (M-norm, outside the basis) are left out."""
 
 
 
+def _derived_matrices(model, K_sym) -> dict:
+    """Sparse matrices every projection of a basis needs, formed once per solver.
+
+    ``K_sym`` and ``K_skew``: the symmetric and the rest of the stiffness
+    (``None`` when ``K`` is symmetric); ``K_q = K_w - M_ni``; ``T``: the
+    transposes of the matrices the error estimate's left products use.
+    Sparse sums and transposes cost more than the small dense products they
+    feed (measured about a millisecond each per basis enlargement at 124 DOFs).
+    """
+    skew = (model.K - K_sym).tocsr()
+    skew.eliminate_zeros()
+    return {"K_sym": K_sym.tocsr(), "K_skew": skew if skew.nnz else None,
+            "K_q": (model.K_w - model.M_ni).tocsr(), "T": {}}
+
+
 class ProjectedSolver:
     """Ritz-basis eigen-solver for one model (or one family block), reusable across speeds."""
 
@@ -70,6 +85,7 @@ class ProjectedSolver:
         self.n_modes = n_modes
         M = model.M.tocsc()
         Ks = (0.5 * (model.K + model.K.T)).tocsc()
+        self._derived = _derived_matrices(model, Ks)
         self.null = _m_orthonormal(stiffness_null_space(Ks), M)
         # the wanted modes and a margin; the speed-dependent terms enter through
         # Krylov vectors of the wanted modes, and the residual check adds what
@@ -147,15 +163,14 @@ class ProjectedSolver:
         # columns of the eigenvectors are lam_j phi_j^T M V instead, exact up to
         # the eigen-solver's residual; the non-symmetric part of K is added as is
         k, lam = self._eig
-        K = self.model.K
-        Ks = 0.5 * (K + K.T)
-        Kr = self.V.T @ np.asarray(Ks @ self.V)
+        d = self._derived
+        Kr = self.V.T @ np.asarray(d["K_sym"] @ self.V)
         rows = lam[:, None] * mats["M"][:k]
         Kr[:k] = rows
         Kr[:, :k] = rows.T
         Kr = 0.5 * (Kr + Kr.T)
-        if (K - Ks).nnz:
-            Kr = Kr + self.V.T @ np.asarray((K - Ks) @ self.V)
+        if d["K_skew"] is not None:
+            Kr = Kr + self.V.T @ np.asarray(d["K_skew"] @ self.V)
         mats["K"] = Kr
         self.reduced = mats
         # products of the full matrices with the basis, for residuals at any
@@ -166,7 +181,7 @@ class ProjectedSolver:
         for name in ("M", "C", "G", "K", "K_c"):
             X = getattr(self.model, name, None)
             prods[name] = np.asarray(X @ V) if X is not None and X.nnz else zero
-        Xq = self.model.K_w - self.model.M_ni
+        Xq = self._derived["K_q"]
         prods["K_q"] = np.asarray(Xq @ V) if Xq.nnz else zero
         self._prods = prods
         self._inv_prods = None
