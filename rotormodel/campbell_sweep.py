@@ -60,6 +60,7 @@ multiples of ``y`` and ``z``: nothing of the model's size per speed.
 from __future__ import annotations
 
 import functools
+import threading
 import warnings
 from typing import TYPE_CHECKING, Callable, Iterable
 
@@ -216,26 +217,57 @@ def _real_times(B: np.ndarray, C: np.ndarray) -> np.ndarray:
     return out.reshape(B.shape[0], W, k).transpose(1, 0, 2)
 
 
-def _qr_stacks(Mr, Ds, Ks, sh: np.ndarray) -> np.ndarray:
+def _qr_stacks(Mr, Ds, Ks, sh: np.ndarray, out: np.ndarray | None = None,
+               scratch: np.ndarray | None = None) -> np.ndarray:
     """``Q_r(s_ij) = s_ij^2 M_r + s_ij D_i + K_i`` for a window, shape ``(W, k, m, m)``.
 
     ``D``, ``K`` stacked per speed (``(W, m, m)``, real), ``sh`` the ``k``
     eigenvalues of each speed. Written as real and imaginary parts into one
     array: numpy's complex-times-real broadcasting over these stacks costs
     several times more (measured 4.6 against 1.0 ms for a window of 12 speeds,
-    12 modes, 28 coordinates), for the same bits.
+    12 modes, 28 coordinates), for the same bits. ``out`` (complex) and
+    ``scratch`` (real), of that shape, are reused if given.
     """
     W, k = sh.shape
     m = Mr.shape[0]
-    A = np.empty((W, k, m, m), complex)
+    A = np.empty((W, k, m, m), complex) if out is None else out
+    tmp = np.empty((W, k, m, m)) if scratch is None else scratch
     s2 = sh**2
     Ar, Ai = A.real, A.imag
     np.multiply(s2.real[..., None, None], Mr, out=Ar)
-    Ar += sh.real[..., None, None] * Ds[:, None]
+    np.multiply(sh.real[..., None, None], Ds[:, None], out=tmp)
+    Ar += tmp
     Ar += Ks[:, None]
     np.multiply(s2.imag[..., None, None], Mr, out=Ai)
-    Ai += sh.imag[..., None, None] * Ds[:, None]
+    np.multiply(sh.imag[..., None, None], Ds[:, None], out=tmp)
+    Ai += tmp
     return A
+
+
+class _Workspace:
+    """Flat arrays a sweep's windows reuse, by name, for stacks of any shape.
+
+    A window's stacks are a megabyte or more each. Fresh ones come from new
+    pages on the virtual machines measured (glibc returns freed large blocks
+    to the system), and a first touch costs 5 microseconds a page or more: a
+    sweep of the benchmark rotor took 1900 page faults and about a third more
+    time before its stacks were kept. Each name holds one flat buffer that
+    grows to the largest stack asked for and is viewed in the shape wanted,
+    so a growing basis or window does not allocate again. Only one window
+    uses them at a time (the arrays a window returns are its own).
+    """
+
+    def __init__(self) -> None:
+        self._flat: dict = {}
+
+    def get(self, name: str, shape: tuple, dtype=float) -> np.ndarray:
+        """An uninitialized C-contiguous array of ``shape``, a view of the buffer ``name``."""
+        dtype = np.dtype(dtype)
+        need = int(np.prod(shape))
+        flat = self._flat.get(name)
+        if flat is None or flat.dtype != dtype or flat.size < need:
+            flat = self._flat[name] = np.empty(need + need // 2, dtype)
+        return flat[:need].reshape(shape)
 
 
 CLUSTER_RTOL = 1e-7
@@ -358,6 +390,17 @@ def _select_rows(mu: np.ndarray, n_modes: int) -> np.ndarray | None:
     return np.take_along_axis(sel, np.lexsort((smag, freq), axis=-1), axis=1)
 
 
+_THREAD = threading.local()
+
+
+def _workspace() -> _Workspace:
+    """This thread's :class:`_Workspace`, kept between sweeps (a few megabytes)."""
+    w = getattr(_THREAD, "workspace", None)
+    if w is None:
+        w = _THREAD.workspace = _Workspace()
+    return w
+
+
 class _ProjectedSweep:
     """One family block swept on its Ritz basis, with the tracked branches certified."""
 
@@ -370,6 +413,7 @@ class _ProjectedSweep:
         self._cert = None
         self._win = None
         self._width = FIRST_WINDOW // 2
+        self._work = _workspace()
 
     def track(self, n_branches: int) -> None:
         """After the first speed: the block holds ``n_branches`` branches.
@@ -450,21 +494,27 @@ class _ProjectedSweep:
         Kr = r["K"] + w3 * r["K_c"] + w3**2 * (r["K_w"] - r["M_ni"])
         om = np.sqrt(np.maximum(np.abs(Kr).max(axis=(1, 2)), 1e-300) / max(float(np.abs(Mr).max()), 1e-300))
         Ks, Ds = Kr / om[:, None, None] ** 2, Dr / om[:, None, None]
+        wk = self._work
+        rhs = wk.get("rhs", (W, m, 2 * m))
+        rhs[:, :, :m] = Mr
+        rhs[:, :, m:] = Ds
         try:
-            X = np.linalg.solve(Ks, np.concatenate([np.broadcast_to(Mr, (W, m, m)), Ds], axis=2))
+            X = np.linalg.solve(Ks, rhs)
         except np.linalg.LinAlgError:
             return None
-        T = np.zeros((W, 2 * m, 2 * m))
+        T = wk.get("T", (W, 2 * m, 2 * m))
+        T[:, :m, :m] = 0.0
         T[:, :m, m:] = np.eye(m)
-        T[:, m:] = -X
+        np.negative(X, out=T[:, m:])
         sh = _select_rows(np.linalg.eigvals(T), nc)       # scaled eigenvalues s / om
         if sh is None:
             return None
         s = sh * om[:, None]
-        A = _qr_stacks(Mr, Ds, Ks, sh).reshape(W * nc, m, m)
-        Y = _null_vectors(A).T.reshape(W, nc, m).transpose(0, 2, 1)
-        Al = A.reshape(W, nc, m, m)[:, cols].reshape(W * nl, m, m)
-        Zl = _null_vectors(Al, seed=11, adjoint=True).T.reshape(W, nl, m).transpose(0, 2, 1)
+        A4 = _qr_stacks(Mr, Ds, Ks, sh, out=wk.get("A", (W, nc, m, m), complex),
+                        scratch=wk.get("A_tmp", (W, nc, m, m)))
+        Y = _null_vectors(A4.reshape(W * nc, m, m)).T.reshape(W, nc, m).transpose(0, 2, 1)
+        Al = np.take(A4, cols, axis=1, out=wk.get("A_left", (W, nl, m, m), complex), mode="clip")
+        Zl = _null_vectors(Al.reshape(W * nl, m, m), seed=11, adjoint=True).T.reshape(W, nl, m).transpose(0, 2, 1)
         Yl, sl = Y[:, :, cols], s[:, cols]
         if self._cert is None or self._cert.size != m:
             self._cert = _Certificate(sv)
