@@ -176,3 +176,90 @@ def test_unreachable_target_enriches_then_warns(monkeypatch):
         model.campbell(speeds, n_modes=6)
     size = max(v.V.shape[1] for k, v in model._cache.items() if k[0] == "projected")
     assert size > size_default
+
+
+def _torsion_free_rotor():
+    # the rotor of benchmarks/bench_core.py free in torsion: its highest lateral
+    # branch (a forward whirl, 426 to 779 Hz over the sweep) passes a backward
+    # mode of its block near 1000 rad/s, so the candidate it is assigned to
+    # changes in mid-sweep
+    steel = rm.Material(E=211e9, rho=7810.0, nu=0.3)
+    n = 30
+    shaft = [rm.ShaftElement(1.0 / n, 0.06 if i < n // 2 else 0.05, steel) for i in range(n)]
+    discs = [rm.RigidDisc.from_geometry(n // 3, 0.06, 0.35, 0.04, steel),
+             rm.RigidDisc.from_geometry(2 * n // 3, 0.05, 0.25, 0.05, steel)]
+    bearings = [rm.Bearing(0, 5e7, 7e7, kzz=1e8, cxx=500.0, cyy=500.0, czz=200.0),
+                rm.Bearing(n, 5e7, 7e7, cxx=500.0, cyy=500.0)]
+    return rm.Rotor(shaft=shaft, discs=discs, bearings=bearings)
+
+
+def test_branch_passing_a_mode_of_its_block_stays_certified(monkeypatch):
+    # Independent reference: the dense companion solve of the full model built
+    # here. The model has a rigid-body torsion (K singular), so the reference
+    # is shifted: with s = p + sigma (sigma = -1 rad/s, real, below every mode)
+    # the matrix K + sigma D + sigma^2 M is regular and the largest 1/p of its
+    # companion matrix are the low modes. The windows estimate the candidates
+    # the previous speed assigned; where the forward branch passes the backward
+    # mode the assignment changes and that speed is estimated on its own
+    # (counted here): every branch must still be within the promised 1e-8 of
+    # the dense solve after the pass.
+    from rotormodel import campbell_sweep
+
+    single = []
+    estimate = campbell_sweep._ProjectedSweep.estimate
+
+    def counted(self, speed, *args):
+        single.append(speed)
+        return estimate(self, speed, *args)
+
+    monkeypatch.setattr(campbell_sweep._ProjectedSweep, "estimate", counted)
+    model = _torsion_free_rotor().assemble()
+    speeds = np.linspace(0.0, 3000.0, 51)
+    camp = model.campbell(speeds, n_modes=9)
+    top = camp.frequencies_hz[:, np.nanargmax(camp.frequencies_hz[-1])]
+    assert top[0] == pytest.approx(426.4, abs=0.5) and top[-1] == pytest.approx(778.7, abs=0.5)
+    assert any(0.0 < w < 3000.0 for w in single)        # the pass was estimated on its own
+    n = model.n_dofs
+    for k in (20, 35, 50):
+        w = float(speeds[k])
+        K = (model.K + w**2 * (model.K_w - model.M_ni)).toarray()
+        D = (model.C + w * model.G).toarray()
+        M = model.M.toarray()
+        sigma = -1.0
+        Ks = K + sigma * D + sigma**2 * M
+        Ds = D + 2 * sigma * M
+        X = la.solve(Ks, np.hstack([M, Ds]))
+        T = np.block([[np.zeros((n, n)), np.eye(n)], [-X[:, :n], -X[:, n:]]])
+        mu = la.eigvals(T)
+        ref = 1.0 / mu[np.abs(mu) > 0.0] + sigma
+        got = camp.eigenvalues[k][np.abs(camp.eigenvalues[k]) > 1.0]
+        assert got.size == 8
+        for x in got:
+            assert np.min(np.abs(ref - x)) / abs(x) < 1e-8
+
+
+def test_sweeps_in_threads_and_in_sequence_agree_to_the_bit():
+    # The windows' stacks live in per-thread buffers kept between sweeps: a
+    # second sweep in the same thread and two sweeps in two threads at once must
+    # give exactly the first sweep's numbers (no state carried between them).
+    import threading
+
+    speeds = np.linspace(0.0, 3000.0, 31)
+
+    def sweep(out, i, factory):
+        out[i] = factory().assemble().campbell(speeds, n_modes=9, progress=False).eigenvalues
+
+    first = {}
+    sweep(first, 0, _torsion_free_rotor)
+    sweep(first, 1, _rotor)
+    again = {}
+    sweep(again, 0, _torsion_free_rotor)
+    threads = [threading.Thread(target=sweep, args=(again, 1 + i, f))
+               for i, f in enumerate((_torsion_free_rotor, _rotor))]
+    for t in threads:
+        t.start()
+    for t in threads:
+        t.join()
+    np.testing.assert_array_equal(again[0], first[0])
+    np.testing.assert_array_equal(again[1], first[0])
+    np.testing.assert_array_equal(again[2], first[1])
