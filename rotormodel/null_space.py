@@ -52,6 +52,8 @@ def stiffness_null_space(K: np.ndarray | sp.sparray) -> np.ndarray:
     n = K.shape[0]
     if n == 0:
         return np.zeros((0, 0))
+    if n <= DENSE_NULL_LIMIT and sp.issparse(K):
+        K = K.toarray()          # solved densely: dense arithmetic from here (sparse sums cost more)
     sym = 0.5 * (K + K.T)
     if n > DENSE_NULL_LIMIT and not sp.issparse(sym):
         sym = sp.csr_array(sym)
