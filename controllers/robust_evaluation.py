@@ -63,6 +63,7 @@ class Evaluator:
         self.names = model.names
         self._cache = {}
         self._last_controller = None
+        self._sample_family = None
         from rotormodel import control_name
 
         base = model.base
@@ -73,6 +74,7 @@ class Evaluator:
         d = dict(self.__dict__)
         d["_cache"] = {}
         d["_last_controller"] = None
+        d["_sample_family"] = None
         return d
 
     # -- the controller of a sample
@@ -164,10 +166,33 @@ class Evaluator:
         bottom = np.hstack([Bk @ Cy, Ak])
         return np.vstack([top, bottom]), 0
 
+    def _family(self, values, red) -> _LoopFamily | None:
+        """The sample's continuous closed loop as a family over speed, kept for the sample.
+
+        None where the loop is not one fixed realization over speed (a scheduled law)
+        or is sampled (``dt``): those are closed at each speed by :meth:`closed_loop`.
+        """
+        c = self.controller
+        if callable(c) and not hasattr(c, "A"):
+            return None
+        values = np.asarray(values, float)
+        kept = getattr(self, "_sample_family", None)
+        if kept is not None and kept[0] is red and np.array_equal(kept[1], values):
+            return kept[2]
+        Ak, Bk, Ck, Dk, dt, iy, iu = self._controller(values, 0.0)
+        fam = None if dt else _LoopFamily(red.lpv(), Ak, Bk, Ck, Dk, iy, iu)
+        self._sample_family = (red, values.copy(), fam)
+        return fam
+
     def point(self, values: ArrayLike, speed: float, reduced: ReducedModel | None = None) -> _Point:
         """The deciding mode at one speed, as :func:`controllers.stability` keeps it."""
-        A, dt = self.closed_loop(values, speed, reduced)
-        lam = block_eigvals(A)
+        red = self.model.reduced(values) if reduced is None else reduced
+        fam = self._family(values, red)
+        if fam is not None:
+            lam, dt = fam.eigvals(float(speed)), 0
+        else:
+            A, dt = self.closed_loop(values, speed, red)
+            lam = block_eigvals(A)
         s = np.log(lam.astype(complex)) / dt if dt else lam.astype(complex)
         s = s[s.imag >= -1e-12 * np.abs(s)]
         mag = np.abs(s)
@@ -278,6 +303,48 @@ def block_eigvals(A: np.ndarray) -> np.ndarray:
 
 
 _BLOCKS: dict = {}
+
+
+class _LoopFamily:
+    """One sample's continuous closed loop over speed, split once into its exact blocks.
+
+    ``A(speed) = [[A_p(speed) + B_u D_k C_y, B_u C_k], [B_k C_y, A_k]]`` with the
+    plant's ``A_p(speed) = A_0 + speed A_1 + speed^2 A_2`` (:meth:`Evaluator.closed_loop`).
+    Within a sample only the speed changes, so the loop's terms, the blocks of its
+    nonzero pattern (:func:`block_eigvals`) and each block's parts are formed once;
+    a speed then costs the blocks' sums and eigen-solves. The sums are those of
+    :meth:`Evaluator.closed_loop`, entry by entry in the same order, so the blocks
+    and their eigenvalues are the same to the last bit. At rest the spin terms
+    vanish and the pattern can split further: it has blocks of its own.
+    """
+
+    def __init__(self, lpv, Ak, Bk, Ck, Dk, iy, iu) -> None:
+        from rotormodel.parametric import coupled_blocks
+
+        n, m = lpv.A0.shape[0], Ak.shape[0]
+        Bu, Cy = lpv.B[:, iu], lpv.C[iy]
+        loop = np.block([[Bu @ Dk @ Cy, Bu @ Ck], [Bk @ Cy, Ak]])
+        plant = []
+        for X in (lpv.A0, lpv.A1, lpv.A2):
+            P = np.zeros((n + m, n + m))
+            P[:n, :n] = X
+            plant.append(P)
+        rest = (plant[0] != 0) | (loop != 0)
+        spin = rest | (plant[1] != 0) | (plant[2] != 0)
+
+        def parts(pattern):
+            return [tuple(np.ascontiguousarray(X[np.ix_(b, b)]) for X in (*plant, loop))
+                    for b in coupled_blocks(pattern)]
+
+        self._spinning = parts(spin)
+        self._rest = self._spinning if np.array_equal(rest, spin) else parts(rest)
+
+    def eigvals(self, speed: float) -> np.ndarray:
+        """Eigenvalues of ``A(speed)`` [1/s], block after block (complex)."""
+        out = []
+        for P0, P1, P2, L in (self._rest if speed == 0 else self._spinning):
+            out.append(la.eigvals(P0 + speed * P1 + speed**2 * P2 + L))
+        return out[0] if len(out) == 1 else np.concatenate(out)
 
 GOLDEN = 0.5 * (3.0 - math.sqrt(5.0))
 
