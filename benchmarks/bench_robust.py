@@ -9,7 +9,11 @@ processes, the cost per sample, the scaling efficiency ``t_1 / (n t_n)``, and a
 modelled time on 32 workers (``build + scatter + N t_sample / (32 e)`` with the
 measured efficiency ``e`` of 2 workers). The sampling includes the adaptive speed
 refinement; the worst-case search and the margins are left out (they do not
-scale with N).
+scale with N). The cluster is :func:`controllers.robust_search._local_client`'s
+(as ``robust(client="local")``). Beside the wall time, the CPU time the workers
+spent per sample (their process time, read before and after the run): on a shared
+machine a worker that waits for a core shows a longer wall time, not a longer
+CPU time, so the two tell the code's cost from the machine's load.
 """
 
 from __future__ import annotations
@@ -34,11 +38,10 @@ def main() -> None:
                          "efficiency and the 32-worker model use")
     args = ap.parse_args()
 
-    from dask.distributed import Client, LocalCluster
-
     from controllers.examples import PUMP_PID
     from controllers.robust import (PUMP_UNCERTAINTY, Evaluator, _controller_of, _design_plant,
                                     _nominal_values, _run, _sobol_rows)
+    from controllers.robust_search import _local_client
     from rotormodel.cases import load_case, reduction_of
     from rotormodel.parametric import parametric
 
@@ -77,21 +80,27 @@ def main() -> None:
     times, rates = {}, {}
     for n in (int(x) for x in args.workers.split(",")):
         m = args.samples_1 if (n == 1 and args.samples_1) else args.samples
-        env = {"OPENBLAS_NUM_THREADS": "1", "OMP_NUM_THREADS": "1", "MKL_NUM_THREADS": "1"}
-        with LocalCluster(n_workers=n, threads_per_worker=1, processes=True, dashboard_address=None,
-                          env=env) as cluster, Client(cluster) as client:
+        client = _local_client(n)
+        try:
             t = time.perf_counter()
             evf = client.scatter(ev, broadcast=True, hash=False)
             scatter = time.perf_counter() - t
+            cpu0 = client.run(time.process_time)
             t = time.perf_counter()
             out, done, _ = _run(ev, rows[:m], client, 8, False, evf)
             wall = time.perf_counter() - t
+            cpu1 = client.run(time.process_time)
+        finally:
+            client.close()
+            client.cluster.close()
         times[n] = wall
         rates[n] = m / wall
+        cpu = sum(cpu1[w] - cpu0[w] for w in cpu1) / m
         unstable = int(np.count_nonzero(out[done, 0] < 0))
         print(f"{n} worker(s): {m} samples x {speeds.size} speeds in {wall:.1f} s "
-              f"(scatter {scatter:.2f} s); {wall * n / m:.3f} s per sample per worker; "
-              f"{unstable} unstable")
+              f"(scatter {scatter:.2f} s); {wall * n / m:.3f} s per sample per worker "
+              f"(wall), {cpu:.3f} s CPU per sample in the workers; {unstable} unstable; "
+              f"load average {os.getloadavg()[0]:.1f}")
     if 1 in rates:
         per = 1 / rates[1]
         for n in rates:

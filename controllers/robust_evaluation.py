@@ -333,7 +333,10 @@ class _LoopFamily:
         spin = rest | (plant[1] != 0) | (plant[2] != 0)
 
         def parts(pattern):
-            return [tuple(np.ascontiguousarray(X[np.ix_(b, b)]) for X in (*plant, loop))
+            # Fortran order, as LAPACK takes them: a block is summed into its own buffer
+            # and solved in place (no copy, no new array per speed)
+            return [tuple(np.asfortranarray(X[np.ix_(b, b)]) for X in (*plant, loop))
+                    + (np.empty((b.size, b.size), order="F"), np.empty((b.size, b.size), order="F"))
                     for b in coupled_blocks(pattern)]
 
         self._spinning = parts(spin)
@@ -342,8 +345,17 @@ class _LoopFamily:
     def eigvals(self, speed: float) -> np.ndarray:
         """Eigenvalues of ``A(speed)`` [1/s], block after block (complex)."""
         out = []
-        for P0, P1, P2, L in (self._rest if speed == 0 else self._spinning):
-            out.append(la.eigvals(P0 + speed * P1 + speed**2 * P2 + L))
+        for P0, P1, P2, L, A, t in (self._rest if speed == 0 else self._spinning):
+            # A = P0 + speed P1 + speed^2 P2 + L, the operations of closed_loop in its order,
+            # in preallocated buffers: a large temporary per speed costs page faults where
+            # the allocator returns freed memory at once (dask's workers set
+            # MALLOC_TRIM_THRESHOLD_, which also fixes glibc's mmap threshold at 128 KiB)
+            np.multiply(P1, speed, out=t)
+            np.add(P0, t, out=A)
+            np.multiply(P2, speed**2, out=t)
+            np.add(A, t, out=A)
+            np.add(A, L, out=A)
+            out.append(la.eigvals(A, overwrite_a=True, check_finite=False))
         return out[0] if len(out) == 1 else np.concatenate(out)
 
 GOLDEN = 0.5 * (3.0 - math.sqrt(5.0))

@@ -14,16 +14,34 @@ from .robust_report import WorstCase
 # running the samples
 
 
-def _local_client():
-    """A local dask cluster: one single-threaded worker per core, one BLAS thread each."""
+def _local_client(n_workers: int | None = None):
+    """A local dask cluster: one single-threaded worker per core, one BLAS thread each.
+
+    The workers keep glibc's own allocator settings: dask starts its workers with
+    ``MALLOC_TRIM_THRESHOLD_=65536`` (to hand freed memory back to the system),
+    and setting that variable at all also fixes glibc's mmap threshold at
+    128 KiB, so that every matrix above it (a reduced model's, a closed
+    loop's) is mapped and unmapped anew, page by page: measured on the
+    pump, 25 times the page faults of a plain process and a sample 15-50 %
+    slower. The study's memory is a few matrices per sample; nothing needs
+    trimming. Dask's statistical profiler (a thread sampling every worker's
+    stack each 10 ms) is off as well.
+    """
     import os
 
+    import dask
     from dask.distributed import Client, LocalCluster
 
-    n = os.cpu_count() or 1
-    env = {"OPENBLAS_NUM_THREADS": "1", "OMP_NUM_THREADS": "1", "MKL_NUM_THREADS": "1"}
-    cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
-                           dashboard_address=None, env=env)
+    n = int(n_workers) if n_workers else (os.cpu_count() or 1)
+    threads = {"OPENBLAS_NUM_THREADS": "1", "OMP_NUM_THREADS": "1", "MKL_NUM_THREADS": "1"}
+    # the variables set before the worker process starts (BLAS reads its thread
+    # count when it loads), without the allocator's
+    spawn = {k: v for k, v in dask.config.get("distributed.nanny.pre-spawn-environ", {}).items()
+             if k != "MALLOC_TRIM_THRESHOLD_"}
+    with dask.config.set({"distributed.nanny.pre-spawn-environ": {**spawn, **threads},
+                          "distributed.worker.profile.enabled": False}):
+        cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
+                               dashboard_address=None, env=threads)
     return Client(cluster)
 
 
