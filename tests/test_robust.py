@@ -216,6 +216,32 @@ def test_dask_local_cluster_equals_serial(paper):
     assert serial.worst.values == remote.worst.values
 
 
+@pytest.mark.parametrize("speed", [0.0, 2000.0])
+def test_point_poles_equal_the_python_control_loop(paper, speed):
+    """A sample's loop, formed once over speed and solved block by block (at rest with the
+    blocks of its own pattern), has the poles of python-control's interconnection, and
+    exactly those of the dense loop matrix split by its pattern."""
+    from controllers.robust import block_eigvals
+
+    pm, ctrl = paper
+    ev = Evaluator(pm, ctrl, SPEEDS)
+    x = np.array([0.3, 5e-4])
+    red = pm.reduced(x)
+    got = ev.point(x, speed, red).poles
+    ev.point(x, 1500.0, red)                  # another speed of the same sample in between
+    again = ev.point(x, speed, red).poles
+    assert np.array_equal(got, again)
+    A, _ = ev.closed_loop(x, speed, red)
+    lam = block_eigvals(A)
+    assert np.array_equal(got, lam[lam.imag >= -1e-12 * np.abs(lam)])
+    # independent: python-control's interconnection of the plant at that speed, all modes
+    ref = la.eigvals(np.asarray(controllers.close_loop(red.state_space(speed), ctrl).A, float))
+    r = np.sort_complex(ref[ref.imag > 1e-6 * np.abs(ref)])
+    g = np.sort_complex(got[got.imag > 1e-6 * np.abs(got)])
+    assert g.size == r.size
+    assert np.abs(g - r).max() <= 1e-8 * np.abs(r).max()
+
+
 def test_delay_parameter_reproduces_the_designed_delay(paper):
     """A controller.delay parameter at the design's delay gives the loop of the design itself."""
     from controllers.examples import WARNING_PID
