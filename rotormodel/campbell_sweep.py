@@ -578,17 +578,65 @@ class _ProjectedSweep:
         return V @ Y.real + 1j * (V @ Y.imag)
 
 
-def _dense_candidates(block, speed: float, n_modes: int):
+def _independent_parts(block) -> list:
+    """Index sets of the block's DOFs that no matrix couples, at any speed (connected components).
+
+    The union of every matrix's pattern (mass, damping, gyroscopic,
+    stiffnesses) is taken, so the parts hold at every speed.
+    """
+    from scipy.sparse.csgraph import connected_components
+
+    pattern = None
+    for name in ("M", "C", "G", "K", "K_w", "M_ni", "K_c"):
+        X = getattr(block, name, None)
+        if X is not None and X.nnz:
+            X = abs(X)
+            pattern = X if pattern is None else pattern + X
+    if pattern is None:
+        return [np.arange(block.n_dofs)]
+    n_parts, label = connected_components(pattern, directed=False)
+    return [np.flatnonzero(label == c) for c in range(n_parts)]
+
+
+def _dense_candidates(block, speed: float, n_modes: int, parts: list | None = None):
     """Dense solve of a small block at ``speed``: ``(s, Phi, rigid)``.
 
-    Without rigid-body modes, by :func:`reduced_low_modes` (eigenvalues of the
-    companion matrix, vectors by inverse iteration: a third of the cost of
-    the companion's eigenvectors, measured 4 against 13 ms for the 62-DOF
-    axial-torsional block of the benchmark rotor); with them, or for a
-    singular stiffness, by :func:`rotormodel.modal.low_modes`, which deflates
-    them exactly (vectors by inverse iteration too).
+    A block whose matrices fall apart into independent ``parts``
+    (:func:`_independent_parts`: the axial and the torsional DOFs of a rotor
+    without blades or discs that couple them) is solved part by part and the
+    lowest ``n_modes`` of all parts kept, in the order of
+    :func:`rotormodel.modal.low_modes`: the same modes, from eigen-problems of
+    half the size (measured 3.9 against 9.3 ms for the 61-DOF axial-torsional
+    block of the benchmark rotor). Each part as :func:`_dense_part`.
     """
     M, D, K = (X.toarray() for X in block.dynamic_matrices(speed))
+    if parts is None or len(parts) == 1:
+        return _dense_part(M, D, K, n_modes)
+    n = M.shape[0]
+    s_all, Phi_all, rigid_all = [], [], []
+    for idx in parts:
+        sub = np.ix_(idx, idx)
+        s, Y, rigid = _dense_part(M[sub], D[sub], K[sub], min(n_modes, idx.size))
+        Phi = np.zeros((n, s.size), complex)
+        Phi[idx] = Y
+        s_all.append(s)
+        Phi_all.append(Phi)
+        rigid_all.append(rigid)
+    s, Phi, rigid = np.concatenate(s_all), np.concatenate(Phi_all, axis=1), np.concatenate(rigid_all)
+    order = _merge_order(s, rigid, n_modes)
+    return s[order], Phi[:, order], rigid[order]
+
+
+def _dense_part(M: np.ndarray, D: np.ndarray, K: np.ndarray, n_modes: int):
+    """Dense solve of ``(s^2 M + s D + K) phi = 0`` for its lowest modes: ``(s, Phi, rigid)``.
+
+    Without rigid-body modes, by :func:`reduced_low_modes` (eigenvalues of the
+    companion matrix, vectors by inverse iteration: measured 8.5 against 10.7
+    ms with the companion's eigenvectors for the 61-DOF axial-torsional block
+    of the benchmark rotor); with them, or for a singular stiffness, by
+    :func:`rotormodel.modal.low_modes`, which deflates them exactly (vectors
+    by inverse iteration too).
+    """
     N = stiffness_null_space(K)
     if N.shape[1] == 0:
         try:
@@ -607,11 +655,14 @@ class _DenseSweep:
         self.M = block.M
         self.fixed = fixed        # speed-independent: the same modes at every speed
         self._memo = None
+        self._parts = None
 
     def candidates(self, speed: float):
         if self.fixed and self._memo is not None:
             return self._memo
-        out = _dense_candidates(self.block, speed, self.n_comp)
+        if self._parts is None:
+            self._parts = _independent_parts(self.block)
+        out = _dense_candidates(self.block, speed, self.n_comp, self._parts)
         if self.fixed:
             self._memo = out
         return out
