@@ -1,0 +1,361 @@
+"""One family block of a Campbell sweep: projected (certified Ritz branches) or dense.
+
+:class:`_ProjectedSweep` solves a block's candidates on its Ritz basis, a
+window of speeds at a time, with the error estimate derived in
+:mod:`rotormodel.campbell_sweep`; :class:`_DenseSweep` solves a small block
+densely. :func:`rotormodel.campbell_sweep.sweep_by_blocks` tracks the
+branches across them.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .modal import ProjectedSolver, _merge_order, low_modes, stiffness_null_space
+from .reduced_eigen import (
+    CLUSTER_RTOL,
+    _left_vectors,
+    _null_vectors,
+    _qr_stacks,
+    _real_times,
+    _select_rows,
+    _workspace,
+    reduced_low_modes,
+)
+
+WINDOW = 12
+"""Most speeds whose reduced problems are solved in one stacked call. A basis
+enlargement discards the rest of its window, so windows start short after
+one (``FIRST_WINDOW``) and double while the basis holds: on the torsion-free
+benchmark rotor the enlargements come at 4 of the first 26 speeds, and fixed
+windows of 12 solved 84 speeds for 50."""
+
+FIRST_WINDOW = 2
+"""Speeds of the first window after the basis has grown (and of the sweep's first)."""
+
+SWEEP_ENRICH_RTOL = 1e-1
+"""Corrections added to the basis of a sweep: directions below this share of
+the largest new one (M-norm, outside the basis) are left out. Each speed is
+certified on its own, so a direction left out comes back where it matters.
+On the benchmark rotor 1e-2 against 1e-3 gave 28 against 29 vectors and a
+fifth less time; 1e-1 keeps the 28 there and gives the torsion-free rotor 32
+vectors where 1e-2 gave 34 (38 against 32 at 300 elements), with the same
+number of enlargements."""
+
+_NAMES = ("M", "C", "G", "K", "K_c", "K_q")
+
+
+def _coefficients(s: np.ndarray, speed: float, names) -> list:
+    """Multiples of a reduced vector that make ``Q(s) V y = P c`` (``s`` per mode)."""
+    one = np.ones_like(s)
+    c = {"M": s**2, "C": s, "G": speed * s, "K": one, "K_c": speed * one, "K_q": speed**2 * one}
+    return [c[k] for k in names]
+
+
+class _Certificate:
+    """Per-basis matrices of the error estimate (module notes), rebuilt when the basis grows."""
+
+    def __init__(self, solver: ProjectedSolver):
+        blk = solver.model
+        V = solver.V
+        self.size = V.shape[1]
+        derived = solver._derived
+        mats = {"M": blk.M, "C": blk.C, "G": blk.G, "K": blk.K, "K_c": blk.K_c, "K_q": derived["K_q"]}
+        if "names" not in derived:
+            derived["names"] = [k for k in _NAMES if mats[k] is not None and mats[k].nnz
+                                and abs(mats[k]).max() > 0]
+        self.names = derived["names"]
+        trans = derived["T"]
+        for k in self.names:
+            if k not in trans:
+                trans[k] = mats[k].T.tocsr()
+        P = np.concatenate([np.asarray(mats[k] @ V) for k in self.names], axis=1)
+        PL = np.concatenate([np.asarray(trans[k] @ V) for k in self.names], axis=1)
+        self._solver = solver
+        self.inv_P = solver._inverse(P)
+        self._PL = PL
+        self._inv_PL = None
+        self.B = PL.T @ self.inv_P
+
+    def inv_PL(self) -> np.ndarray:
+        if self._inv_PL is None:
+            self._inv_PL = self._solver._inverse(self._PL)
+        return self._inv_PL
+
+    def stacks(self, s, speed, Y, Z):
+        cr = np.concatenate([c * Y for c in _coefficients(s, speed, self.names)], axis=0)
+        cl = np.concatenate([c * Z for c in _coefficients(np.conj(s), speed, self.names)], axis=0)
+        return cr, cl
+
+
+class _ProjectedSweep:
+    """One family block swept on its Ritz basis, with the tracked branches certified."""
+
+    def __init__(self, solver: ProjectedSolver, n_comp: int, fixed: bool = False):
+        self.solver = solver
+        self.n_comp = n_comp      # candidates at the first speed, where the branches are chosen
+        self.n_cand = n_comp      # candidates at the later speeds (:meth:`track`)
+        self.hint = None          # candidates the last speed assigned: the batch estimates those
+        self.fixed = fixed        # speed-independent: certified at the first speed, then kept
+        self._cert = None
+        self._win = None
+        self._width = FIRST_WINDOW // 2
+        self._work = _workspace()
+
+    def track(self, n_branches: int) -> None:
+        """After the first speed: the block holds ``n_branches`` branches.
+
+        Its later candidates are those and the margin of the whole sweep's
+        rule (``n + max(4, n // 2)``), applied to the block: a branch crosses
+        only modes of its own block. The batch estimates the candidates in
+        ``hint``, those the previous speed assigned (the same ones but where
+        a branch crosses another mode; such a speed is estimated on its own).
+        """
+        self.n_cand = min(self.n_comp, n_branches + max(4, n_branches // 2))
+
+    @property
+    def M(self) -> np.ndarray:
+        return self.solver.reduced["M"]
+
+    def candidates(self, speed: float):
+        sv = self.solver
+        r = sv.reduced
+        Dr = r["C"] + speed * r["G"]
+        Kr = r["K"] + speed * r["K_c"] + speed**2 * (r["K_w"] - r["M_ni"])
+        if sv.null.shape[1]:
+            N = sv.rigid_at(sv.model.dynamic_matrices(speed)[2])
+            Nr = sv.V.T @ np.asarray(sv.model.M @ N)
+        else:
+            Nr = np.zeros((sv.V.shape[1], 0))
+        if Nr.shape[1] == 0:
+            try:
+                return reduced_low_modes(r["M"], Dr, Kr, self.n_cand)
+            except np.linalg.LinAlgError:     # a zero-frequency mode at this speed
+                pass
+        return low_modes(r["M"], Dr, Kr, Nr, self.n_cand)
+
+    def candidates_at(self, k: int, speeds: np.ndarray):
+        """The candidates at ``speeds[k]``, from a batch over the next speeds (``WINDOW``)."""
+        win = self._win
+        if win is None or win["size"] != self.solver.V.shape[1] or not win["k0"] <= k < win["k1"]:
+            grown = win is not None and win["size"] != self.solver.V.shape[1]
+            self._width = FIRST_WINDOW if grown else min(2 * self._width, WINDOW)
+            win = self._win = self._batch(k, speeds)
+        if win is None:
+            return self.candidates(float(speeds[k]))
+        i = k - win["k0"]
+        return win["s"][i], win["Y"][i], np.zeros(win["s"][i].size, bool)
+
+    def estimate_at(self, k: int, speeds: np.ndarray, s, Y, rigid, assign):
+        """:meth:`estimate` of the assigned modes, from the batch where it holds them."""
+        win = self._win
+        if (win is not None and win["size"] == self.solver.V.shape[1] and win["k0"] <= k < win["k1"]
+                and not win["cluster"][k - win["k0"]] and not np.any(np.isnan(win["est"][k - win["k0"]][assign]))):
+            return win["est"][k - win["k0"]][assign], None
+        return self.estimate(float(speeds[k]), s[assign], Y[:, assign], rigid[assign], s)
+
+    def _batch(self, k0: int, speeds: np.ndarray):
+        """Candidates and their error estimates at the window's speeds from ``k0``, stacked.
+
+        The per-speed work of :func:`reduced_low_modes` and :meth:`estimate`
+        as stacked LAPACK calls (one ``geev``, one ``gesv`` per kind of
+        vector): the reduced matrices are affine in the speed, so the stacks
+        are sums of a few small matrices. ``None`` where the batch does not
+        apply (rigid-body modes, a singular reduced stiffness): the caller
+        solves speed by speed. The estimates hold for candidates outside
+        degenerate clusters; a speed with a cluster is flagged and estimated
+        after the tracking has aligned its vectors.
+        """
+        sv = self.solver
+        if sv.null.shape[1]:
+            return None
+        ws = np.asarray(speeds[k0:k0 + self._width], float)
+        W, nc = ws.size, self.n_cand
+        cols = np.arange(nc) if self.hint is None else np.unique(self.hint[self.hint < nc])
+        nl = cols.size
+        r = sv.reduced
+        m = sv.V.shape[1]
+        w3 = ws[:, None, None]
+        Mr = r["M"]
+        Dr = r["C"] + w3 * r["G"]
+        Kr = r["K"] + w3 * r["K_c"] + w3**2 * (r["K_w"] - r["M_ni"])
+        om = np.sqrt(np.maximum(np.abs(Kr).max(axis=(1, 2)), 1e-300) / max(float(np.abs(Mr).max()), 1e-300))
+        Ks, Ds = Kr / om[:, None, None] ** 2, Dr / om[:, None, None]
+        wk = self._work
+        rhs = wk.get("rhs", (W, m, 2 * m))
+        rhs[:, :, :m] = Mr
+        rhs[:, :, m:] = Ds
+        try:
+            X = np.linalg.solve(Ks, rhs)
+        except np.linalg.LinAlgError:
+            return None
+        T = wk.get("T", (W, 2 * m, 2 * m))
+        T[:, :m, :m] = 0.0
+        T[:, :m, m:] = np.eye(m)
+        np.negative(X, out=T[:, m:])
+        sh = _select_rows(np.linalg.eigvals(T), nc)       # scaled eigenvalues s / om
+        if sh is None:
+            return None
+        s = sh * om[:, None]
+        A4 = _qr_stacks(Mr, Ds, Ks, sh, out=wk.get("A", (W, nc, m, m), complex),
+                        scratch=wk.get("A_tmp", (W, nc, m, m)))
+        Y = _null_vectors(A4.reshape(W * nc, m, m)).T.reshape(W, nc, m).transpose(0, 2, 1)
+        Al = np.take(A4, cols, axis=1, out=wk.get("A_left", (W, nl, m, m), complex), mode="clip")
+        Zl = _null_vectors(Al.reshape(W * nl, m, m), seed=11, adjoint=True).T.reshape(W, nl, m).transpose(0, 2, 1)
+        Yl, sl = Y[:, :, cols], s[:, cols]
+        if self._cert is None or self._cert.size != m:
+            self._cert = _Certificate(sv)
+        cert = self._cert
+        cr = np.concatenate([c[:, None, :] * Yl for c in _coefficients(sl, ws[:, None], cert.names)], axis=1)
+        cl = np.concatenate([c[:, None, :] * Zl for c in _coefficients(np.conj(sl), ws[:, None], cert.names)],
+                            axis=1)
+        num = np.abs(np.sum(np.conj(cl) * _real_times(cert.B, cr), axis=1))
+        den = np.abs(sl) * np.abs(np.sum(np.conj(Zl) * (2 * sl[:, None, :] * (Mr @ Yl) + Dr @ Yl), axis=1))
+        est = np.full((W, nc), np.nan)      # NaN: not estimated in the batch
+        est[:, cols] = np.where(den > 0, num / np.where(den > 0, den, 1.0), np.inf)
+        Z = np.zeros_like(Y)
+        Z[:, :, cols] = Zl
+        close = np.abs(s[:, :, None] - s[:, None, :]) <= CLUSTER_RTOL * np.abs(s)[:, :, None]
+        cluster = np.count_nonzero(close, axis=(1, 2)) > nc
+        return {"k0": k0, "k1": k0 + W, "size": m, "s": s, "Y": Y, "Z": Z, "est": est, "cluster": cluster}
+
+    def work_at(self, k: int, speed: float, assign: np.ndarray):
+        """What :meth:`enrich` needs for the assigned modes at ``speeds[k]``, from the batch's vectors.
+
+        For a speed whose estimates came from the batch (:meth:`estimate_at`
+        returned them): its right and left vectors are those the estimates were
+        built from, so no left vector is solved again.
+        """
+        win = self._win
+        i = k - win["k0"]
+        cert = self._cert
+        s, Y, Z = win["s"][i][assign], win["Y"][i][:, assign], win["Z"][i][:, assign]
+        return (cert, *cert.stacks(s, speed, Y, Z))
+
+    def estimate(self, speed: float, s, Y, rigid, s_all):
+        """Estimated relative eigenvalue error of each mode (module notes), and what enrichment needs."""
+        sv = self.solver
+        if self._cert is None or self._cert.size != sv.V.shape[1]:
+            self._cert = _Certificate(sv)
+        cert = self._cert
+        r = sv.reduced
+        Dr = r["C"] + speed * r["G"]
+        Kr = r["K"] + speed * r["K_c"] + speed**2 * (r["K_w"] - r["M_ni"])
+        Z = _left_vectors(r["M"], Dr, Kr, s, Y, s_all)
+        cr, cl = cert.stacks(s, speed, Y, Z)
+        num = np.abs(np.sum(np.conj(cl) * (cert.B @ cr), axis=0))
+        den = np.abs(s) * np.abs(np.sum(np.conj(Z) * (2 * s * (r["M"] @ Y) + Dr @ Y), axis=0))
+        # a zero denominator (no pairing of left and right vectors) certifies nothing
+        est = np.where(rigid, 0.0, np.where(den > 0, num / np.where(den > 0, den, 1.0), np.inf))
+        return est, (cert, cr, cl)
+
+    def enrich(self, work, bad: np.ndarray) -> int:
+        cert, cr, cl = work
+        corr = np.concatenate([cert.inv_P @ cr[:, bad], cert.inv_PL() @ cl[:, bad]], axis=1)
+        return self.solver._extend(np.concatenate([corr.real, corr.imag], axis=1), rtol=SWEEP_ENRICH_RTOL)
+
+    def pad(self, Y: np.ndarray) -> np.ndarray:
+        """Reduced coordinates on an earlier (smaller) basis, on the current one."""
+        m = self.solver.V.shape[1]
+        return Y if Y.shape[0] == m else np.concatenate([Y, np.zeros((m - Y.shape[0], Y.shape[1]))])
+
+    def shapes_rows(self, rows: np.ndarray, Y: np.ndarray) -> np.ndarray:
+        V = self.solver.V[rows]
+        Y = self.pad(Y)
+        return V @ Y.real + 1j * (V @ Y.imag)
+
+
+def _independent_parts(block) -> list:
+    """Index sets of the block's DOFs that no matrix couples, at any speed (connected components).
+
+    The union of every matrix's pattern (mass, damping, gyroscopic,
+    stiffnesses) is taken, so the parts hold at every speed.
+    """
+    from scipy.sparse.csgraph import connected_components
+
+    pattern = None
+    for name in ("M", "C", "G", "K", "K_w", "M_ni", "K_c"):
+        X = getattr(block, name, None)
+        if X is not None and X.nnz:
+            X = abs(X)
+            pattern = X if pattern is None else pattern + X
+    if pattern is None:
+        return [np.arange(block.n_dofs)]
+    n_parts, label = connected_components(pattern, directed=False)
+    return [np.flatnonzero(label == c) for c in range(n_parts)]
+
+
+def _dense_candidates(block, speed: float, n_modes: int, parts: list | None = None):
+    """Dense solve of a small block at ``speed``: ``(s, Phi, rigid)``.
+
+    A block whose matrices fall apart into independent ``parts``
+    (:func:`_independent_parts`: the axial and the torsional DOFs of a rotor
+    without blades or discs that couple them) is solved part by part and the
+    lowest ``n_modes`` of all parts kept, in the order of
+    :func:`rotormodel.modal.low_modes`: the same modes, from eigen-problems of
+    half the size (measured 3.9 against 9.3 ms for the 61-DOF axial-torsional
+    block of the benchmark rotor). Each part as :func:`_dense_part`.
+    """
+    M, D, K = (X.toarray() for X in block.dynamic_matrices(speed))
+    if parts is None or len(parts) == 1:
+        return _dense_part(M, D, K, n_modes)
+    n = M.shape[0]
+    s_all, Phi_all, rigid_all = [], [], []
+    for idx in parts:
+        sub = np.ix_(idx, idx)
+        s, Y, rigid = _dense_part(M[sub], D[sub], K[sub], min(n_modes, idx.size))
+        Phi = np.zeros((n, s.size), complex)
+        Phi[idx] = Y
+        s_all.append(s)
+        Phi_all.append(Phi)
+        rigid_all.append(rigid)
+    s, Phi, rigid = np.concatenate(s_all), np.concatenate(Phi_all, axis=1), np.concatenate(rigid_all)
+    order = _merge_order(s, rigid, n_modes)
+    return s[order], Phi[:, order], rigid[order]
+
+
+def _dense_part(M: np.ndarray, D: np.ndarray, K: np.ndarray, n_modes: int):
+    """Dense solve of ``(s^2 M + s D + K) phi = 0`` for its lowest modes: ``(s, Phi, rigid)``.
+
+    Without rigid-body modes, by :func:`reduced_low_modes` (eigenvalues of the
+    companion matrix, vectors by inverse iteration: measured 8.5 against 10.7
+    ms with the companion's eigenvectors for the 61-DOF axial-torsional block
+    of the benchmark rotor); with them, or for a singular stiffness, by
+    :func:`rotormodel.modal.low_modes`, which deflates them exactly (vectors
+    by inverse iteration too).
+    """
+    N = stiffness_null_space(K)
+    if N.shape[1] == 0:
+        try:
+            return reduced_low_modes(M, D, K, n_modes)
+        except np.linalg.LinAlgError:
+            pass
+    return low_modes(M, D, K, N, n_modes, vectors="inverse")
+
+
+class _DenseSweep:
+    """A small block (or ``method='dense'``), solved densely at every speed."""
+
+    def __init__(self, block, n_comp: int, fixed: bool):
+        self.block = block
+        self.n_comp = n_comp
+        self.M = block.M
+        self.fixed = fixed        # speed-independent: the same modes at every speed
+        self._memo = None
+        self._parts = None
+
+    def candidates(self, speed: float):
+        if self.fixed and self._memo is not None:
+            return self._memo
+        if self._parts is None:
+            self._parts = _independent_parts(self.block)
+        out = _dense_candidates(self.block, speed, self.n_comp, self._parts)
+        if self.fixed:
+            self._memo = out
+        return out
+
+    def pad(self, Y):
+        return Y
+
+    def shapes_rows(self, rows, Y):
+        return Y[rows]
