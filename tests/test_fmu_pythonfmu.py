@@ -31,6 +31,28 @@ pytestmark = pytest.mark.fmu
 RTOL = 1e-9
 
 
+#: Every logger callback handed to fmpy's logger proxy, kept for the life of the process.
+#: The proxy (fmpy.logging.addLoggerProxy) keeps ONE process-wide pointer to the last
+#: Python logger it was given, and fmpy's default callbacks call through it too: a
+#: callback freed with its Slave would leave every later FMU of the process, in any
+#: test, logging through a dangling pointer (a segmentation fault in fmi2SetReal of
+#: tests/test_actuator_fmu.py once, in a worker that had run these tests first).
+_KEPT_LOGGERS = []
+
+
+def _default_logger_back():
+    """Point fmpy's logger proxy back at fmpy's own (printing) logger."""
+    from fmpy.fmi1 import printLogMessage
+    from fmpy.fmi2 import fmi2CallbackFunctions, fmi2CallbackLoggerTYPE
+    from fmpy.logging import addLoggerProxy
+
+    if not _KEPT_LOGGERS or _KEPT_LOGGERS[0][0] != "default":
+        _KEPT_LOGGERS.insert(0, ("default", fmi2CallbackLoggerTYPE(printLogMessage)))
+    cb = fmi2CallbackFunctions()        # a fresh struct: the proxy takes its logger, then replaces it
+    cb.logger = _KEPT_LOGGERS[0][1]
+    addLoggerProxy(byref(cb))
+
+
 class Slave:
     """One instance of an FMU in this process through fmpy, with its log captured."""
 
@@ -48,11 +70,13 @@ class Slave:
             self.log.append((status, message.decode() if message else ""))
 
         cb = fmi2CallbackFunctions()
-        cb.logger = fmi2CallbackLoggerTYPE(logger)
+        thunk = fmi2CallbackLoggerTYPE(logger)
+        cb.logger = thunk
         cb.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
         cb.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
         addLoggerProxy(byref(cb))       # formats the variadic message before the Python logger
         self._callbacks = cb            # keep the ctypes objects alive
+        _KEPT_LOGGERS.append(("slave", thunk))
         self.fmu = FMU2Slave(guid=self.md.guid, unzipDirectory=fmpy.extract(str(path)),
                              modelIdentifier=self.md.coSimulation.modelIdentifier,
                              instanceName=name)
@@ -80,6 +104,7 @@ class Slave:
     def close(self):
         self.fmu.terminate()
         self.fmu.freeInstance()
+        _default_logger_back()
 
 
 def named(sys, inputs, outputs, name):
@@ -380,3 +405,39 @@ def test_export_arguments(tmp_path):
     (tmp_path / "b.fmu").write_bytes(b"")
     with pytest.raises(FileExistsError):
         export_pythonfmu(sys, tmp_path / "b.fmu")
+
+
+def test_a_closed_slave_gives_fmpys_logger_back(fmus, capsys):
+    # fmpy's logger proxy is process-wide (one pointer to the last Python logger):
+    # after a Slave with its own logger is closed and collected, an FMU on fmpy's
+    # default callbacks must log through fmpy's own printing logger again, not
+    # into the dead Slave's list (or through a freed callback: a crash).
+    import gc
+
+    from fmpy.fmi1 import FMICallException
+
+    reduced, path = fmus["lpv"]
+    s = Slave(path, "captured")
+    s.start()
+    s.set({"amb_a.i_x": math.nan})
+    assert any("refused" in m for m in _errors(s))       # its own log while it lives
+    log = s.log
+    s.close()
+    del s
+    gc.collect()
+    n_before = len(log)
+    capsys.readouterr()
+    md = fmpy.read_model_description(str(path))
+    vr = {v.name: v.valueReference for v in md.modelVariables}
+    other = fmpy.instantiate_fmu(fmpy.extract(str(path)), md, fmi_type="CoSimulation", debug_logging=True)
+    other.setupExperiment(startTime=0.0)
+    other.enterInitializationMode()
+    other.exitInitializationMode()
+    other.setReal([vr["amb_a.i_x"]], [math.nan])
+    with pytest.raises(FMICallException):
+        other.doStep(0.0, 1e-4)
+    other.terminate()
+    other.freeInstance()
+    printed = capsys.readouterr().out
+    assert "refused" in printed and "[ERROR]" in printed    # fmpy's printLogMessage format
+    assert len(log) == n_before                             # nothing reached the closed Slave
