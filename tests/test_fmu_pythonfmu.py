@@ -53,6 +53,13 @@ def _default_logger_back():
     addLoggerProxy(byref(cb))
 
 
+@pytest.fixture(scope="module", autouse=True)
+def _fmpy_logger_back_after_module():
+    """Whatever Slave was left open, the next module's FMUs log through fmpy's own logger."""
+    yield
+    _default_logger_back()
+
+
 class Slave:
     """One instance of an FMU in this process through fmpy, with its log captured."""
 
