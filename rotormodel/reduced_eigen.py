@@ -72,30 +72,26 @@ def _real_times(B: np.ndarray, C: np.ndarray) -> np.ndarray:
     return out.reshape(B.shape[0], W, k).transpose(1, 0, 2)
 
 
-def _qr_stacks(Mr, Ds, Ks, sh: np.ndarray, out: np.ndarray | None = None,
-               scratch: np.ndarray | None = None) -> np.ndarray:
-    """``Q_r(s_ij) = s_ij^2 M_r + s_ij D_i + K_i`` for a window, shape ``(W, k, m, m)``.
+def _qr_stacks(Mr, Ds, Ks, sh: np.ndarray, out: np.ndarray | None = None) -> np.ndarray:
+    """``Q_r(s_ij) = (s_ij M_r + D_i) s_ij + K_i`` for a window, shape ``(W, k, m, m)``.
 
     ``D``, ``K`` stacked per speed (``(W, m, m)``, real), ``sh`` the ``k``
-    eigenvalues of each speed. Written as real and imaginary parts into one
-    array: numpy's complex-times-real broadcasting over these stacks costs
-    several times more (measured 4.6 against 1.0 ms for a window of 12 speeds,
-    12 modes, 28 coordinates), for the same bits. ``out`` (complex) and
-    ``scratch`` (real), of that shape, are reused if given.
+    eigenvalues of each speed; ``out`` (complex, of that shape) is reused if
+    given. Horner's form in place, each matrix seen as a row of ``m^2``
+    entries: numpy's broadcasting of a complex factor over ``(m, m)`` blocks
+    with temporaries cost several times more (measured at 12 speeds, 10
+    modes, 32 coordinates: 0.62 ms against 1.49 ms for the real and
+    imaginary parts written apart, and 4.6 ms at first).
     """
     W, k = sh.shape
     m = Mr.shape[0]
     A = np.empty((W, k, m, m), complex) if out is None else out
-    tmp = np.empty((W, k, m, m)) if scratch is None else scratch
-    s2 = sh**2
-    Ar, Ai = A.real, A.imag
-    np.multiply(s2.real[..., None, None], Mr, out=Ar)
-    np.multiply(sh.real[..., None, None], Ds[:, None], out=tmp)
-    Ar += tmp
-    Ar += Ks[:, None]
-    np.multiply(s2.imag[..., None, None], Mr, out=Ai)
-    np.multiply(sh.imag[..., None, None], Ds[:, None], out=tmp)
-    Ai += tmp
+    A2 = A.reshape(W, k, m * m)
+    s3 = sh[..., None]
+    np.multiply(s3, Mr.reshape(1, 1, m * m), out=A2)
+    np.add(A2, Ds.reshape(W, 1, m * m), out=A2)
+    np.multiply(A2, s3, out=A2)
+    np.add(A2, Ks.reshape(W, 1, m * m), out=A2)
     return A
 
 

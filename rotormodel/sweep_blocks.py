@@ -197,8 +197,7 @@ class _ProjectedSweep:
         if sh is None:
             return None
         s = sh * om[:, None]
-        A4 = _qr_stacks(Mr, Ds, Ks, sh, out=wk.get("A", (W, nc, m, m), complex),
-                        scratch=wk.get("A_tmp", (W, nc, m, m)))
+        A4 = _qr_stacks(Mr, Ds, Ks, sh, out=wk.get("A", (W, nc, m, m), complex))
         Y = _null_vectors(A4.reshape(W * nc, m, m)).T.reshape(W, nc, m).transpose(0, 2, 1)
         Al = np.take(A4, cols, axis=1, out=wk.get("A_left", (W, nl, m, m), complex), mode="clip")
         Zl = _null_vectors(Al.reshape(W * nl, m, m), seed=11, adjoint=True).T.reshape(W, nl, m).transpose(0, 2, 1)
