@@ -13,6 +13,7 @@ import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
 from .null_space import _m_orthonormal, _start_vector
+from .reduced_eigen import _null_vectors, _qr_stack
 
 def _effective(model, speed: float) -> tuple[sp.csr_array, sp.csr_array, sp.csr_array]:
     return model.dynamic_matrices(speed)
@@ -62,7 +63,8 @@ def low_modes(M: np.ndarray, D: np.ndarray, K: np.ndarray, N: np.ndarray,
         the first-order matrix (``"eig"``), or, for a few modes of a larger
         problem, by one step of inverse iteration on ``s^2 M + s D + K`` at
         each eigenvalue, which is then solved without vectors (``"inverse"``:
-        about a third less for 13 modes of a 61-DOF block).
+        about a fifth less for 13 modes of a 61-DOF block, measured 8.5
+        against 10.7 ms).
 
     Returns
     -------
@@ -88,26 +90,6 @@ def low_modes(M: np.ndarray, D: np.ndarray, K: np.ndarray, N: np.ndarray,
         raise ValueError(f"vectors = {vectors!r}: expected 'eig' or 'inverse'")
     s_out, V_out, rigid = _low_modes_scaled(M, D, K, N, n_modes, vectors == "inverse")
     return s_out * omega0, V_out, rigid
-
-
-def _inverse_iteration(M, D, K, s: np.ndarray) -> np.ndarray:
-    """A null vector of ``s_i^2 M + s_i D + K`` for each eigenvalue ``s_i`` (one solve each, unit norm).
-
-    One solve with a fixed random right-hand side multiplies the null
-    direction by the inverse of the smallest singular value (round-off) and
-    any other by at most the inverse of the gap to the next. An exactly
-    singular matrix (a zero pivot) is shifted by 1e-14 of its largest entry.
-    """
-    n = M.shape[0]
-    s3 = s[:, None, None]
-    A = s3**2 * M + s3 * D + K
-    b = np.random.default_rng(7).standard_normal((s.size, n, 1)) + 0j
-    try:
-        z = np.linalg.solve(A, b)
-    except np.linalg.LinAlgError:
-        z = np.linalg.solve(A + (1e-14 * np.abs(A).max(axis=(1, 2)))[:, None, None] * np.eye(n), b)
-    z = z[..., 0].T
-    return z / np.linalg.norm(z, axis=0)
 
 
 def _low_modes_scaled(M, D, K, N, n_modes, inverse: bool = False):
@@ -175,7 +157,7 @@ def _low_modes_scaled(M, D, K, N, n_modes, inverse: bool = False):
     freq = np.where(np.abs(s[idx].imag) <= imag_tol[idx], 0.0, s[idx].imag)
     idx = idx[np.lexsort((np.abs(s[idx]), freq))]
     s_out = np.concatenate([np.zeros(n_rigid, complex), s[idx]])
-    V_out = np.concatenate([rigid_vecs, Phi[:, idx] if W is not None else _inverse_iteration(M, D, K, s[idx])],
+    V_out = np.concatenate([rigid_vecs, Phi[:, idx] if W is not None else _null_vectors(_qr_stack(M, D, K, s[idx]))],
                            axis=1)
     rigid = np.zeros(s_out.size, bool)
     rigid[:n_rigid] = True

@@ -69,7 +69,8 @@ def stiffness_null_space(K: np.ndarray | sp.sparray) -> np.ndarray:
         Sd = 0.5 * (Sd + Sd.T)
         # a Cholesky factorization of S - tol I that succeeds proves every
         # eigenvalue above tol (to its backward error, n eps |S|, far below
-        # tol): no null direction, for a fortieth of the eigen-solve's cost
+        # tol): no null direction, for a ninth of the eigen-solve's cost
+        # (0.28 against 2.6 ms at 124 DOFs)
         try:
             la.cholesky(Sd - tol * np.eye(n), lower=True, check_finite=False)
             return np.zeros((n, 0))

@@ -214,3 +214,40 @@ kyy = 1.0e6
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", RuntimeWarning)
         assert main(["modes", "--rotor", str(path)]) == 2
+
+
+def test_low_modes_vectors_by_inverse_iteration_are_eigenvectors():
+    # A free-free spinning shaft (rigid-body modes deflated) solved with the
+    # eigenvalues alone and one step of inverse iteration per mode: every
+    # flexible pair must satisfy (s^2 M + s D + K) phi = 0 (independent
+    # criterion: the normwise backward error, computed here) to 1e-11 for the
+    # elastic modes and 1e-7 for the slow gyroscopic precession at 4.5 rad/s,
+    # whose eigenvalue round-off bounds it (the eigenvector path reaches 1e-7
+    # there too), and every eigenvalue must equal the shifted dense companion
+    # solve built here to 1e-8.
+    from rotormodel.low_modes import low_modes
+    from rotormodel.null_space import stiffness_null_space
+
+    shaft = [rm.ShaftElement(0.05, 0.04, _material(7800.0)) for _ in range(8)]
+    model = rm.Rotor(shaft=shaft).assemble()
+    w = 300.0
+    M, C, K = (X.toarray() for X in model.dynamic_matrices(w))
+    N = stiffness_null_space(K)
+    s, Phi, rigid = low_modes(M, C, K, N, 10, vectors="inverse")
+    n = M.shape[0]
+    # reference: with s = p + sigma (sigma = -1 rad/s, real, below every mode)
+    # K + sigma C + sigma^2 M is regular, and the largest 1/p of its companion
+    # matrix are the low modes to full relative accuracy
+    sigma = -1.0
+    X = la.solve(K + sigma * C + sigma**2 * M, np.hstack([M, C + 2 * sigma * M]))
+    mu = la.eigvals(np.block([[np.zeros((n, n)), np.eye(n)], [-X[:, :n], -X[:, n:]]]))
+    ref = 1.0 / mu[np.abs(mu) > 0.0] + sigma
+    flex = ~rigid
+    assert np.count_nonzero(flex) >= 4
+    for x, phi in zip(s[flex], Phi[:, flex].T):
+        r = (x**2 * M + x * C + K) @ phi
+        scale = abs(x) ** 2 * np.linalg.norm(M @ phi) + abs(x) * np.linalg.norm(C @ phi) + np.linalg.norm(K @ phi)
+        assert np.linalg.norm(r) / scale < (1e-11 if abs(x) > 100.0 else 1e-7)
+        assert np.min(np.abs(ref - x)) / abs(x) < 1e-8
+    with pytest.raises(ValueError, match="vectors = 'all'"):
+        low_modes(M, C, K, N, 10, vectors="all")
