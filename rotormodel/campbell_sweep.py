@@ -125,7 +125,7 @@ def _sweeper(model, b: int, blk, n_modes: int, n_comp: int, method: str):
     if key not in model._cache:
         model._cache[key] = ProjectedSolver(blk, n_modes)
     solver = model._cache[key]
-    return _ProjectedSweep(solver, k, fixed=blk.speed_independent)
+    return _ProjectedSweep(solver, k, fixed=blk.speed_independent, rtol=EIG_RTOL)
 
 
 def sweep_by_blocks(model: Model, speeds: np.ndarray, n_modes: int, n_comp: int, method: str,
@@ -245,6 +245,8 @@ def sweep_by_blocks(model: Model, speeds: np.ndarray, n_modes: int, n_comp: int,
                 bad = est > EIG_RTOL
                 if not np.any(bad) or attempt == MAX_ENRICH:
                     worst = max(worst, float(est.max(initial=0.0)))
+                    if k:
+                        sw.note(k, float(est.max(initial=0.0)))
                     break
                 if work is None:          # estimated in the batch: the corrections from its vectors
                     work = sw.work_at(k, speed, assign)

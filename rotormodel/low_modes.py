@@ -164,6 +164,60 @@ def _low_modes_scaled(M, D, K, N, n_modes, inverse: bool = False):
     return s_out, V_out, rigid
 
 
+def undamped_low_modes(M: np.ndarray, K: np.ndarray, N: np.ndarray, n_modes: int):
+    """:func:`low_modes` of an undamped symmetric part (``D = 0``), by one dense ``eigh``.
+
+    Without damping or gyroscopic terms the modes are ``s = i omega`` of the
+    symmetric pencil ``(K, M)``: on the M-orthogonal complement ``Q`` of the
+    rigid-body motions ``N``, ``eigh(Q^T M Q, Q^T K Q)`` (``theta = 1 /
+    omega^2``, the lowest modes the largest ``theta``, as in shift-invert)
+    costs a fraction of the companion solve of twice the size (measured 0.5
+    against 3.1 ms for the 31 torsional DOFs of a free rotor). The result is
+    that of :func:`low_modes`: rigid-body modes (exact zeros, the columns of
+    ``N``) first, then ascending frequency, vectors of unit 2-norm.
+
+    Returns ``None`` where the dense solve is not to be trusted, for the
+    caller's general path: a stiffness not positive definite on ``Q``, a
+    mass singular on the wanted modes, or a residual above 1e-10 (LAPACK's
+    backward error is relative to the largest entries of ``L^-1 M L^-T``,
+    which a mass spread of 1e10 makes too coarse for the low modes).
+    """
+    alpha = float(np.abs(M).max(initial=0.0)) or 1.0
+    beta = float(np.abs(K).max(initial=0.0)) or alpha
+    Ms, Ks = M / alpha, K / beta
+    n = M.shape[0]
+    Nm = _m_orthonormal(N, Ms)
+    r = Nm.shape[1]
+    Q = la.null_space(Nm.T @ Ms) if r else None
+    Mq, Kq = (Q.T @ Ms @ Q, Q.T @ Ks @ Q) if r else (Ms, Ks)
+    m = n - r
+    k = min(max(n_modes - r, 0), m)
+    n_rigid = min(r, n_modes)
+    if k:
+        try:
+            theta, U = la.eigh(Mq, Kq, subset_by_index=[m - k, m - 1], check_finite=False)
+        except (la.LinAlgError, ValueError):
+            return None
+        theta, U = theta[::-1], U[:, ::-1]
+        if not np.all(theta > 0):
+            return None
+        lam = 1.0 / theta
+        KP, MP = Kq @ U, (Mq @ U) * lam
+        res = np.linalg.norm(KP - MP, axis=0) / np.maximum(
+            np.linalg.norm(KP, axis=0) + np.linalg.norm(MP, axis=0), 1e-300)
+        if not np.all(res <= 1e-10):
+            return None
+        Phi = Q @ U if r else U
+        s = 1j * np.sqrt(lam * (beta / alpha))
+    else:
+        Phi, s = np.zeros((n, 0)), np.zeros(0, complex)
+    V = np.concatenate([Nm[:, :n_rigid], Phi], axis=1)
+    V = (V / np.linalg.norm(V, axis=0)).astype(complex)
+    rigid = np.zeros(n_rigid + s.size, bool)
+    rigid[:n_rigid] = True
+    return np.concatenate([np.zeros(n_rigid, complex), s]), V, rigid
+
+
 def undamped_modes(K: np.ndarray | sp.sparray, M: np.ndarray | sp.sparray, k: int, N: np.ndarray, *,
                    dense_limit: int = 0) -> tuple[np.ndarray, np.ndarray, float]:
     """The ``k`` lowest modes of ``(K, M)`` by sparse shift-invert, rigid-body ones exact.

@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from .low_modes import undamped_low_modes
 from .modal import ProjectedSolver, _merge_order, low_modes, stiffness_null_space
 from .reduced_eigen import (
     CLUSTER_RTOL,
@@ -91,8 +92,10 @@ class _Certificate:
 class _ProjectedSweep:
     """One family block swept on its Ritz basis, with the tracked branches certified."""
 
-    def __init__(self, solver: ProjectedSolver, n_comp: int, fixed: bool = False):
+    def __init__(self, solver: ProjectedSolver, n_comp: int, fixed: bool = False, rtol: float = np.inf):
         self.solver = solver
+        self.rtol = rtol          # the sweep's accepted estimate (:meth:`note`, :meth:`_room`)
+        self._notes = []          # (speed index, basis size, worst accepted estimate)
         self.n_comp = n_comp      # candidates at the first speed, where the branches are chosen
         self.n_cand = n_comp      # candidates at the later speeds (:meth:`track`)
         self.hint = None          # candidates the last speed assigned: the batch estimates those
@@ -112,6 +115,34 @@ class _ProjectedSweep:
         a branch crosses another mode; such a speed is estimated on its own).
         """
         self.n_cand = min(self.n_comp, n_branches + max(4, n_branches // 2))
+
+    def note(self, k: int, worst: float) -> None:
+        """The worst estimate of the branches accepted at ``speeds[k]`` (the window's forecast)."""
+        self._notes.append((k, self.solver.V.shape[1], worst))
+        del self._notes[:-2]
+
+    def _room(self, k: int) -> int:
+        """Speeds from ``speeds[k]`` up to the first where the basis is forecast to fail, inclusive.
+
+        The estimates of a fixed basis grow nearly geometrically with the
+        speed (on the benchmark rotors by 1.2 to 1.4 a step), so the last two
+        accepted ones forecast the speed where a branch first passes
+        ``rtol``: the window ends there, since the enlargement it then needs
+        discards the rest of the window (the basis grows; the speeds after it
+        are solved again). A wrong forecast costs a window call or a few
+        discarded speeds, never accuracy: every speed is certified. No
+        forecast (``WINDOW``) without two estimates on the current basis or
+        where they do not grow.
+        """
+        m = self.solver.V.shape[1]
+        if len(self._notes) < 2:
+            return WINDOW
+        (k1, m1, e1), (k2, m2, e2) = self._notes
+        if not (m1 == m2 == m and k1 < k2 < k + 1 and 0 < e1 < e2 and e2 < self.rtol):
+            return WINDOW
+        rate = np.log(e2 / e1) / (k2 - k1)           # per speed step
+        steps = np.log(self.rtol / e2) / rate        # from speeds[k2] to the forecast crossing
+        return int(min(WINDOW, max(1, np.ceil(k2 + steps) - k + 1)))
 
     @property
     def M(self) -> np.ndarray:
@@ -140,7 +171,7 @@ class _ProjectedSweep:
         if win is None or win["size"] != self.solver.V.shape[1] or not win["k0"] <= k < win["k1"]:
             grown = win is not None and win["size"] != self.solver.V.shape[1]
             self._width = FIRST_WINDOW if grown else min(2 * self._width, WINDOW)
-            win = self._win = self._batch(k, speeds)
+            win = self._win = self._batch(k, speeds, min(self._width, self._room(k)))
         if win is None:
             return self.candidates(float(speeds[k]))
         i = k - win["k0"]
@@ -154,7 +185,7 @@ class _ProjectedSweep:
             return win["est"][k - win["k0"]][assign], None
         return self.estimate(float(speeds[k]), s[assign], Y[:, assign], rigid[assign], s)
 
-    def _batch(self, k0: int, speeds: np.ndarray):
+    def _batch(self, k0: int, speeds: np.ndarray, width: int):
         """Candidates and their error estimates at the window's speeds from ``k0``, stacked.
 
         The per-speed work of :func:`reduced_low_modes` and :meth:`estimate`
@@ -169,7 +200,7 @@ class _ProjectedSweep:
         sv = self.solver
         if sv.null.shape[1]:
             return None
-        ws = np.asarray(speeds[k0:k0 + self._width], float)
+        ws = np.asarray(speeds[k0:k0 + width], float)
         W, nc = ws.size, self.n_cand
         cols = np.arange(nc) if self.hint is None else np.unique(self.hint[self.hint < nc])
         nl = cols.size
@@ -316,7 +347,9 @@ def _dense_candidates(block, speed: float, n_modes: int, parts: list | None = No
 def _dense_part(M: np.ndarray, D: np.ndarray, K: np.ndarray, n_modes: int):
     """Dense solve of ``(s^2 M + s D + K) phi = 0`` for its lowest modes: ``(s, Phi, rigid)``.
 
-    Without rigid-body modes, by :func:`reduced_low_modes` (eigenvalues of the
+    An undamped symmetric part (no damping, gyroscopic or circulatory
+    term: the torsion of a rotor) by :func:`rotormodel.low_modes.undamped_low_modes`.
+    Otherwise, without rigid-body modes, by :func:`reduced_low_modes` (eigenvalues of the
     companion matrix, vectors by inverse iteration: measured 8.5 against 10.7
     ms with the companion's eigenvectors for the 61-DOF axial-torsional block
     of the benchmark rotor); with them, or for a singular stiffness, by
@@ -324,6 +357,10 @@ def _dense_part(M: np.ndarray, D: np.ndarray, K: np.ndarray, n_modes: int):
     by inverse iteration too).
     """
     N = stiffness_null_space(K)
+    if not D.any() and np.array_equal(K, K.T) and np.array_equal(M, M.T):
+        out = undamped_low_modes(M, K, N, n_modes)
+        if out is not None:
+            return out
     if N.shape[1] == 0:
         try:
             return reduced_low_modes(M, D, K, n_modes)

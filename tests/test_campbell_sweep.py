@@ -263,3 +263,36 @@ def test_sweeps_in_threads_and_in_sequence_agree_to_the_bit():
     np.testing.assert_array_equal(again[0], first[0])
     np.testing.assert_array_equal(again[1], first[0])
     np.testing.assert_array_equal(again[2], first[1])
+
+
+def test_window_forecast_discards_fewer_speeds_and_changes_no_verdict(monkeypatch):
+    # A window ends where the last two accepted estimates forecast the basis to
+    # fail (`_ProjectedSweep._room`). Counted here: the speeds the windows
+    # solve, with the forecast and with it switched off (every window its full
+    # width), on the torsion-free benchmark rotor. Measured when written: 53
+    # against 60 for the 50 speeds after rest. Both sweeps are certified
+    # (EIG_RTOL = 1e-9 each) and promise 1e-8 against the dense solve
+    # (`test_branch_passing_a_mode_of_its_block_stays_certified` checks that
+    # for this rotor): they must agree to 2e-8 relative, branch for branch.
+    from rotormodel import sweep_blocks
+
+    speeds = np.linspace(0.0, 3000.0, 51)
+    batch = sweep_blocks._ProjectedSweep._batch
+    solved = []
+
+    def counted(self, k0, sp, width):
+        solved.append(min(width, sp.size - k0))
+        return batch(self, k0, sp, width)
+
+    monkeypatch.setattr(sweep_blocks._ProjectedSweep, "_batch", counted)
+    with_forecast = _torsion_free_rotor().assemble().campbell(speeds, n_modes=9, progress=False)
+    n_forecast, solved[:] = sum(solved), []
+    monkeypatch.setattr(sweep_blocks._ProjectedSweep, "_room", lambda self, k: sweep_blocks.WINDOW)
+    without = _torsion_free_rotor().assemble().campbell(speeds, n_modes=9, progress=False)
+    n_full = sum(solved)
+    assert speeds.size - 1 <= n_forecast < n_full
+    a, b = with_forecast.eigenvalues, without.eigenvalues
+    assert np.array_equal(np.isnan(a), np.isnan(b))
+    ok = np.isfinite(a) & (np.abs(b) > 0)
+    assert np.all(np.abs(a[ok] - b[ok]) <= 2e-8 * np.abs(b[ok]))
+    np.testing.assert_array_equal(with_forecast.family, without.family)

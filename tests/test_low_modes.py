@@ -251,3 +251,57 @@ def test_low_modes_vectors_by_inverse_iteration_are_eigenvectors():
         assert np.min(np.abs(ref - x)) / abs(x) < 1e-8
     with pytest.raises(ValueError, match="vectors = 'all'"):
         low_modes(M, C, K, N, 10, vectors="all")
+
+
+def _chain(n, mass, k, fixed):
+    """``n`` equal masses joined by ``n - 1`` equal springs; ``fixed``: a spring to ground at one end."""
+    M = mass * np.eye(n)
+    K = np.zeros((n, n))
+    for i in range(n - 1):
+        K[np.ix_([i, i + 1], [i, i + 1])] += k * np.array([[1.0, -1.0], [-1.0, 1.0]])
+    if fixed:
+        K[0, 0] += k
+    return M, K
+
+
+@pytest.mark.parametrize("fixed", [False, True])
+def test_undamped_low_modes_of_a_spring_chain_against_closed_form(fixed):
+    # Independent reference: the lumped chain's closed form (e.g. Meirovitch,
+    # Fundamentals of Vibrations, 2001, sec. 8.10). Free-free:
+    # omega_j = 2 sqrt(k/m) sin(j pi / (2 n)), j = 0 (rigid) .. n-1; one end
+    # on a spring of the same k to ground: omega_j = 2 sqrt(k/m)
+    # sin((2j - 1) pi / (2 (2n + 1))), j = 1..n (masses 1e-6 kg, springs 1e9
+    # N/m: frequencies up to 6e7 rad/s). Tolerance 1e-10 relative.
+    from rotormodel.low_modes import undamped_low_modes
+    from rotormodel.null_space import stiffness_null_space
+
+    n, mass, k = 12, 1e-6, 1e9
+    M, K = _chain(n, mass, k, fixed)
+    s, Phi, rigid = undamped_low_modes(M, K, stiffness_null_space(K), 6)
+    j = np.arange(1, 7) if fixed else np.arange(0, 6)
+    arg = (2 * j - 1) * np.pi / (2 * (2 * n + 1)) if fixed else j * np.pi / (2 * n)
+    ref = 2.0 * np.sqrt(k / mass) * np.sin(arg)
+    assert np.count_nonzero(rigid) == (0 if fixed else 1) and np.all(s[rigid] == 0.0)
+    assert np.all(s.real == 0.0)
+    np.testing.assert_allclose(s.imag[~rigid], ref[ref > 0.0], rtol=1e-10)
+    # the vectors are modes: (K - omega^2 M) phi = 0 (relative to |K phi|; for
+    # the rigid one, to |K| |phi|), unit 2-norm
+    res = np.linalg.norm(K @ Phi + (M @ Phi) * (s**2)[None, :], axis=0)
+    assert np.all(res[~rigid] <= 1e-10 * np.linalg.norm(K @ Phi[:, ~rigid], axis=0))
+    assert np.all(res[rigid] <= 1e-13 * np.linalg.norm(K, 2))
+    np.testing.assert_allclose(np.linalg.norm(Phi, axis=0), 1.0, rtol=1e-12)
+
+
+def test_undamped_low_modes_leave_what_they_cannot_trust():
+    # A stiffness that is not positive definite off its null space (a negative
+    # spring: no real frequency) is handed back (None) for the general path,
+    # and the sweep's dense part then gives the unstable real pair of the
+    # general solve: s = +/- sqrt(k/m) with k/m = 4 for the mode found here.
+    from rotormodel.low_modes import undamped_low_modes
+    from rotormodel.null_space import stiffness_null_space
+    from rotormodel.sweep_blocks import _dense_part
+
+    M, K = np.eye(2), np.array([[-4.0, 0.0], [0.0, 9.0]])
+    assert undamped_low_modes(M, K, stiffness_null_space(K), 2) is None
+    s, _, _ = _dense_part(M, np.zeros((2, 2)), K, 2)
+    assert np.min(np.abs(s - 2.0)) < 1e-12 or np.min(np.abs(s + 2.0)) < 1e-12
