@@ -201,3 +201,36 @@ def test_reduced_coordinates_each_belong_to_one_family(method):
     cross = np.ix_(fam == "lateral", fam == "axial-torsional")
     for X in (red.M, red.C, red.G, red.K, red.K_w, red.M_ni, red.K_amb):
         assert np.all(X[cross] == 0.0)
+
+
+@pytest.mark.parametrize("canonical", [True, False])
+def test_block_matrices_equal_scipys_submatrices(canonical):
+    # Independent reference: scipy's fancy indexing X[idx][:, idx] of each
+    # group. The direct CSR build (canonical input) and the coordinate
+    # constructor (input with duplicate entries, summed) must both give it,
+    # the first in canonical form.
+    from rotormodel.family_blocks import _block_csr, _coo
+
+    rng = np.random.default_rng(3)
+    n = 40
+    X = sp.random_array((n, n), density=0.2, rng=rng, format="csr")
+    if not canonical:     # the same matrix, each row's entries twice (halves), columns unsorted
+        rows = [np.r_[X.indices[a:b], X.indices[a:b]][::-1] for a, b in zip(X.indptr[:-1], X.indptr[1:])]
+        vals = [np.r_[X.data[a:b], X.data[a:b]][::-1] / 2 for a, b in zip(X.indptr[:-1], X.indptr[1:])]
+        X = sp.csr_array((np.concatenate(vals), np.concatenate(rows), 2 * X.indptr), shape=(n, n))
+    row, col, data, is_canonical = _coo(X)
+    assert is_canonical == canonical
+    owner = rng.integers(0, 2, n)
+    for g in (0, 1):
+        idx = np.flatnonzero(owner == g)
+        local = np.zeros(n, int)
+        local[idx] = np.arange(idx.size)
+        keep = (owner[row] == g) & (owner[col] == g)
+        B = _block_csr(row, col, data, keep, local, idx.size, is_canonical)
+        ref = sp.csr_array(X)[idx][:, idx].toarray()
+        np.testing.assert_allclose(B.toarray(), ref, rtol=1e-15, atol=0.0)
+        if canonical:
+            C = B.copy()
+            C.sum_duplicates()
+            np.testing.assert_array_equal(C.indices, B.indices)
+            np.testing.assert_array_equal(C.indptr, B.indptr)
