@@ -58,17 +58,21 @@ def main() -> None:
     t0 = time.perf_counter()
     build(job["rotor"]).run_modal(speed=float(speeds[0]), num_modes=2 * (n_modes + 2))
     t_first_modal = time.perf_counter() - t0
-    t0 = time.perf_counter()
-    rotor = build(job["rotor"])
-    t_build = time.perf_counter() - t0
-
     timed = speeds
     n_timed = job.get("n_timed_speeds")
     if n_timed is not None and n_timed < speeds.size:
         timed = speeds[np.unique(np.linspace(0, speeds.size - 1, int(n_timed)).round().astype(int))]
-    t0 = time.perf_counter()
-    rotor.run_campbell(timed, frequencies=n_modes)
-    t_campbell = (time.perf_counter() - t0) * speeds.size / timed.size
+    # best of `repeat`, each on a new rotor object (run_modal is memoized per
+    # speed on the object), as the rotormodel side takes its best
+    t_all = []
+    for _ in range(max(1, int(job.get("repeat", 1)))):
+        t0 = time.perf_counter()
+        rotor = build(job["rotor"])
+        t_build = time.perf_counter() - t0
+        t0 = time.perf_counter()
+        rotor.run_campbell(timed, frequencies=n_modes)
+        t_all.append((time.perf_counter() - t0) * speeds.size / timed.size)
+    t_campbell = min(t_all)
 
     compare = {}
     for w in job["compare_speeds"]:
@@ -80,6 +84,7 @@ def main() -> None:
     out = {"ross_version": ross.__version__, "numpy_version": np.__version__,
                "python": sys.version.split()[0], "n_dofs": int(rotor.ndof),
                "t_import": t_import, "t_first_modal": t_first_modal, "t_build": t_build, "t_campbell": t_campbell,
+               "t_campbell_all": t_all,
                "n_timed_speeds": int(timed.size), "n_speeds": int(speeds.size),
                "eigenvalues": compare}
     # ROSS's dependencies print notices on standard output at import: the result

@@ -23,8 +23,11 @@ imported and the peak resident memory of a process only grows:
   criterion of each branch between consecutive speeds (``CampbellResult.mac``);
 * ROSS (``--ross-python``, an interpreter with ross-rotordynamics): the same
   rotor built in both codes (``rotor_spec``), ``run_campbell(speeds,
-  frequencies=8)`` timed in the same thread setting, eigenvalues compared at
-  the first and the last speed, and the time ratio.
+  frequencies=8)`` timed in the same thread setting, best of
+  ``--ross-repeat`` sweeps on new rotor objects (as rotormodel's side is
+  best of ``--repeat``: on a shared virtual machine, whose speed drifts by
+  up to 1.6x for seconds at a time, minima compare like with like),
+  eigenvalues compared at the first and the last speed, and the time ratio.
 """
 
 from __future__ import annotations
@@ -234,7 +237,7 @@ def run_worker(job: dict, threads: str) -> dict:
     return json.loads(r.stdout.strip().splitlines()[-1])
 
 
-def run_ross(python: str, n_elements: int, threads: str, n_timed: int | None) -> dict:
+def run_ross(python: str, n_elements: int, threads: str, n_timed: int | None, repeat: int = 1) -> dict:
     import numpy as np
 
     sys.path.insert(0, str(HERE))
@@ -242,7 +245,8 @@ def run_ross(python: str, n_elements: int, threads: str, n_timed: int | None) ->
 
     speeds = np.linspace(*SPEEDS)
     job = {"rotor": rotor_spec(n_elements), "speeds": speeds.tolist(), "n_modes": N_MODES,
-           "compare_speeds": [float(speeds[0]), float(speeds[-1])], "n_timed_speeds": n_timed}
+           "compare_speeds": [float(speeds[0]), float(speeds[-1])], "n_timed_speeds": n_timed,
+           "repeat": repeat}
     r = subprocess.run([python, str(HERE / "_ross_campbell.py")], input=json.dumps(job),
                        env=thread_env(threads), capture_output=True, text=True)
     lines = [ln for ln in r.stdout.splitlines() if ln.startswith(MARKER)]
@@ -308,6 +312,9 @@ def main(argv=None) -> None:
     p.add_argument("--ross-speeds", default="51,3",
                    help="speeds timed in ROSS per element count, the time scaled to 51 (default 51,3: "
                         "all at 30 elements, 3 at 300, where ROSS takes minutes)")
+    p.add_argument("--ross-repeat", default="3,1",
+                   help="ROSS sweeps per element count, best taken, each on a new rotor object "
+                        "(default 3,1: 3 at 30 elements, 1 at 300)")
     p.add_argument("--json", help="also write every figure to this file")
     p.add_argument("--worker", help=argparse.SUPPRESS)
     a = p.parse_args(argv)
@@ -323,6 +330,8 @@ def main(argv=None) -> None:
     checks = [float(x) for x in a.check_speeds.split(",")] if a.check_speeds.strip() else []
     ross_speeds = [int(x) for x in a.ross_speeds.split(",")]
     ross_speeds += [ross_speeds[-1]] * (len(elements) - len(ross_speeds))
+    ross_repeat = [int(x) for x in a.ross_repeat.split(",")]
+    ross_repeat += [ross_repeat[-1]] * (len(elements) - len(ross_repeat))
     report: dict = {"python": sys.version.split()[0], "cpus": os.cpu_count(),
                     "load_average": os.getloadavg()}
     print(f"python {report['python']}, {report['cpus']} CPUs, load average "
@@ -353,7 +362,7 @@ def main(argv=None) -> None:
     n_speeds = SPEEDS[2]
     report["runs"] = []
     for t_i, t in enumerate(threads):
-        for n_el, n_ross in zip(elements, ross_speeds):
+        for n_el, n_ross, n_rep in zip(elements, ross_speeds, ross_repeat):
             job = {"n_elements": n_el, "variant": "bench", "repeat": a.repeat,
                    "check_speeds": checks if t_i == 0 else []}
             r = run_worker(job, t)
@@ -373,17 +382,19 @@ def main(argv=None) -> None:
             if ross_ok:
                 ours = run_worker({"n_elements": n_el, "variant": "ross", "repeat": a.repeat,
                                    "check_speeds": []}, t)
-                ross = run_ross(a.ross_python, n_el, t, None if n_ross >= n_speeds else n_ross)
+                ross = run_ross(a.ross_python, n_el, t, None if n_ross >= n_speeds else n_ross, n_rep)
                 agree = compare_with_ross(ours, ross)
                 ratio = ross["t_campbell"] / ours["t_campbell"]
                 row.update(rotormodel_free_torsion=ours, ross=ross, ross_agreement=agree, ratio=ratio)
                 timed = ("" if ross["n_timed_speeds"] == n_speeds else
                          f", {ross['n_timed_speeds']} speeds timed and scaled to {n_speeds}")
                 print(f"    vs ROSS {ross['ross_version']} (torsion free in both; {ross['n_dofs']} DOFs): "
-                      f"ROSS run_campbell {ross['t_campbell']:.2f} s{timed} (after its one-off numba "
+                      f"ROSS run_campbell {ross['t_campbell']:.2f} s{timed} (best of {len(ross['t_campbell_all'])}: "
+                      f"{', '.join(f'{x:.2f}' for x in ross['t_campbell_all'])}; after its one-off numba "
                       f"compilation, {ross['t_first_modal']:.1f} s in the first run_modal), rotormodel "
-                      f"{ours['t_campbell']:.3f} s ({ours['n_modes']} branches, {ours['rigid_branches']} "
-                      f"rigid) -> {ratio:.0f}x; eigenvalues at {SPEEDS[0]:g} and {SPEEDS[1]:g} rad/s "
+                      f"{ours['t_campbell']:.3f} s (best of {a.repeat}: "
+                      f"{', '.join(f'{x:.3f}' for x in ours['t_campbell_all'])}; {ours['n_modes']} branches, "
+                      f"{ours['rigid_branches']} rigid) -> {ratio:.0f}x; eigenvalues at {SPEEDS[0]:g} and {SPEEDS[1]:g} rad/s "
                       f"agree to {agree:.1e} relative")
             report["runs"].append(row)
     print(f"goals: import {imp['importtime']:.4f} s <= {IMPORT_GOAL} s "
