@@ -164,7 +164,8 @@ def _low_modes_scaled(M, D, K, N, n_modes, inverse: bool = False):
     return s_out, V_out, rigid
 
 
-def undamped_low_modes(M: np.ndarray, K: np.ndarray, N: np.ndarray, n_modes: int):
+def undamped_low_modes(M: np.ndarray, K: np.ndarray, N: np.ndarray,
+                       n_modes: int) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
     """:func:`low_modes` of an undamped symmetric part (``D = 0``), by one dense ``eigh``.
 
     Without damping or gyroscopic terms the modes are ``s = i omega`` of the
@@ -181,6 +182,22 @@ def undamped_low_modes(M: np.ndarray, K: np.ndarray, N: np.ndarray, n_modes: int
     mass singular on the wanted modes, or a residual above 1e-10 (LAPACK's
     backward error is relative to the largest entries of ``L^-1 M L^-T``,
     which a mass spread of 1e10 makes too coarse for the low modes).
+
+    Parameters
+    ----------
+    M, K : ndarray (n, n)
+        Symmetric mass [kg, kg m^2] and stiffness [N/m, N m/rad].
+    N : ndarray (n, r)
+        Null space of ``K`` (rigid-body motions), possibly empty.
+    n_modes : int
+        Modes wanted, rigid-body ones included.
+
+    Returns
+    -------
+    tuple or None
+        ``(s, V, rigid)`` as :func:`low_modes`: eigenvalues [rad/s, complex,
+        ``i omega``], unit 2-norm vectors by column and rigid-body flags; or
+        ``None`` (above).
     """
     alpha = float(np.abs(M).max(initial=0.0)) or 1.0
     beta = float(np.abs(K).max(initial=0.0)) or alpha
