@@ -243,7 +243,9 @@ def least_damped_blade_mode(report: StabilityReport, nodal_diameter: int = 0,
     ----------
     report : StabilityReport
         A report of :func:`controllers.stability` on a rotor with a blade row
-        named ``row1`` (modes labelled ``"row1 (<k> ND)"``).
+        named ``row1``; its modes are chosen by their dominant component and
+        family (``ClosedLoopModes.components``, ``families``: 0 ND is the
+        axial-torsional family, 1 ND the lateral), not by their labels' text.
     nodal_diameter : int
         Nodal diameter of the blade modes, 0 or 1.
     max_frequency_hz : float
@@ -254,11 +256,21 @@ def least_damped_blade_mode(report: StabilityReport, nodal_diameter: int = 0,
     list of (float, float)
         Per entry of ``report.modes``: the mode's frequency [Hz] and damping
         ratio [-].
+
+    Raises
+    ------
+    ValueError
+        For a ``nodal_diameter`` other than 0 or 1.
     """
+    from rotormodel.dofs import AXIAL_TORSIONAL, LATERAL
+
+    if nodal_diameter not in (0, 1):
+        raise ValueError(f"nodal_diameter = {nodal_diameter!r}: allowed 0 or 1")
+    family = AXIAL_TORSIONAL if nodal_diameter == 0 else LATERAL
     out = []
-    tag = f"row1 ({nodal_diameter} ND)"
     for md in report.modes:
-        idx = [k for k, l in enumerate(md.labels) if l == tag and md.frequencies_hz[k] <= max_frequency_hz]
+        idx = [k for k, (c, f) in enumerate(zip(md.components, md.families))
+               if c == "row1" and f == family and md.frequencies_hz[k] <= max_frequency_hz]
         k = min(idx, key=lambda k: (round(md.damping_ratio[k], 12), md.frequencies_hz[k]))
         out.append((float(md.frequencies_hz[k]), float(md.damping_ratio[k])))
     return out

@@ -93,11 +93,14 @@ class _Point:
     poles: np.ndarray
 
 
-def _labels(reduced, vectors: np.ndarray, coordinates=None) -> list[str]:
-    """What each closed-loop mode moves: dominant component and family.
+def _dominant(reduced, vectors: np.ndarray, coordinates=None) -> list[tuple]:
+    """What each closed-loop mode moves: ``(component, family)`` per mode.
 
-    ``coordinates`` maps the loop's states to the reduced coordinates (carried
-    by :func:`close_loop`; default: the first ``n_coordinates`` states).
+    The component with the largest share of the mode's kinetic energy and
+    the family holding more than half of it; ``("controller", None)`` for a
+    mode of the controller's states alone. ``coordinates`` maps the loop's
+    states to the reduced coordinates (carried by :func:`close_loop`;
+    default: the first ``n_coordinates`` states).
     """
     from rotormodel.dofs import AXIAL_TORSIONAL, LATERAL
 
@@ -111,21 +114,31 @@ def _labels(reduced, vectors: np.ndarray, coordinates=None) -> list[str]:
     for v in vectors.T:
         q = v[:n] if coordinates is None else coordinates @ v
         if np.linalg.norm(q) < 1e-9 * max(np.linalg.norm(v), 1e-300):
-            out.append("controller")
+            out.append(("controller", None))
             continue
         phi = reduced.basis @ q
         e = np.real(np.conj(phi) * (M @ phi))
         tot = max(abs(e.sum()), 1e-300)
         fam = LATERAL if e[lat].sum() / tot > 0.5 else AXIAL_TORSIONAL
         share = {c: e[m].sum() / tot for c, m in masks.items()}
-        c = max(share, key=share.get)
-        if c == "shaft":
-            out.append(f"shaft {fam}")
-        else:
-            out.append(f"{c} ({'0' if fam == AXIAL_TORSIONAL else '1'} ND)")
+        out.append((max(share, key=share.get), fam))
     return out
 
 
+def _label(component: str, family) -> str:
+    """The text of a :func:`_dominant` pair: ``"shaft lateral"``, ``"row1 (0 ND)"``, ``"controller"``."""
+    from rotormodel.dofs import AXIAL_TORSIONAL
+
+    if family is None:
+        return component
+    if component == "shaft":
+        return f"shaft {family}"
+    return f"{component} ({'0' if family == AXIAL_TORSIONAL else '1'} ND)"
+
+
+def _labels(reduced, vectors: np.ndarray, coordinates=None) -> list[str]:
+    """The labels of :func:`_dominant`'s pairs."""
+    return [_label(c, f) for c, f in _dominant(reduced, vectors, coordinates)]
 
 
 def _eigenvector(A: np.ndarray, lam: complex) -> np.ndarray:
@@ -299,8 +312,10 @@ def stability(reduced: Any, controller: Any, speeds: Sequence[float], *,
         zeta = damping(s)
         order = np.argsort(np.abs(s))
         s, V, zeta = s[order], V[:, order], zeta[order]
-        labels = _labels(reduced, V, coords)
-        modes.append(ClosedLoopModes(float(w), s, np.maximum(s.imag, 0) / (2 * np.pi), zeta, tuple(labels)))
+        dom = _dominant(reduced, V, coords)
+        labels = [_label(c, f) for c, f in dom]
+        modes.append(ClosedLoopModes(float(w), s, np.maximum(s.imag, 0) / (2 * np.pi), zeta, tuple(labels),
+                                     components=tuple(c for c, _ in dom), families=tuple(f for _, f in dom)))
         k = _deciding(s, zeta, band)
         points[float(w)] = point(w, s, zeta, k, labels[k])
 

@@ -21,13 +21,40 @@ if TYPE_CHECKING:  # annotations only
 
 @dataclass(frozen=True)
 class ClosedLoopModes:
-    """Closed-loop modes at one speed (one per conjugate pair, lowest first)."""
+    """Closed-loop modes at one speed (one per conjugate pair, lowest first).
+
+    Attributes
+    ----------
+    speed : float
+        Spin speed [rad/s].
+    eigenvalues : ndarray
+        Closed-loop eigenvalues [rad/s] (continuous-time equivalents for a
+        digital loop).
+    frequencies_hz : ndarray
+        Damped frequencies [Hz].
+    damping_ratio : ndarray
+        Damping ratios [-].
+    labels : tuple of str
+        What each mode moves, for reading: ``"shaft lateral"``, ``"row1 (1
+        ND)"``, ``"controller"``.
+    components : tuple of str
+        The structure behind each label: the component with the largest
+        share of the mode's kinetic energy (``"shaft"``, a disc's or a
+        row's name), or ``"controller"`` for a mode of the controller's
+        states alone.
+    families : tuple of str or None
+        Each mode's family, ``rotormodel.dofs.LATERAL`` or
+        ``AXIAL_TORSIONAL`` (a row's or disc's 1-ND and 0-ND modes); ``None``
+        for a controller mode.
+    """
 
     speed: float
     eigenvalues: np.ndarray
     frequencies_hz: np.ndarray
     damping_ratio: np.ndarray
     labels: tuple
+    components: tuple = ()
+    families: tuple = ()
 
 
 @dataclass(frozen=True)

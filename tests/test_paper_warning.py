@@ -143,3 +143,28 @@ def test_without_the_rolloff_the_disc_mode_loses_less_but_bending_goes_unstable(
     rigid = radial_case(1e-3, rigid_disc=True, rolloff=False)
     rep_r = ct.stability(rigid.reduced, rigid.controller, [0.0], sensitivity_speeds=[])
     assert not rep_r.stable and rep_r.least_damped[0].startswith("shaft lateral")
+
+
+def test_blade_modes_are_chosen_by_carried_structure_not_label_text():
+    # Each closed-loop mode carries its dominant component and family
+    # (ClosedLoopModes.components, families); least_damped_blade_mode selects
+    # by them. Independent check of the selection: with stagger 0 at rest the
+    # 0-ND blade mode keeps its structural damping zeta_s exactly (see the
+    # first test), and it is an axial-torsional mode of row1 by structure; the
+    # labels are only the structure's text. A nodal diameter other than 0 or 1
+    # is refused with its value.
+    from rotormodel.dofs import AXIAL_TORSIONAL, LATERAL
+
+    modes, rep, _ = _blade_zeta(0.0, 1e-3)
+    md = rep.modes[0]
+    assert len(md.components) == len(md.families) == len(md.labels) == md.eigenvalues.size
+    for c, f, label in zip(md.components, md.families, md.labels):
+        assert f in (LATERAL, AXIAL_TORSIONAL, None)
+        assert (f is None) == (c == "controller")
+        assert label.startswith(c)
+    (freq, zeta), = modes
+    k = int(np.argmin(np.abs(md.frequencies_hz - freq)))
+    assert md.components[k] == "row1" and md.families[k] == AXIAL_TORSIONAL
+    assert zeta == pytest.approx(1e-3, rel=5e-11)
+    with pytest.raises(ValueError, match="nodal_diameter = 2"):
+        least_damped_blade_mode(rep, 2)
