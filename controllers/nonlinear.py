@@ -98,23 +98,22 @@ def rigid_translation(model: Model, direction: str) -> np.ndarray:
         One value per DOF of ``model`` (``model.n_dofs``): 1 on the shaft's
         ``direction`` DOFs [m], 0 on its other ones, the static response on
         the rest [m or rad].
+
+    Raises
+    ------
+    ValueError
+        For a ``direction`` other than ``"x"``, ``"y"``, ``"z"``.
     """
     import scipy.sparse.linalg as spla
 
-    labels = model.dofs.labels
-    n_nodes = len(model.rotor.node_positions) if hasattr(model.rotor, "node_positions") else None
-    shaft = []
-    for k, lab in enumerate(labels):
-        dof, _, node = lab.rpartition("_")
-        if dof in ("x", "y", "z", "rx", "ry", "rz") and node.isdigit() and (
-                n_nodes is None or int(node) < n_nodes):
-            shaft.append(k)
-    shaft = np.array(shaft, int)
-    other = np.setdiff1d(np.arange(len(labels)), shaft)
-    r = np.zeros(len(labels))
-    for k in shaft:
-        if labels[k].rpartition("_")[0] == direction:
-            r[k] = 1.0
+    if direction not in ("x", "y", "z"):
+        raise _bad("rigid_translation", "direction", direction, "expected 'x', 'y' or 'z'")
+    dofs = model.dofs
+    is_shaft = dofs.mask(component="shaft")
+    shaft = np.flatnonzero(is_shaft)
+    other = np.flatnonzero(~is_shaft)
+    r = np.zeros(dofs.n_dofs)
+    r[is_shaft & dofs.mask(kinds=(direction,))] = 1.0
     if other.size:
         K = (model.K - model.K_support).tocsr() if model.K_support is not None else model.K.tocsr()
         Koo = K[other][:, other].tocsc()

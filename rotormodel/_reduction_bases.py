@@ -124,14 +124,17 @@ speed) are dropped. Measured on the 1,370-DOF benchmark rotor: 282 states,
 eigenvalue error 2e-4 over 0-3000 rad/s."""
 
 
-_AXIAL_SUFFIXES = (".w0", ".beta_v0")
+AXIAL_KINDS = ("z", "w0", "beta_v0")
+"""``DofMap.kinds`` of the axial DOFs among the axial-torsional ones: the shaft
+nodes' ``z`` and the zero-ND out-of-plane coefficients of blade rows and
+discs (``w0`` and its slope ``beta_v0``); the rest of that family is
+torsional or in-plane (``rz``, ``v0``, ``beta_w0``, a disc's ``u0``)."""
 
 
 def _motion_groups(dofs) -> list[np.ndarray]:
     """Masks of the lateral, the axial and the torsional DOFs."""
     lat = dofs.mask(family=LATERAL)
-    axial = np.array([l.startswith("z_") or l.endswith(_AXIAL_SUFFIXES) for l in dofs.labels])
-    axial &= ~lat
+    axial = dofs.mask(kinds=AXIAL_KINDS) & ~lat
     return [lat, axial, ~lat & ~axial]
 
 
@@ -367,10 +370,11 @@ def _auto_masters(model):
         nodes.add(d.node)
     for r in rotor.blade_rows:
         nodes.add(r.node)
-    labels = [l for l in model.dofs.labels if "_" in l and "." not in l and int(l.rsplit("_", 1)[1]) in nodes]
-    disp = (".ux", ".uy", ".vx", ".vy", ".wx", ".wy", ".v0", ".w0")
-    labels += [l for l in model.dofs.labels if "." in l and l.endswith(disp)]
-    return labels
+    dofs = model.dofs
+    shaft = dofs.mask(component="shaft") & np.isin(dofs.nodes, sorted(nodes))
+    # the displacement coefficients of blade rows and discs (not their slopes)
+    coeffs = ~dofs.mask(component="shaft") & dofs.mask(kinds=("ux", "uy", "vx", "vy", "wx", "wy", "v0", "w0"))
+    return [dofs.labels[i] for i in np.flatnonzero(shaft)] + [dofs.labels[i] for i in np.flatnonzero(coeffs)]
 
 
 def _guyan_basis(model, Ks, M, shift, masters, kept):

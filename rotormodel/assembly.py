@@ -73,14 +73,15 @@ def place(n_nodes: int, parts: Sequence[tuple[str | None, ElementDofs]]) -> tupl
         Per element, the global index of each of its local DOFs.
     """
     from .dofs import DofMap
-    from .elements.base import N_NODE_DOFS, NODE_FAMILIES, NODE_PAIRS, node_dofs
+    from .elements.base import N_NODE_DOFS, NODE_DOFS, NODE_FAMILIES, NODE_PAIRS, node_dofs
 
-    labels, families, components, nodes, pairs = [], [], [], [], []
+    labels, families, components, nodes, kinds, pairs = [], [], [], [], [], []
     for n in range(n_nodes):
         labels += node_dofs(n)
         families += NODE_FAMILIES
         components += ["shaft"] * N_NODE_DOFS
         nodes += [n] * N_NODE_DOFS
+        kinds += NODE_DOFS
     for n in range(n_nodes):
         pairs += [(N_NODE_DOFS * n + a, N_NODE_DOFS * n + b, s) for a, b, s in NODE_PAIRS]
     glob = []
@@ -92,7 +93,8 @@ def place(n_nodes: int, parts: Sequence[tuple[str | None, ElementDofs]]) -> tupl
         families += d.families
         components += [name] * len(d.labels)
         nodes += [-1] * len(d.labels)
+        kinds += d.kinds
         pairs += [(int(g[a]), int(g[b]), float(sg)) for a, b, sg in d.pairs]
         glob.append(g)
-    return DofMap(tuple(labels), tuple(families), tuple(components), np.array(nodes),
-                  tuple(pairs)), glob
+    return DofMap(tuple(labels), tuple(families), tuple(components), np.array(nodes, int),
+                  tuple(kinds), tuple(pairs)), glob

@@ -25,6 +25,12 @@ class DofMap:
         The part each DOF belongs to (``"shaft"``, a blade-row name, ...).
     nodes : ndarray of int
         Shaft node of each DOF, ``-1`` for internal DOFs of blades and discs.
+    kinds : tuple of str
+        What each DOF is, within its node: ``"x"``, ``"y"``, ``"z"``,
+        ``"rx"``, ``"ry"``, ``"rz"`` for a shaft node, the harmonic
+        coefficient (``"ux"``, ``"w0"``, ``"beta_v0"``, ...) for a blade row's
+        or disc's radial node. Code asks for DOFs by ``kinds``, ``nodes``,
+        ``components`` and ``families``, never by parsing ``labels``.
     pairs : tuple of (int, int, float)
         Lateral DOF pairs ``(a, b, sign)``: ``q[a] + i sign q[b]`` whirls like
         ``x + i y`` (the paper's complex coordinates: ``x + i y``,
@@ -35,6 +41,7 @@ class DofMap:
     families: tuple[str, ...]
     components: tuple[str, ...]
     nodes: np.ndarray
+    kinds: tuple[str, ...]
     pairs: tuple = ()
     _index: dict = field(init=False, repr=False, compare=False)
 
@@ -42,6 +49,9 @@ class DofMap:
         index = {lab: i for i, lab in enumerate(self.labels)}
         if len(index) != len(self.labels):
             raise ValueError("DofMap.labels: duplicate DOF labels")
+        if len(self.kinds) != len(self.labels):
+            raise ValueError(f"DofMap.kinds: {len(self.kinds)} kinds for {len(self.labels)} DOFs; "
+                             "give one kind per DOF")
         object.__setattr__(self, "_index", index)
 
     @property
@@ -64,13 +74,16 @@ class DofMap:
     def __contains__(self, label: str) -> bool:
         return label in self._index
 
-    def mask(self, *, family: str | None = None, component: str | None = None) -> np.ndarray:
-        """Boolean mask of the DOFs of a family and/or component."""
+    def mask(self, *, family: str | None = None, component: str | None = None,
+             kinds: tuple[str, ...] | None = None) -> np.ndarray:
+        """Boolean mask of the DOFs of a family, a component and/or one of ``kinds``."""
         m = np.ones(self.n_dofs, dtype=bool)
         if family is not None:
-            m &= np.array([f == family for f in self.families])
+            m &= np.array([f == family for f in self.families], dtype=bool)
         if component is not None:
-            m &= np.array([c == component for c in self.components])
+            m &= np.array([c == component for c in self.components], dtype=bool)
+        if kinds is not None:
+            m &= np.array([k in kinds for k in self.kinds], dtype=bool)
         return m
 
     def subset(self, keep: np.ndarray) -> "DofMap":
@@ -83,5 +96,6 @@ class DofMap:
             families=tuple(self.families[i] for i in keep),
             components=tuple(self.components[i] for i in keep),
             nodes=self.nodes[keep],
+            kinds=tuple(self.kinds[i] for i in keep),
             pairs=pairs,
         )

@@ -139,3 +139,69 @@ def test_unknown_element_class_is_refused_with_the_accepted_ones():
         rm.Rotor(shaft=[rm.ShaftElement(0.1, 0.02, rm.STEEL)], bearings=[3])
     assert set(registry.accepted("discs")) == {rm.RigidDisc, rm.Disc}
     assert NODE_DOFS == ("x", "y", "z", "rx", "ry", "rz")
+
+
+@pytest.mark.parametrize("key", sorted(ROTORS))
+def test_dof_kinds_and_nodes_are_carried_for_every_dof(key):
+    # DofMap.kinds and .nodes carry what a DOF is, so that no code parses the
+    # labels. Independent oracle, built here from the elements' protocol
+    # alone: a shaft node's DOFs are NODE_DOFS in order at that node; an
+    # element's own DOFs have the kinds it declares (ElementDofs.kinds, one
+    # per own label), node -1 and the element's name as component. The
+    # free-DOF map (Model.dofs) is the same restricted to the free DOFs.
+    rotor = ROTORS[key]
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        model = rotor.assemble()
+    full = model.all_dofs
+    expect = {}
+    for node in range(len(rotor.node_positions)):
+        for lab, kind in zip(node_dofs(node), NODE_DOFS):
+            expect[lab] = (kind, node, "shaft")
+    for _, el, name in rotor.elements():
+        d = el.element_dofs(name)
+        assert len(d.kinds) == len(d.labels)
+        for lab, kind in zip(d.labels, d.kinds):
+            expect[lab] = (kind, -1, name)
+    assert set(expect) == set(full.labels)
+    for dm in (full, model.dofs):
+        for i, lab in enumerate(dm.labels):
+            assert (dm.kinds[i], int(dm.nodes[i]), dm.components[i]) == expect[lab]
+
+
+def test_element_dofs_need_one_kind_per_own_dof():
+    from rotormodel.elements.base import ElementDofs
+
+    with pytest.raises(ValueError, match="2 labels but 0 kinds"):
+        ElementDofs(nodes=(0,), labels=("a.u", "a.v"), families=("lateral", "lateral"))
+
+
+@pytest.mark.parametrize("key", ["example:bladed-disc", "example:blade-row", "example:turbomolecular-pump"])
+def test_reduction_groups_and_masters_follow_the_carried_kinds(key):
+    # The reduction's motion groups (lateral / axial / torsional) and its
+    # automatic Craig-Bampton masters come from DofMap.kinds, nodes and
+    # components. Oracle: the same sets written here from the labels' text
+    # (the conventions of the label formats: "z_<node>", "<row>.r<j>.w0", ...),
+    # as the code did before the kinds were carried.
+    from controllers.nonlinear import rigid_translation
+    from rotormodel._reduction_bases import _auto_masters, _motion_groups
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        model = ROTORS[key].assemble()
+    dofs = model.dofs
+    lat, axial, tors = _motion_groups(dofs)
+    text_axial = np.array([(l.startswith("z_") or l.endswith((".w0", ".beta_v0"))) for l in dofs.labels]) & ~lat
+    np.testing.assert_array_equal(axial, text_axial)
+    np.testing.assert_array_equal(tors, ~lat & ~text_axial)
+    rotor = model.rotor
+    nodes = {d.node for d in rotor.discs} | {r.node for r in rotor.blade_rows}
+    for amb in rotor.magnetic_bearings:
+        nodes |= {amb.node, amb.sensor_node}
+    for f in list(rotor.force_inputs) + list(rotor.outputs):
+        nodes.add(f.node)
+    text = [l for l in dofs.labels if "." not in l and int(l.rsplit("_", 1)[1]) in nodes]
+    text += [l for l in dofs.labels if "." in l and l.endswith((".ux", ".uy", ".vx", ".vy", ".wx", ".wy", ".v0", ".w0"))]
+    assert _auto_masters(model) == text
+    with pytest.raises(ValueError, match="direction"):
+        rigid_translation(model, "q")

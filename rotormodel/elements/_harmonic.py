@@ -259,7 +259,7 @@ class HarmonicLayout:
         """The element-protocol DOFs of the element on shaft node ``node``."""
         labels, families, pairs = self.local_dofs(name, n_radial_nodes, node_dofs(node))
         return ElementDofs(nodes=(node,), labels=labels[N_HUB_DOFS:],
-                           families=families[N_HUB_DOFS:], pairs=pairs,
+                           families=families[N_HUB_DOFS:], kinds=self.node_dofs * n_radial_nodes, pairs=pairs,
                            fixed=tuple(int(i) for i in fixed), carrier=carrier,
                            linked=tuple(int(i) for i in linked))
 

@@ -64,6 +64,10 @@ class ElementDofs:
     labels, families : tuple of str
         Label and family (``"lateral"`` or ``"axial-torsional"``) of each own
         DOF; the rotor numbers them after those of the elements before it.
+    kinds : tuple of str
+        What each own DOF is within its node (``"ux"``, ``"w0"``, ...): the
+        model's ``DofMap.kinds``, by which code finds DOFs without parsing
+        their labels.
     pairs : tuple of (int, int, float)
         Complex pairs ``(a, b, sign)`` among the own DOFs, in local indices:
         ``q[a] + i sign q[b]`` whirls like ``x + i y`` (the shaft nodes' pairs
@@ -86,6 +90,7 @@ class ElementDofs:
     nodes: tuple[int, ...] = ()
     labels: tuple[str, ...] = ()
     families: tuple[str, ...] = ()
+    kinds: tuple[str, ...] = ()
     pairs: tuple[tuple[int, int, float], ...] = ()
     fixed: tuple[int, ...] = ()
     blocks: np.ndarray | None = None
@@ -96,7 +101,10 @@ class ElementDofs:
         if len(self.families) != len(self.labels):
             raise ValueError(f"ElementDofs: {len(self.labels)} labels but {len(self.families)} "
                              "families; give one family per own DOF")
-        for k in ("nodes", "labels", "families", "pairs", "fixed", "linked"):
+        if len(self.kinds) != len(self.labels):
+            raise ValueError(f"ElementDofs: {len(self.labels)} labels but {len(self.kinds)} "
+                             "kinds; give one kind per own DOF")
+        for k in ("nodes", "labels", "families", "kinds", "pairs", "fixed", "linked"):
             object.__setattr__(self, k, tuple(getattr(self, k)))
         if self.linked and self.carrier is None:
             raise ValueError("ElementDofs.linked: linked DOFs need a carrier element")
