@@ -338,16 +338,22 @@ def cmd_plant(args: argparse.Namespace) -> int:
     return 0
 
 
-COMMAND_PACKAGES = {"controllers": ("controllers.commands", ("check", "simulate")),
+COMMAND_PACKAGES = {"controllers": ("controllers.commands", ("check", "simulate", "unbalance", "robust")),
                     "fmu": ("fmu.commands", ("export-fmu", "demo"))}
 """Packages that add subcommands: entry-point name -> (module, its subcommands).
 
 The same modules as the entry points ``rotormodel.commands`` of ``pyproject.toml``
-(a test keeps the two equal); used when no entry point is installed."""
+and the subcommands each registers (tests keep them equal); used when no entry
+point is installed, to name a broken package's subcommands, and to load only
+the package a command line needs."""
 
 
-def _plugins() -> tuple[list, dict]:
+def _plugins(names=None) -> tuple[list, dict]:
     """The subcommand packages: ``([(name, register), ...], {name: error})``.
+
+    ``names``: only these packages (``None``: all). A command line that asks
+    for one of the model's own subcommands, or for ``--version``, loads none:
+    ``controllers`` imports python-control, about two seconds here.
 
     Where the application layer lives: ``rotormodel.cli`` holds the command
     line and the model's own subcommands; ``controllers.commands`` and
@@ -368,6 +374,8 @@ def _plugins() -> tuple[list, dict]:
     loaders = [(e.name, e.load) for e in eps] or [
         (name, lambda mod=mod: importlib.import_module(mod).register)
         for name, (mod, _) in sorted(COMMAND_PACKAGES.items())]
+    if names is not None:
+        loaders = [(name, load) for name, load in loaders if name in names]
     for name, load in loaders:
         try:
             found.append((name, load()))
@@ -421,7 +429,24 @@ def _describe(exc: BaseException) -> str:
     return str(exc) or type(exc).__name__
 
 
-def build_parser() -> argparse.ArgumentParser:
+CORE_COMMANDS = ("modes", "campbell", "plant")
+"""The model's own subcommands (no package of :data:`COMMAND_PACKAGES` needed)."""
+
+
+def _packages_for(argv: list[str]):
+    """The packages a command line needs: ``()`` for a core command or a bare
+    ``--version``, that command's package, or ``None`` (all: help, an unknown
+    or no command)."""
+    command = next((a for a in argv if not a.startswith("-")), None)
+    if command in CORE_COMMANDS or (command is None and "--version" in argv):
+        return ()
+    for name, (_, commands) in COMMAND_PACKAGES.items():
+        if command in commands:
+            return (name,)
+    return None
+
+
+def build_parser(packages=None) -> argparse.ArgumentParser:
     """The ``rotormodel`` argument parser, with the subcommands of every importable package.
 
     The model's own subcommands (``modes``, ``campbell``, ``plant``), then
@@ -429,6 +454,12 @@ def build_parser() -> argparse.ArgumentParser:
     ``rotormodel.commands``, or the modules by name in a checkout). The
     parser's ``missing_packages`` maps a package that cannot be imported to
     its ``ImportError``.
+
+    Parameters
+    ----------
+    packages : sequence of str, optional
+        Only these packages' subcommands (``main`` passes what the command
+        line needs); default all.
 
     Returns
     -------
@@ -482,7 +513,7 @@ def build_parser() -> argparse.ArgumentParser:
     sp.add_argument("--force", action="store_true", help="overwrite --out if it exists")
     sp.set_defaults(func=cmd_plant)
 
-    found, missing = _plugins()
+    found, missing = _plugins(packages)
     for _, register in found:
         register(sub, add_case_arguments)
     p.missing_packages = missing
@@ -512,7 +543,7 @@ def main(argv: list[str] | None = None) -> int:
     argv = sys.argv[1:] if argv is None else list(argv)
     as_json = "--json" in argv
     _Parser.json_errors = as_json
-    parser = build_parser()
+    parser = build_parser(_packages_for(argv))
     gone = _missing_command(argv, parser.missing_packages)
     if gone is not None:
         command, package, exc = gone

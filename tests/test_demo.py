@@ -399,3 +399,33 @@ def test_report_writes_its_claims_from_the_data():
     assert "not show a settled response" not in text
     text = render(_results(lead=40.0))
     assert "Every one is a lead" in text
+
+
+def test_each_package_registers_the_subcommands_the_cli_lists():
+    # COMMAND_PACKAGES says which subcommands each package adds (main() loads
+    # only the package a command line needs); oracle: the subparsers each
+    # package's register() actually adds to an empty parser.
+    import argparse
+    import importlib
+
+    from rotormodel.cli import COMMAND_PACKAGES, add_case_arguments
+
+    for name, (module, commands) in COMMAND_PACKAGES.items():
+        sub = argparse.ArgumentParser().add_subparsers()
+        importlib.import_module(module).register(sub, add_case_arguments)
+        assert tuple(sub.choices) == commands, name
+
+
+def test_core_commands_and_version_load_no_command_package():
+    # `rotormodel modes ...` and `--version` need neither controllers (which
+    # imports python-control, about two seconds) nor fmu: checked in a fresh
+    # interpreter, whose sys.modules shows what the command line imported.
+    code = ("import sys, rotormodel.cli as c\n"
+            "try:\n    c.main(sys.argv[1:])\nexcept SystemExit:\n    pass\n"
+            "print(sorted(m for m in ('controllers', 'fmu', 'control') if m in sys.modules))")
+    for args in (["--version"], ["modes", "--example", "two-disc", "--n-modes", "2"]):
+        r = subprocess.run([sys.executable, "-c", code, *args], capture_output=True, text=True, cwd=ROOT)
+        assert r.returncode == 0, r.stderr
+        assert r.stdout.strip().splitlines()[-1] == "[]", (args, r.stdout)
+    r = subprocess.run([sys.executable, "-c", code, "check", "--help"], capture_output=True, text=True, cwd=ROOT)
+    assert "'controllers'" in r.stdout.strip().splitlines()[-1] and "'fmu'" not in r.stdout
