@@ -41,7 +41,7 @@ from .rotorfile import MAX_DOFS, MAX_SPEED, MAX_SPEEDS
 
 if TYPE_CHECKING:  # annotations only
     import os
-    from typing import Callable
+    from typing import Callable, Iterable
 
     from .rotorfile import RotorFile
 
@@ -348,7 +348,7 @@ point is installed, to name a broken package's subcommands, and to load only
 the package a command line needs."""
 
 
-def _plugins(names=None) -> tuple[list, dict]:
+def _plugins(names: Iterable[str] | None = None) -> tuple[list, dict]:
     """The subcommand packages: ``([(name, register), ...], {name: error})``.
 
     ``names``: only these packages (``None``: all). A command line that asks
@@ -433,7 +433,7 @@ CORE_COMMANDS = ("modes", "campbell", "plant")
 """The model's own subcommands (no package of :data:`COMMAND_PACKAGES` needed)."""
 
 
-def _packages_for(argv: list[str]):
+def _packages_for(argv: list[str]) -> tuple[str, ...] | None:
     """The packages a command line needs: ``()`` for a core command or a bare
     ``--version``, that command's package, or ``None`` (all: help, an unknown
     or no command)."""
@@ -446,7 +446,7 @@ def _packages_for(argv: list[str]):
     return None
 
 
-def build_parser(packages=None) -> argparse.ArgumentParser:
+def build_parser(packages: Iterable[str] | None = None) -> argparse.ArgumentParser:
     """The ``rotormodel`` argument parser, with the subcommands of every importable package.
 
     The model's own subcommands (``modes``, ``campbell``, ``plant``), then
