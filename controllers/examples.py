@@ -260,7 +260,8 @@ def least_damped_blade_mode(report: StabilityReport, nodal_diameter: int = 0,
     Raises
     ------
     ValueError
-        For a ``nodal_diameter`` other than 0 or 1.
+        For a ``nodal_diameter`` other than 0 or 1, or a report with no such
+        mode of ``row1`` below ``max_frequency_hz`` at some speed.
     """
     from rotormodel.dofs import AXIAL_TORSIONAL, LATERAL
 
@@ -271,6 +272,9 @@ def least_damped_blade_mode(report: StabilityReport, nodal_diameter: int = 0,
     for md in report.modes:
         idx = [k for k, (c, f) in enumerate(zip(md.components, md.families))
                if c == "row1" and f == family and md.frequencies_hz[k] <= max_frequency_hz]
+        if not idx:
+            raise ValueError(f"report: no {nodal_diameter}-ND mode of blade row 'row1' below "
+                             f"max_frequency_hz = {max_frequency_hz} Hz at {md.speed} rad/s")
         k = min(idx, key=lambda k: (round(md.damping_ratio[k], 12), md.frequencies_hz[k]))
         out.append((float(md.frequencies_hz[k]), float(md.damping_ratio[k])))
     return out

@@ -172,16 +172,15 @@ def undamped_low_modes(M: np.ndarray, K: np.ndarray, N: np.ndarray,
     symmetric pencil ``(K, M)``: on the M-orthogonal complement ``Q`` of the
     rigid-body motions ``N``, ``eigh(Q^T M Q, Q^T K Q)`` (``theta = 1 /
     omega^2``, the lowest modes the largest ``theta``, as in shift-invert)
-    costs a fraction of the companion solve of twice the size (measured 0.5
-    against 3.1 ms for the 31 torsional DOFs of a free rotor). The result is
+    costs a fraction of the companion solve of twice the size (measured 0.55
+    against 2.2 ms for the 31 torsional DOFs of a free rotor). The result is
     that of :func:`low_modes`: rigid-body modes (exact zeros, the columns of
     ``N``) first, then ascending frequency, vectors of unit 2-norm.
 
     Returns ``None`` where the dense solve is not to be trusted, for the
-    caller's general path: a stiffness not positive definite on ``Q``, a
-    mass singular on the wanted modes, or a residual above 1e-10 (LAPACK's
-    backward error is relative to the largest entries of ``L^-1 M L^-T``,
-    which a mass spread of 1e10 makes too coarse for the low modes).
+    caller's general path: where :func:`_undamped_dense` refuses (a
+    stiffness not positive definite on ``Q``, a mass singular on the wanted
+    modes, a residual above 1e-10).
 
     Parameters
     ----------
@@ -212,17 +211,8 @@ def undamped_low_modes(M: np.ndarray, K: np.ndarray, N: np.ndarray,
     n_rigid = min(r, n_modes)
     if k:
         try:
-            theta, U = la.eigh(Mq, Kq, subset_by_index=[m - k, m - 1], check_finite=False)
+            lam, U = _undamped_dense(Kq, Mq, k)
         except (la.LinAlgError, ValueError):
-            return None
-        theta, U = theta[::-1], U[:, ::-1]
-        if not np.all(theta > 0):
-            return None
-        lam = 1.0 / theta
-        KP, MP = Kq @ U, (Mq @ U) * lam
-        res = np.linalg.norm(KP - MP, axis=0) / np.maximum(
-            np.linalg.norm(KP, axis=0) + np.linalg.norm(MP, axis=0), 1e-300)
-        if not np.all(res <= 1e-10):
             return None
         Phi = Q @ U if r else U
         s = 1j * np.sqrt(lam * (beta / alpha))
@@ -290,13 +280,14 @@ callers (model reduction)."""
 def _undamped_dense(K, M, k: int):
     """``(lam, Phi)`` of the ``k`` lowest modes of a positive definite ``K`` by dense ``eigh(M, K)``.
 
-    ``theta = 1 / lam`` of ``M phi = theta K phi``: the lowest modes are the
+    ``K``, ``M`` sparse or dense. ``theta = 1 / lam`` of ``M phi = theta K phi``: the lowest modes are the
     largest ``theta`` (massless DOFs give ``theta = 0`` and drop out), as in
     shift-invert; LAPACK's ``U^T K U = I`` gives ``U^T M U = diag(theta)``.
     Raises ``numpy.linalg.LinAlgError`` if ``K`` is not positive definite.
     """
     n = K.shape[0]
-    theta, U = la.eigh(M.toarray(), K.toarray(), subset_by_index=[n - k, n - 1], check_finite=False)
+    Md, Kd = (X.toarray() if sp.issparse(X) else np.asarray(X) for X in (M, K))
+    theta, U = la.eigh(Md, Kd, subset_by_index=[n - k, n - 1], check_finite=False)
     theta, U = theta[::-1], U[:, ::-1]
     if not np.all(theta > 0):
         raise np.linalg.LinAlgError("singular mass on the lowest modes")

@@ -168,3 +168,5 @@ def test_blade_modes_are_chosen_by_carried_structure_not_label_text():
     assert zeta == pytest.approx(1e-3, rel=5e-11)
     with pytest.raises(ValueError, match="nodal_diameter = 2"):
         least_damped_blade_mode(rep, 2)
+    with pytest.raises(ValueError, match="max_frequency_hz = 1.0 Hz"):
+        least_damped_blade_mode(rep, 0, max_frequency_hz=1.0)
