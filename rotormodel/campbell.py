@@ -162,9 +162,10 @@ class CampbellResult:
 
 
 def _mac(A: np.ndarray, B: np.ndarray, M) -> np.ndarray:
-    MB = M @ B
+    """MAC matrix of the columns of ``A`` and ``B`` in the ``M``-inner product (``None``: the identity)."""
+    MB = B if M is None else M @ B
     num = np.abs(np.conj(A).T @ MB) ** 2
-    na = np.real(np.sum(np.conj(A) * (M @ A), axis=0))
+    na = np.real(np.sum(np.conj(A) * (A if M is None else M @ A), axis=0))
     nb = np.real(np.sum(np.conj(B) * MB, axis=0))
     return num / np.maximum(np.outer(na, nb), 1e-300)
 
@@ -175,6 +176,7 @@ def _align_clusters(prev: np.ndarray, s: np.ndarray, Phi: np.ndarray, M) -> np.n
     Within a degenerate cluster (e.g. the x and y planes of an isotropic rotor
     at rest, or rigid-body modes) the solver returns an arbitrary basis; the
     basis closest to the previous speed's vectors keeps MAC tracking continuous.
+    ``M`` ``None``: the identity.
     """
     n = s.size
     tol = 1e-7
@@ -183,6 +185,8 @@ def _align_clusters(prev: np.ndarray, s: np.ndarray, Phi: np.ndarray, M) -> np.n
         | ((mag[:, None] == 0.0) & (mag[None, :] == 0.0))
     if np.count_nonzero(close) == n:       # no two eigenvalues alike: nothing to rotate
         return Phi
+    if M is None:
+        M = np.eye(Phi.shape[0])
     Phi = Phi.copy()
     order = np.argsort(mag)
     used = np.zeros(n, bool)

@@ -125,7 +125,7 @@ def _sweeper(model, b: int, blk, n_modes: int, n_comp: int, method: str):
     if key not in model._cache:
         model._cache[key] = ProjectedSolver(blk, n_modes)
     solver = model._cache[key]
-    return _ProjectedSweep(solver, k, fixed=blk.speed_independent, rtol=EIG_RTOL)
+    return _ProjectedSweep(solver, k, fixed=blk.speed_independent, rtol=EIG_RTOL, slot=b)
 
 
 def sweep_by_blocks(model: Model, speeds: np.ndarray, n_modes: int, n_comp: int, method: str,
@@ -227,8 +227,8 @@ def sweep_by_blocks(model: Model, speeds: np.ndarray, n_modes: int, n_comp: int,
                     break
                 else:
                     P = sw.pad(prev[b])
-                    Yal = align(P, s, Y, sw.M)
-                    Mac = mac_of(P, Yal, sw.M)
+                    Yal = align(P, s, Y, sw.metric)
+                    Mac = mac_of(P, Yal, sw.metric)
                     r_, c_ = match(Mac)
                     assign = np.zeros(pos.size, int)
                     mk = np.zeros(pos.size)

@@ -76,7 +76,7 @@ def _qr_stacks(Mr, Ds, Ks, sh: np.ndarray, out: np.ndarray | None = None) -> np.
     """``Q_r(s_ij) = (s_ij M_r + D_i) s_ij + K_i`` for a window, shape ``(W, k, m, m)``.
 
     ``D``, ``K`` stacked per speed (``(W, m, m)``, real), ``sh`` the ``k``
-    eigenvalues of each speed; ``out`` (complex, of that shape) is reused if
+    eigenvalues of each speed, ``Mr`` ``None`` for the identity; ``out`` (complex, of that shape) is reused if
     given. Horner's form in place, each matrix seen as a row of ``m^2``
     entries: numpy's broadcasting of a complex factor over ``(m, m)`` blocks
     with temporaries cost several times more (measured at 12 speeds, 10
@@ -84,10 +84,15 @@ def _qr_stacks(Mr, Ds, Ks, sh: np.ndarray, out: np.ndarray | None = None) -> np.
     imaginary parts written apart, and 4.6 ms at first).
     """
     W, k = sh.shape
-    m = Mr.shape[0]
+    m = Ks.shape[1]
     A = np.empty((W, k, m, m), complex) if out is None else out
     A2 = A.reshape(W, k, m * m)
     s3 = sh[..., None]
+    if Mr is None:          # the identity: s (s I + D) + K = s D + K, s^2 added on the diagonal
+        np.multiply(s3, Ds.reshape(W, 1, m * m), out=A2)
+        np.add(A2, Ks.reshape(W, 1, m * m), out=A2)
+        A2[:, :, ::m + 1] += s3 * s3
+        return A
     np.multiply(s3, Mr.reshape(1, 1, m * m), out=A2)
     np.add(A2, Ds.reshape(W, 1, m * m), out=A2)
     np.multiply(A2, s3, out=A2)

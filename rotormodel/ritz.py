@@ -149,40 +149,46 @@ class ProjectedSolver:
         return int(np.count_nonzero(keep))
 
     def _project(self) -> None:
-        """The model's matrices on the current basis."""
-        mats = {}
+        """The model's matrices on the current basis, and its products with them (:meth:`_terms`)."""
+        V = self.V
+        m = V.shape[1]
+        # each sparse product once: it gives the reduced matrix and the residuals' product
+        XV = {}
         for name in ("M", "C", "G", "K", "K_w", "M_ni", "K_c"):
             X = getattr(self.model, name, None)
-            if X is None:
-                mats[name] = np.zeros((self.V.shape[1], self.V.shape[1]))
-                continue
-            mats[name] = self.V.T @ np.asarray(X @ self.V)
-        mats["M"] = 0.5 * (mats["M"] + mats["M"].T)
+            XV[name] = np.asarray(X @ V) if X is not None and X.nnz else None
+        mats = {name: (np.zeros((m, m)) if P is None else V.T @ P) for name, P in XV.items()}
+        M_r = 0.5 * (mats["M"] + mats["M"].T)
+        # the basis is M-orthonormal (the eigen-solver's vectors, then two
+        # Gram-Schmidt passes and a Cholesky one in _extend): its reduced mass
+        # is I up to round-off, and taken as exactly I, so that the sweep's
+        # stacks and MAC skip it (unit_mass)
+        eye = np.eye(m)
+        self.unit_mass = bool(np.abs(M_r - eye).max(initial=0.0) <= 1e-12)
+        mats["M"] = eye if self.unit_mass else M_r
         # V^T K V loses the small entries of the lowest modes to the round-off of
         # the largest (a spread of 1e15 on a near-massless shaft): the rows and
         # columns of the eigenvectors are lam_j phi_j^T M V instead, exact up to
         # the eigen-solver's residual; the non-symmetric part of K is added as is
         k, lam = self._eig
-        d = self._derived
-        Kr = self.V.T @ np.asarray(d["K_sym"] @ self.V)
+        A = mats["K"]
+        Kr = 0.5 * (A + A.T)                      # V^T K_sym V
         rows = lam[:, None] * mats["M"][:k]
         Kr[:k] = rows
         Kr[:, :k] = rows.T
         Kr = 0.5 * (Kr + Kr.T)
-        if d["K_skew"] is not None:
-            Kr = Kr + self.V.T @ np.asarray(d["K_skew"] @ self.V)
+        if self._derived["K_skew"] is not None:
+            Kr = Kr + 0.5 * (A - A.T)             # V^T K_skew V
         mats["K"] = Kr
         self.reduced = mats
         # products of the full matrices with the basis, for residuals at any
         # speed without touching the sparse matrices again
-        V = self.V
         zero = np.zeros_like(V)
-        prods = {}
-        for name in ("M", "C", "G", "K", "K_c"):
-            X = getattr(self.model, name, None)
-            prods[name] = np.asarray(X @ V) if X is not None and X.nnz else zero
-        Xq = self._derived["K_q"]
-        prods["K_q"] = np.asarray(Xq @ V) if Xq.nnz else zero
+        prods = {name: (zero if XV[name] is None else XV[name]) for name in ("M", "C", "G", "K", "K_c")}
+        if XV["K_w"] is None and XV["M_ni"] is None:
+            prods["K_q"] = zero
+        else:
+            prods["K_q"] = (0.0 if XV["K_w"] is None else XV["K_w"]) - (0.0 if XV["M_ni"] is None else XV["M_ni"])
         self._prods = prods
         self._inv_prods = None
         self._r_factors = {}

@@ -53,34 +53,68 @@ def _coefficients(s: np.ndarray, speed: float, names) -> list:
     return [c[k] for k in names]
 
 
-class _Certificate:
-    """Per-basis matrices of the error estimate (module notes), rebuilt when the basis grows."""
+def _symmetry(X) -> int:
+    """``1`` for an exactly symmetric sparse matrix, ``-1`` for a skew one (the gyroscopic), else ``0``."""
+    if abs(X - X.T).max() == 0:
+        return 1
+    if abs(X + X.T).max() == 0:
+        return -1
+    return 0
 
-    def __init__(self, solver: ProjectedSolver):
+
+class _Certificate:
+    """Per-basis matrices of the error estimate (module notes), rebuilt when the basis grows.
+
+    ``previous``: the certificate of a smaller basis whose vectors are the
+    first ones of this one (a basis only grows by appending): its responses
+    ``K~^-1 P`` are kept for those columns and only the new ones solved.
+    The transposed products ``P_L`` of an exactly symmetric (or skew)
+    matrix are its products ``P`` (negated), and so are their responses.
+    """
+
+    def __init__(self, solver: ProjectedSolver, previous: _Certificate | None = None):
         blk = solver.model
         V = solver.V
-        self.size = V.shape[1]
+        m = self.size = V.shape[1]
         derived = solver._derived
         mats = {"M": blk.M, "C": blk.C, "G": blk.G, "K": blk.K, "K_c": blk.K_c, "K_q": derived["K_q"]}
         if "names" not in derived:
             derived["names"] = [k for k in _NAMES if mats[k] is not None and mats[k].nnz
                                 and abs(mats[k]).max() > 0]
+            derived["sign"] = {k: _symmetry(mats[k]) for k in derived["names"]}
         self.names = derived["names"]
+        sign = derived["sign"]
         trans = derived["T"]
-        for k in self.names:
-            if k not in trans:
-                trans[k] = mats[k].T.tocsr()
-        P = np.concatenate([np.asarray(mats[k] @ V) for k in self.names], axis=1)
-        PL = np.concatenate([np.asarray(trans[k] @ V) for k in self.names], axis=1)
+        prods = solver._prods             # X V for every X of the estimate, formed with the basis
+        m0 = previous.size if previous is not None and previous.size <= m else 0
+        inv, inv_l, pl = [], [], []
+        for i, k in enumerate(self.names):
+            P_k = prods[k]
+            new = solver._inverse(P_k[:, m0:])
+            inv.append(np.concatenate([previous._inv[i][:, :m0], new], axis=1) if m0 else new)
+            if sign[k]:
+                pl.append(sign[k] * P_k)
+                inv_l.append(sign[k] * inv[-1])
+            else:
+                if k not in trans:
+                    trans[k] = mats[k].T.tocsr()
+                pl.append(np.asarray(trans[k] @ V))
+                inv_l.append(None)
         self._solver = solver
-        self.inv_P = solver._inverse(P)
-        self._PL = PL
+        self._inv = inv
+        self.inv_P = np.concatenate(inv, axis=1)
+        self._PL = np.concatenate(pl, axis=1)
+        self._inv_l = inv_l
         self._inv_PL = None
-        self.B = PL.T @ self.inv_P
+        self.B = self._PL.T @ self.inv_P
 
     def inv_PL(self) -> np.ndarray:
+        """``K~^-1 P_L`` (the left corrections' responses), formed when first asked for."""
         if self._inv_PL is None:
-            self._inv_PL = self._solver._inverse(self._PL)
+            m = self.size
+            parts = [x if x is not None else self._solver._inverse(self._PL[:, i * m:(i + 1) * m])
+                     for i, x in enumerate(self._inv_l)]
+            self._inv_PL = np.concatenate(parts, axis=1)
         return self._inv_PL
 
     def stacks(self, s, speed, Y, Z):
@@ -92,8 +126,10 @@ class _Certificate:
 class _ProjectedSweep:
     """One family block swept on its Ritz basis, with the tracked branches certified."""
 
-    def __init__(self, solver: ProjectedSolver, n_comp: int, fixed: bool = False, rtol: float = np.inf):
+    def __init__(self, solver: ProjectedSolver, n_comp: int, fixed: bool = False, rtol: float = np.inf,
+                 slot: int = 0):
         self.solver = solver
+        self._slot = f"A{slot}"   # the workspace buffer of this block's window stack (kept while the window is)
         self.rtol = rtol          # the sweep's accepted estimate (:meth:`note`, :meth:`_room`)
         self._notes = []          # (speed index, basis size, worst accepted estimate)
         self.n_comp = n_comp      # candidates at the first speed, where the branches are chosen
@@ -148,6 +184,11 @@ class _ProjectedSweep:
     def M(self) -> np.ndarray:
         return self.solver.reduced["M"]
 
+    @property
+    def metric(self) -> np.ndarray | None:
+        """The mass matrix of the MAC in the reduced coordinates; ``None``: the identity."""
+        return None if self.solver.unit_mass else self.solver.reduced["M"]
+
     def candidates(self, speed: float):
         sv = self.solver
         r = sv.reduced
@@ -181,8 +222,12 @@ class _ProjectedSweep:
         """:meth:`estimate` of the assigned modes, from the batch where it holds them."""
         win = self._win
         if (win is not None and win["size"] == self.solver.V.shape[1] and win["k0"] <= k < win["k1"]
-                and not win["cluster"][k - win["k0"]] and not np.any(np.isnan(win["est"][k - win["k0"]][assign]))):
-            return win["est"][k - win["k0"]][assign], None
+                and not win["cluster"][k - win["k0"]]):
+            i = k - win["k0"]
+            missing = np.isnan(win["est"][i][assign])
+            if np.any(missing):       # the rest of the window, for the newly assigned candidates
+                self._estimates(win, i, np.unique(assign[missing]))
+            return win["est"][i][assign], None
         return self.estimate(float(speeds[k]), s[assign], Y[:, assign], rigid[assign], s)
 
     def _batch(self, k0: int, speeds: np.ndarray, width: int):
@@ -228,26 +273,45 @@ class _ProjectedSweep:
         if sh is None:
             return None
         s = sh * om[:, None]
-        A4 = _qr_stacks(Mr, Ds, Ks, sh, out=wk.get("A", (W, nc, m, m), complex))
+        A4 = _qr_stacks(None if sv.unit_mass else Mr, Ds, Ks, sh, out=wk.get(self._slot, (W, nc, m, m), complex))
         Y = _null_vectors(A4.reshape(W * nc, m, m)).T.reshape(W, nc, m).transpose(0, 2, 1)
-        Al = np.take(A4, cols, axis=1, out=wk.get("A_left", (W, nl, m, m), complex), mode="clip")
+        if self._cert is None or self._cert.size != m:
+            self._cert = _Certificate(sv, self._cert)
+        close = np.abs(s[:, :, None] - s[:, None, :]) <= CLUSTER_RTOL * np.abs(s)[:, :, None]
+        cluster = np.count_nonzero(close, axis=(1, 2)) > nc
+        win = {"k0": k0, "k1": k0 + W, "size": m, "s": s, "Y": Y, "Z": np.zeros_like(Y),
+               "est": np.full((W, nc), np.nan), "cluster": cluster,     # NaN: not estimated in the batch
+               "A": A4, "ws": ws, "Dr": Dr}
+        self._estimates(win, 0, cols)
+        return win
+
+    def _estimates(self, win: dict, i0: int, cols: np.ndarray) -> None:
+        """Fill the window's estimates (and left vectors) of candidates ``cols`` at its speeds from ``i0``.
+
+        Stacked as in :meth:`_batch`, on the window's own matrices
+        ``Q_r(s)``: :meth:`estimate_at` calls it again for the rest of a
+        window when the tracking assigns a branch to a candidate the batch
+        did not estimate (a crossing: the next speeds assign it too), instead
+        of one estimate per speed (measured 0.8 ms each).
+        """
+        cert = self._cert
+        A4 = win["A"][i0:]
+        W, nc, m, _ = A4.shape
+        nl = cols.size
+        Mr = self.M
+        ws, Dr = win["ws"][i0:], win["Dr"][i0:]
+        Y, s = win["Y"][i0:], win["s"][i0:]
+        Al = np.take(A4, cols, axis=1, out=self._work.get("A_left", (W, nl, m, m), complex), mode="clip")
         Zl = _null_vectors(Al.reshape(W * nl, m, m), seed=11, adjoint=True).T.reshape(W, nl, m).transpose(0, 2, 1)
         Yl, sl = Y[:, :, cols], s[:, cols]
-        if self._cert is None or self._cert.size != m:
-            self._cert = _Certificate(sv)
-        cert = self._cert
         cr = np.concatenate([c[:, None, :] * Yl for c in _coefficients(sl, ws[:, None], cert.names)], axis=1)
         cl = np.concatenate([c[:, None, :] * Zl for c in _coefficients(np.conj(sl), ws[:, None], cert.names)],
                             axis=1)
         num = np.abs(np.sum(np.conj(cl) * _real_times(cert.B, cr), axis=1))
-        den = np.abs(sl) * np.abs(np.sum(np.conj(Zl) * (2 * sl[:, None, :] * (Mr @ Yl) + Dr @ Yl), axis=1))
-        est = np.full((W, nc), np.nan)      # NaN: not estimated in the batch
-        est[:, cols] = np.where(den > 0, num / np.where(den > 0, den, 1.0), np.inf)
-        Z = np.zeros_like(Y)
-        Z[:, :, cols] = Zl
-        close = np.abs(s[:, :, None] - s[:, None, :]) <= CLUSTER_RTOL * np.abs(s)[:, :, None]
-        cluster = np.count_nonzero(close, axis=(1, 2)) > nc
-        return {"k0": k0, "k1": k0 + W, "size": m, "s": s, "Y": Y, "Z": Z, "est": est, "cluster": cluster}
+        MY = Yl if self.solver.unit_mass else Mr @ Yl
+        den = np.abs(sl) * np.abs(np.sum(np.conj(Zl) * (2 * sl[:, None, :] * MY + Dr @ Yl), axis=1))
+        win["est"][i0:, cols] = np.where(den > 0, num / np.where(den > 0, den, 1.0), np.inf)
+        win["Z"][i0:, :, cols] = Zl
 
     def work_at(self, k: int, speed: float, assign: np.ndarray):
         """What :meth:`enrich` needs for the assigned modes at ``speeds[k]``, from the batch's vectors.
@@ -266,7 +330,7 @@ class _ProjectedSweep:
         """Estimated relative eigenvalue error of each mode (module notes), and what enrichment needs."""
         sv = self.solver
         if self._cert is None or self._cert.size != sv.V.shape[1]:
-            self._cert = _Certificate(sv)
+            self._cert = _Certificate(sv, self._cert)
         cert = self._cert
         r = sv.reduced
         Dr = r["C"] + speed * r["G"]
@@ -375,7 +439,7 @@ class _DenseSweep:
     def __init__(self, block, n_comp: int, fixed: bool):
         self.block = block
         self.n_comp = n_comp
-        self.M = block.M
+        self.M = self.metric = block.M
         self.fixed = fixed        # speed-independent: the same modes at every speed
         self._memo = None
         self._parts = None

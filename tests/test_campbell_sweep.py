@@ -200,25 +200,33 @@ def test_branch_passing_a_mode_of_its_block_stays_certified(monkeypatch):
     # the matrix K + sigma D + sigma^2 M is regular and the largest 1/p of its
     # companion matrix are the low modes. The windows estimate the candidates
     # the previous speed assigned; where the forward branch passes the backward
-    # mode the assignment changes and that speed is estimated on its own
-    # (counted here): every branch must still be within the promised 1e-8 of
-    # the dense solve after the pass.
+    # mode the assignment changes, and the candidate it now has is estimated
+    # for the rest of its window (counted here: a window completed from a
+    # speed after its first, or a speed estimated on its own): every branch
+    # must still be within the promised 1e-8 of the dense solve after the pass.
     from rotormodel import campbell_sweep
 
-    single = []
+    passed = []
     estimate = campbell_sweep._ProjectedSweep.estimate
+    estimates = campbell_sweep._ProjectedSweep._estimates
 
     def counted(self, speed, *args):
-        single.append(speed)
+        passed.append(speed)
         return estimate(self, speed, *args)
 
+    def completed(self, win, i0, cols):
+        if i0 > 0:
+            passed.append(float(win["ws"][i0]))
+        return estimates(self, win, i0, cols)
+
     monkeypatch.setattr(campbell_sweep._ProjectedSweep, "estimate", counted)
+    monkeypatch.setattr(campbell_sweep._ProjectedSweep, "_estimates", completed)
     model = _torsion_free_rotor().assemble()
     speeds = np.linspace(0.0, 3000.0, 51)
     camp = model.campbell(speeds, n_modes=9)
     top = camp.frequencies_hz[:, np.nanargmax(camp.frequencies_hz[-1])]
     assert top[0] == pytest.approx(426.4, abs=0.5) and top[-1] == pytest.approx(778.7, abs=0.5)
-    assert any(0.0 < w < 3000.0 for w in single)        # the pass was estimated on its own
+    assert any(0.0 < w < 3000.0 for w in passed)        # the pass was estimated
     n = model.n_dofs
     for k in (20, 35, 50):
         w = float(speeds[k])
@@ -236,6 +244,50 @@ def test_branch_passing_a_mode_of_its_block_stays_certified(monkeypatch):
         assert got.size == 8
         for x in got:
             assert np.min(np.abs(ref - x)) / abs(x) < 1e-8
+
+
+def test_certificate_of_a_grown_basis_keeps_its_old_responses():
+    # The certificate of an enlarged basis keeps the responses K~^-1 P of the
+    # previous basis's columns and solves only the new ones; the transposed
+    # products of a symmetric (skew) matrix are its own (negated). Independent
+    # reference: the products and responses built here from the full matrices
+    # with scipy (X V, X^T V and a fresh splu of K_s + tau M). The rotor has
+    # cross-coupled bearings, so K is not symmetric and takes the general path.
+    # The reduced mass is taken as exactly I: V must be M-orthonormal to 1e-12.
+    import scipy.sparse.linalg as spla
+
+    from rotormodel import modal
+    from rotormodel.sweep_blocks import _Certificate, _ProjectedSweep
+
+    model = _rotor(n_el=24, cross=True).assemble()
+    blk = modal.family_blocks(model)[0]
+    sweep = _ProjectedSweep(modal.ProjectedSolver(blk, 6), 8)
+    sv = sweep.solver
+    w = 3000.0
+    s, Y, rigid = sweep.candidates(w)
+    est, work = sweep.estimate(w, s, Y, rigid, s)
+    old = sweep._cert
+    assert sweep.enrich(work, np.ones(s.size, bool)) > 0
+    grown = _Certificate(sv, old)
+    V = sv.V
+    m = V.shape[1]
+    assert grown.size == m > old.size
+    assert sv.unit_mass and np.array_equal(sv.reduced["M"], np.eye(m))
+    assert np.abs(V.T @ (blk.M @ V) - np.eye(m)).max() < 1e-12
+    lu = spla.splu((0.5 * (blk.K + blk.K.T) + sv.shift * blk.M).tocsc())
+    mats = {"M": blk.M, "C": blk.C, "G": blk.G, "K": blk.K, "K_c": blk.K_c, "K_q": blk.K_w - blk.M_ni}
+    assert set(grown.names) >= {"M", "C", "G", "K"}
+    for i, k in enumerate(grown.names):
+        cols = slice(i * m, (i + 1) * m)
+        P = mats[k] @ V
+        PL = mats[k].T @ V
+        ref, ref_l = lu.solve(P), lu.solve(PL)
+        scale = np.abs(ref).max()
+        assert np.abs(grown.inv_P[:, cols] - ref).max() <= 1e-10 * scale, k
+        assert np.abs(grown.inv_PL()[:, cols] - ref_l).max() <= 1e-10 * np.abs(ref_l).max(), k
+        assert np.abs(grown._PL[:, cols] - PL).max() <= 1e-12 * np.abs(PL).max(), k
+    fresh = _Certificate(sv)
+    np.testing.assert_allclose(grown.B, fresh.B, rtol=0, atol=1e-12 * np.abs(fresh.B).max())
 
 
 def test_sweeps_in_threads_and_in_sequence_agree_to_the_bit():
