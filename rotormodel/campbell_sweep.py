@@ -50,6 +50,13 @@ Ritz pair of a low mode can be 1e-7 while its eigenvalue is right to 1e-14,
 or 1e-8 while it is 1e-8 off (its weighting does not follow the
 ``K^-1/2``-weighted errors that decide the eigenvalue).
 
+Where the block has a plane parity (:mod:`rotormodel.parity`: every
+matrix satisfies ``X^T = S X S``, the x-z plane against the y-z plane) the
+basis keeps each vector in one plane, the reduced matrices keep the rule,
+and the reduced left vector is ``z = S_r conj(y)`` with no solve; the left
+correction is then ``S conj`` of the right one, which the basis already
+takes in split by plane.
+
 Every per-basis quantity is a dense matrix of the basis size: the products
 ``P = [M V, C V, G V, K V, K_c V, K_q V]`` (``K_q = K_w - M_ni``), their
 transposed counterparts ``P_L`` and ``B = P_L^T K~^-1 P``, so that

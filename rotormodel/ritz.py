@@ -17,8 +17,9 @@ import numpy as np
 import scipy.linalg as la
 import scipy.sparse.linalg as spla
 
-from .low_modes import DENSE_UNDAMPED_LIMIT, _effective, low_modes, undamped_modes
+from .low_modes import DENSE_UNDAMPED_LIMIT, _effective, _undamped_dense, low_modes, undamped_modes
 from .null_space import _m_orthonormal, null_part, stiffness_null_space
+from .parity import plane_parity
 
 if TYPE_CHECKING:  # annotations only
     import scipy.sparse as sp
@@ -69,6 +70,51 @@ def _derived_matrices(model, K_sym) -> dict:
             "K_q": (model.K_w - model.M_ni).tocsr(), "T": {}}
 
 
+def _undamped_by_parity(Ks, M, k: int, sigma: np.ndarray, rigid: bool):
+    """:func:`undamped_modes` of the two sets of a plane parity apart, merged: ``(lam, Phi, shift, parity)``.
+
+    ``Ks`` and ``M`` do not couple the sets, so the ``k`` lowest modes of the
+    block are the lowest of both sets' modes, each exactly in its set (for an
+    isotropic rotor the x and y modes of a pair are then not an arbitrary
+    mixture of the two planes), from two eigen-problems of half the size
+    (dense ones cut from one dense copy, as :func:`undamped_modes` would solve
+    the block). ``rigid``: the block has rigid-body modes (otherwise neither
+    set has). The shift is the smaller positive one of the two sets (``K~ =
+    K_s + tau M`` regular where either set has rigid-body modes). ``parity``
+    gives each mode's set.
+    """
+    n = Ks.shape[0]
+    dense = not rigid and n <= DENSE_UNDAMPED_LIMIT
+    if dense:
+        Kd, Md = Ks.toarray(), M.toarray()
+    lams, Phis, taus, signs = [], [], [], []
+    for p in (1.0, -1.0):
+        idx = np.flatnonzero(sigma == p)
+        kp = min(k, idx.size)
+        out = None
+        if dense:
+            try:
+                lam, Ph = _undamped_dense(Kd[np.ix_(idx, idx)], Md[np.ix_(idx, idx)], max(min(kp, idx.size - 2), 1))
+                out = (lam, Ph, 0.0)
+            except (np.linalg.LinAlgError, ValueError):
+                out = None
+        if out is None:
+            Kp, Mp = Ks[idx][:, idx], M[idx][:, idx]
+            N = _m_orthonormal(stiffness_null_space(Kp), Mp) if rigid else np.zeros((idx.size, 0))
+            out = undamped_modes(Kp, Mp, kp, N, dense_limit=DENSE_UNDAMPED_LIMIT)
+        lam, Ph, tau = out
+        Phi = np.zeros((n, Ph.shape[1]))
+        Phi[idx] = Ph
+        lams.append(lam)
+        Phis.append(Phi)
+        taus.append(tau)
+        signs.append(np.full(lam.size, p))
+    lam, Phi, sign = np.concatenate(lams), np.concatenate(Phis, axis=1), np.concatenate(signs)
+    order = np.argsort(lam, kind="stable")[:k]
+    positive = [t for t in taus if t > 0]
+    return lam[order], Phi[:, order], (min(positive) if positive else 0.0), sign[order]
+
+
 class ProjectedSolver:
     """Ritz-basis eigen-solver for one model (or one family block), reusable across speeds."""
 
@@ -87,11 +133,22 @@ class ProjectedSolver:
         Ks = (0.5 * (model.K + model.K.T)).tocsc()
         self._derived = _derived_matrices(model, Ks)
         self.null = _m_orthonormal(stiffness_null_space(Ks), M)
+        # the plane parity (rotormodel.parity): with it every basis vector is
+        # kept in one of the two sets (parity_r), so that the reduced matrices
+        # keep X^T = S X S and a reduced left eigenvector is S conj(y)
+        sigma = plane_parity([model.M, model.C, model.G, model.K, model.K_w, model.M_ni,
+                              getattr(model, "K_c", None)], n)
+        self.parity = sigma if sigma is not None and np.any(sigma < 0) and np.any(sigma > 0) else None
+        self.parity_r = None if self.parity is None else np.zeros(0)
         # the wanted modes and a margin; the speed-dependent terms enter through
         # Krylov vectors of the wanted modes, and the residual check adds what
         # a speed needs beyond that (each added vector serves every speed)
         k = min(n - 2, n_modes + max(4, n_modes // 2))
-        lam, Phi, self.shift = undamped_modes(Ks, M, k, self.null, dense_limit=DENSE_UNDAMPED_LIMIT)
+        if self.parity is None:
+            lam, Phi, self.shift = undamped_modes(Ks, M, k, self.null, dense_limit=DENSE_UNDAMPED_LIMIT)
+        else:
+            lam, Phi, self.shift, self.parity_r = _undamped_by_parity(Ks, M, k, self.parity,
+                                                                       self.null.shape[1] > 0)
         self._lu = spla.splu((Ks + self.shift * M).tocsc())
         m_diag = M.diagonal()
         # the residual norm's weight: the inverse lumped mass (force^2 / mass);
@@ -127,26 +184,43 @@ class ProjectedSolver:
                 self._project()
             return 0
         scale = float(np.max(np.einsum("ij,ij->j", W, np.asarray(M @ W)), initial=0.0))
-        for _ in range(2):  # two Gram-Schmidt passes against the current basis
-            if self.V.shape[1]:
-                W = W - self.V @ (self.V.T @ (M @ W))
-        G = W.T @ (M @ W)
-        G = 0.5 * (G + G.T)
-        lam, Q = la.eigh(G)
-        keep = (lam > rtol**2 * max(lam.max(), 1e-300)) & (lam > 1e-14 * scale)
-        if not np.any(keep):
+        # with a plane parity, each set's part of W is a direction of its own
+        # (the same span when W holds right and left corrections, S conj of each other)
+        parts = [(W, 0.0)] if self.parity is None else \
+            [(W * (self.parity == p)[:, None], p) for p in (1.0, -1.0)]
+        grams = []
+        for Wp, p in parts:
+            for _ in range(2):  # two Gram-Schmidt passes against the current basis
+                if self.V.shape[1]:
+                    Wp = Wp - self.V @ (self.V.T @ (M @ Wp))
+            G = Wp.T @ (M @ Wp)
+            G = 0.5 * (G + G.T)
+            lam, Q = la.eigh(G)
+            grams.append((Wp, p, lam, Q))
+        top = max(max(float(g[2].max()), 1e-300) for g in grams)
+        added = 0
+        for Wp, p, lam, Q in grams:
+            keep = (lam > rtol**2 * top) & (lam > 1e-14 * scale)
+            if not np.any(keep):
+                continue
+            Wn = Wp @ (Q[:, keep] / np.sqrt(lam[keep]))
+            if self.V.shape[1]:  # a last pass: orthonormal to working accuracy
+                Wn = Wn - self.V @ (self.V.T @ (M @ Wn))
+                if p:        # exactly in its set (the other set's round-off of M dropped)
+                    Wn = Wn * (self.parity == p)[:, None]
+                Gn = Wn.T @ (M @ Wn)
+                L = np.linalg.cholesky(0.5 * (Gn + Gn.T))
+                Wn = la.solve_triangular(L, Wn.T, lower=True).T
+            self.V = np.concatenate([self.V, Wn], axis=1)
+            if p:
+                self.parity_r = np.concatenate([self.parity_r, np.full(Wn.shape[1], p)])
+            added += int(np.count_nonzero(keep))
+        if added == 0:
             if not hasattr(self, "reduced"):
                 self._project()
             return 0
-        Wn = W @ (Q[:, keep] / np.sqrt(lam[keep]))
-        if self.V.shape[1]:  # a last pass: orthonormal to working accuracy
-            Wn = Wn - self.V @ (self.V.T @ (M @ Wn))
-            Gn = Wn.T @ (M @ Wn)
-            L = np.linalg.cholesky(0.5 * (Gn + Gn.T))
-            Wn = la.solve_triangular(L, Wn.T, lower=True).T
-        self.V = np.concatenate([self.V, Wn], axis=1)
         self._project()
-        return int(np.count_nonzero(keep))
+        return added
 
     def _project(self) -> None:
         """The model's matrices on the current basis, and its products with them (:meth:`_terms`)."""

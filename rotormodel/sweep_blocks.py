@@ -301,9 +301,13 @@ class _ProjectedSweep:
         Mr = self.M
         ws, Dr = win["ws"][i0:], win["Dr"][i0:]
         Y, s = win["Y"][i0:], win["s"][i0:]
-        Al = np.take(A4, cols, axis=1, out=self._work.get("A_left", (W, nl, m, m), complex), mode="clip")
-        Zl = _null_vectors(Al.reshape(W * nl, m, m), seed=11, adjoint=True).T.reshape(W, nl, m).transpose(0, 2, 1)
         Yl, sl = Y[:, :, cols], s[:, cols]
+        parity = self.solver.parity_r
+        if parity is not None:    # X^T = S X S (rotormodel.parity): z = S conj(y), no solve
+            Zl = np.conj(Yl) * parity[None, :, None]
+        else:
+            Al = np.take(A4, cols, axis=1, out=self._work.get("A_left", (W, nl, m, m), complex), mode="clip")
+            Zl = _null_vectors(Al.reshape(W * nl, m, m), seed=11, adjoint=True).T.reshape(W, nl, m).transpose(0, 2, 1)
         cr = np.concatenate([c[:, None, :] * Yl for c in _coefficients(sl, ws[:, None], cert.names)], axis=1)
         cl = np.concatenate([c[:, None, :] * Zl for c in _coefficients(np.conj(sl), ws[:, None], cert.names)],
                             axis=1)
@@ -344,8 +348,17 @@ class _ProjectedSweep:
         return est, (cert, cr, cl)
 
     def enrich(self, work, bad: np.ndarray) -> int:
+        """Add the corrections ``K~^-1 r`` and ``K~^-1 l`` of the ``bad`` branches to the basis.
+
+        With a plane parity the left correction is ``S conj`` of the right one
+        (``l = S conj(r)``, :mod:`rotormodel.parity`): the right one alone,
+        split by the basis into its two sets, spans the same directions.
+        """
         cert, cr, cl = work
-        corr = np.concatenate([cert.inv_P @ cr[:, bad], cert.inv_PL() @ cl[:, bad]], axis=1)
+        if self.solver.parity_r is not None:
+            corr = cert.inv_P @ cr[:, bad]
+        else:
+            corr = np.concatenate([cert.inv_P @ cr[:, bad], cert.inv_PL() @ cl[:, bad]], axis=1)
         return self.solver._extend(np.concatenate([corr.real, corr.imag], axis=1), rtol=SWEEP_ENRICH_RTOL)
 
     def pad(self, Y: np.ndarray) -> np.ndarray:
