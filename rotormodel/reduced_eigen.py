@@ -131,7 +131,8 @@ CLUSTER_RTOL = 1e-7
 tracking's alignment of clusters (``rotormodel.campbell._align_clusters``)."""
 
 
-def _left_vectors(Mr, Dr, Kr, s: np.ndarray, Y: np.ndarray, s_all: np.ndarray) -> np.ndarray:
+def _left_vectors(Mr, Dr, Kr, s: np.ndarray, Y: np.ndarray, s_all: np.ndarray,
+                  parity: np.ndarray | None = None) -> np.ndarray:
     """Reduced left eigenvectors ``z`` (``z^H Q_r(s) = 0``) matched to the right ones ``Y``.
 
     For a simple eigenvalue the left null vector of ``Q_r(s)`` (inverse
@@ -141,7 +142,11 @@ def _left_vectors(Mr, Dr, Kr, s: np.ndarray, Y: np.ndarray, s_all: np.ndarray) -
     orthogonal to ``Q_r'(s) y``, which would inflate the estimate's
     denominator: there ``z`` is the projection of ``Q_r'(s) y`` onto that
     space, the left vector that pairs with ``y`` (biorthogonal to the other
-    right vectors of the cluster).
+    right vectors of the cluster). ``parity``: the signature ``S_r`` of a
+    plane parity (:mod:`rotormodel.parity`), where a simple eigenvalue's left
+    vector is ``S_r conj(y)`` without a solve (a cluster's is still
+    projected: ``y^T S_r Q_r'(s) y`` vanishes for a whirling combination of
+    an isotropic pair).
     """
     A = np.conj(_qr_stack(Mr, Dr, Kr, s)).transpose(0, 2, 1)
     W = 2 * s * (Mr @ Y) + Dr @ Y                      # Q_r'(s) y
@@ -151,6 +156,9 @@ def _left_vectors(Mr, Dr, Kr, s: np.ndarray, Y: np.ndarray, s_all: np.ndarray) -
     m = Mr.shape[0]
     for q in np.unique(p):
         j = np.flatnonzero(p == q)
+        if q == 1 and parity is not None:
+            Z[:, j] = parity[:, None] * np.conj(Y[:, j])
+            continue
         Aj = A[j] + (1e-14 * np.abs(A[j]).max(axis=(1, 2)))[:, None, None] * np.eye(m)
         U = np.linalg.solve(Aj, np.random.default_rng(11).standard_normal((j.size, m, q)) + 0j)
         if q == 1:

@@ -90,6 +90,8 @@ def _undamped_by_parity(Ks, M, k: int, sigma: np.ndarray, rigid: bool):
     lams, Phis, taus, signs = [], [], [], []
     for p in (1.0, -1.0):
         idx = np.flatnonzero(sigma == p)
+        if idx.size == 0:            # one set only (a block of symmetric matrices)
+            continue
         kp = min(k, idx.size)
         out = None
         if dense:
@@ -138,14 +140,16 @@ class ProjectedSolver:
         # keep X^T = S X S and a reduced left eigenvector is S conj(y)
         sigma = plane_parity([model.M, model.C, model.G, model.K, model.K_w, model.M_ni,
                               getattr(model, "K_c", None)], n)
-        self.parity = sigma if sigma is not None and np.any(sigma < 0) and np.any(sigma > 0) else None
+        self.parity = sigma
         self.parity_r = None if self.parity is None else np.zeros(0)
         # the wanted modes and a margin; the speed-dependent terms enter through
         # Krylov vectors of the wanted modes, and the residual check adds what
         # a speed needs beyond that (each added vector serves every speed)
         k = min(n - 2, n_modes + max(4, n_modes // 2))
-        if self.parity is None:
+        if self.parity is None or np.all(self.parity == 1.0):     # one set: the block's own modes
             lam, Phi, self.shift = undamped_modes(Ks, M, k, self.null, dense_limit=DENSE_UNDAMPED_LIMIT)
+            if self.parity is not None:
+                self.parity_r = np.ones(Phi.shape[1])
         else:
             lam, Phi, self.shift, self.parity_r = _undamped_by_parity(Ks, M, k, self.parity,
                                                                        self.null.shape[1] > 0)
@@ -187,7 +191,7 @@ class ProjectedSolver:
         # with a plane parity, each set's part of W is a direction of its own
         # (the same span when W holds right and left corrections, S conj of each other)
         parts = [(W, 0.0)] if self.parity is None else \
-            [(W * (self.parity == p)[:, None], p) for p in (1.0, -1.0)]
+            [(W * (self.parity == p)[:, None], p) for p in (1.0, -1.0) if np.any(self.parity == p)]
         grams = []
         for Wp, p in parts:
             for _ in range(2):  # two Gram-Schmidt passes against the current basis

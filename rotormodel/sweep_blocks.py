@@ -53,23 +53,15 @@ def _coefficients(s: np.ndarray, speed: float, names) -> list:
     return [c[k] for k in names]
 
 
-def _symmetry(X) -> int:
-    """``1`` for an exactly symmetric sparse matrix, ``-1`` for a skew one (the gyroscopic), else ``0``."""
-    if abs(X - X.T).max() == 0:
-        return 1
-    if abs(X + X.T).max() == 0:
-        return -1
-    return 0
-
-
 class _Certificate:
     """Per-basis matrices of the error estimate (module notes), rebuilt when the basis grows.
 
     ``previous``: the certificate of a smaller basis whose vectors are the
     first ones of this one (a basis only grows by appending): its responses
     ``K~^-1 P`` are kept for those columns and only the new ones solved.
-    The transposed products ``P_L`` of an exactly symmetric (or skew)
-    matrix are its products ``P`` (negated), and so are their responses.
+    With a plane parity (:mod:`rotormodel.parity`) the transposed products
+    are ``X^T V = S X V S_r`` and their responses ``S K~^-1 X V S_r``: no
+    product with a transpose.
     """
 
     def __init__(self, solver: ProjectedSolver, previous: _Certificate | None = None):
@@ -81,40 +73,37 @@ class _Certificate:
         if "names" not in derived:
             derived["names"] = [k for k in _NAMES if mats[k] is not None and mats[k].nnz
                                 and abs(mats[k]).max() > 0]
-            derived["sign"] = {k: _symmetry(mats[k]) for k in derived["names"]}
         self.names = derived["names"]
-        sign = derived["sign"]
         trans = derived["T"]
         prods = solver._prods             # X V for every X of the estimate, formed with the basis
+        parity = solver.parity_r
         m0 = previous.size if previous is not None and previous.size <= m else 0
-        inv, inv_l, pl = [], [], []
+        inv, pl = [], []
         for i, k in enumerate(self.names):
             P_k = prods[k]
             new = solver._inverse(P_k[:, m0:])
             inv.append(np.concatenate([previous._inv[i][:, :m0], new], axis=1) if m0 else new)
-            if sign[k]:
-                pl.append(sign[k] * P_k)
-                inv_l.append(sign[k] * inv[-1])
+            if parity is not None:
+                pl.append(solver.parity[:, None] * P_k * parity[None, :])
             else:
                 if k not in trans:
                     trans[k] = mats[k].T.tocsr()
                 pl.append(np.asarray(trans[k] @ V))
-                inv_l.append(None)
         self._solver = solver
         self._inv = inv
         self.inv_P = np.concatenate(inv, axis=1)
         self._PL = np.concatenate(pl, axis=1)
-        self._inv_l = inv_l
         self._inv_PL = None
         self.B = self._PL.T @ self.inv_P
 
     def inv_PL(self) -> np.ndarray:
         """``K~^-1 P_L`` (the left corrections' responses), formed when first asked for."""
         if self._inv_PL is None:
-            m = self.size
-            parts = [x if x is not None else self._solver._inverse(self._PL[:, i * m:(i + 1) * m])
-                     for i, x in enumerate(self._inv_l)]
-            self._inv_PL = np.concatenate(parts, axis=1)
+            sv = self._solver
+            if sv.parity_r is not None:
+                self._inv_PL = sv.parity[:, None] * self.inv_P * np.tile(sv.parity_r, len(self.names))[None, :]
+            else:
+                self._inv_PL = sv._inverse(self._PL)
         return self._inv_PL
 
     def stacks(self, s, speed, Y, Z):
@@ -339,7 +328,7 @@ class _ProjectedSweep:
         r = sv.reduced
         Dr = r["C"] + speed * r["G"]
         Kr = r["K"] + speed * r["K_c"] + speed**2 * (r["K_w"] - r["M_ni"])
-        Z = _left_vectors(r["M"], Dr, Kr, s, Y, s_all)
+        Z = _left_vectors(r["M"], Dr, Kr, s, Y, s_all, sv.parity_r)
         cr, cl = cert.stacks(s, speed, Y, Z)
         num = np.abs(np.sum(np.conj(cl) * (cert.B @ cr), axis=0))
         den = np.abs(s) * np.abs(np.sum(np.conj(Z) * (2 * s * (r["M"] @ Y) + Dr @ Y), axis=0))
