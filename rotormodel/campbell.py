@@ -163,9 +163,14 @@ class CampbellResult:
 
 def _mac(A: np.ndarray, B: np.ndarray, M) -> np.ndarray:
     """MAC matrix of the columns of ``A`` and ``B`` in the ``M``-inner product (``None``: the identity)."""
-    MB = B if M is None else M @ B
+    if M is None:
+        num = np.abs(np.conj(A).T @ B) ** 2
+        na = np.einsum("ij,ij->j", np.conj(A), A).real
+        nb = np.einsum("ij,ij->j", np.conj(B), B).real
+        return num / np.maximum(np.outer(na, nb), 1e-300)
+    MB = M @ B
     num = np.abs(np.conj(A).T @ MB) ** 2
-    na = np.real(np.sum(np.conj(A) * (A if M is None else M @ A), axis=0))
+    na = np.real(np.sum(np.conj(A) * (M @ A), axis=0))
     nb = np.real(np.sum(np.conj(B) * MB, axis=0))
     return num / np.maximum(np.outer(na, nb), 1e-300)
 
@@ -181,8 +186,8 @@ def _align_clusters(prev: np.ndarray, s: np.ndarray, Phi: np.ndarray, M) -> np.n
     n = s.size
     tol = 1e-7
     mag = np.abs(s)
-    close = (np.abs(s[:, None] - s[None, :]) <= tol * np.maximum(np.maximum(mag[:, None], mag[None, :]), 1e-30)) \
-        | ((mag[:, None] == 0.0) & (mag[None, :] == 0.0))
+    # two zero eigenvalues (rigid-body modes) are alike too: 0 <= 0
+    close = np.abs(s[:, None] - s[None, :]) <= tol * np.maximum.outer(mag, mag)
     if np.count_nonzero(close) == n:       # no two eigenvalues alike: nothing to rotate
         return Phi
     if M is None:
@@ -243,7 +248,7 @@ def _assign(score: np.ndarray):
     if n_r == 0 or n_c == 0:
         return np.zeros(0, int), np.zeros(0, int)
     best = np.argmax(score, axis=1)
-    if n_r <= n_c and np.unique(best).size == n_r:
+    if n_r <= n_c and len(set(best.tolist())) == n_r:
         # every row gets its own largest score: no assignment can total more
         return np.arange(n_r), best
     if n_r > n_c:

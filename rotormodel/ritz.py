@@ -199,7 +199,7 @@ class ProjectedSolver:
                     Wp = Wp - self.V @ (self.V.T @ (M @ Wp))
             G = Wp.T @ (M @ Wp)
             G = 0.5 * (G + G.T)
-            lam, Q = la.eigh(G)
+            lam, Q = np.linalg.eigh(G)          # numpy's: a tenth of scipy's call overhead at this size
             grams.append((Wp, p, lam, Q))
         top = max(max(float(g[2].max()), 1e-300) for g in grams)
         added = 0
@@ -214,7 +214,7 @@ class ProjectedSolver:
                     Wn = Wn * (self.parity == p)[:, None]
                 Gn = Wn.T @ (M @ Wn)
                 L = np.linalg.cholesky(0.5 * (Gn + Gn.T))
-                Wn = la.solve_triangular(L, Wn.T, lower=True).T
+                Wn = Wn @ np.linalg.inv(L).T      # L near I (the passes above): its inverse is exact enough
             self.V = np.concatenate([self.V, Wn], axis=1)
             if p:
                 self.parity_r = np.concatenate([self.parity_r, np.full(Wn.shape[1], p)])

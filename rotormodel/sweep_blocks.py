@@ -344,10 +344,13 @@ class _ProjectedSweep:
         split by the basis into its two sets, spans the same directions.
         """
         cert, cr, cl = work
+        def times(X, C):         # real X, complex C: two real products, no complex copy of X
+            return X @ C.real + 1j * (X @ C.imag)
+
         if self.solver.parity_r is not None:
-            corr = cert.inv_P @ cr[:, bad]
+            corr = times(cert.inv_P, cr[:, bad])
         else:
-            corr = np.concatenate([cert.inv_P @ cr[:, bad], cert.inv_PL() @ cl[:, bad]], axis=1)
+            corr = np.concatenate([times(cert.inv_P, cr[:, bad]), times(cert.inv_PL(), cl[:, bad])], axis=1)
         return self.solver._extend(np.concatenate([corr.real, corr.imag], axis=1), rtol=SWEEP_ENRICH_RTOL)
 
     def pad(self, Y: np.ndarray) -> np.ndarray:
