@@ -217,13 +217,17 @@ def sweep_by_blocks(model: Model, speeds: np.ndarray, n_modes: int, n_comp: int,
                 continue
             for attempt in range(MAX_ENRICH + 1):
                 if k == 0 or not sw.fixed:
-                    with _refuse_absurd(model):
-                        if k == 0 and attempt == 0:
-                            s, Y, rigid = first[b]
-                        elif k and isinstance(sw, _ProjectedSweep):
-                            s, Y, rigid = sw.candidates_at(k, speeds)
-                        else:
-                            s, Y, rigid = sw.candidates(speed)
+                    # the sweepers check their candidates for finite values where they solve them
+                    if k and isinstance(sw, _ProjectedSweep) and sw.ready(k):
+                        s, Y, rigid = sw.candidates_at(k, speeds)      # solved with its window
+                    else:
+                        with _refuse_absurd(model):
+                            if k == 0 and attempt == 0:
+                                s, Y, rigid = first[b]
+                            elif k and isinstance(sw, _ProjectedSweep):
+                                s, Y, rigid = sw.candidates_at(k, speeds)
+                            else:
+                                s, Y, rigid = sw.candidates(speed)
                 if k == 0:
                     assign = local[rows_of[b]]
                     mk = np.ones(pos.size)
@@ -261,9 +265,6 @@ def sweep_by_blocks(model: Model, speeds: np.ndarray, n_modes: int, n_comp: int,
                     if sw.enrich(work, bad) == 0:
                         worst = max(worst, float(est.max(initial=0.0)))
                         break
-            if not (np.all(np.isfinite(s)) and np.all(np.isfinite(Y))):
-                raise ValueError("campbell: the eigen-solvers return non-finite modes on this model; "
-                                 "allowed: physical SI values")
             lost = mk < LOST_MAC
             mac[k, pos] = mk
             S[k, pos] = np.where(lost, np.nan, s[assign])

@@ -46,6 +46,13 @@ number of enlargements."""
 _NAMES = ("M", "C", "G", "K", "K_c", "K_q")
 
 
+def _require_finite(s: np.ndarray, Y: np.ndarray) -> None:
+    """Refuse candidates with a non-finite eigenvalue or vector (checked once where they are solved)."""
+    if not (np.all(np.isfinite(s)) and np.all(np.isfinite(Y))):
+        raise ValueError("campbell: the eigen-solvers return non-finite modes on this model; "
+                         "allowed: physical SI values")
+
+
 def _coefficients(s: np.ndarray, speed: float, names) -> list:
     """Multiples of a reduced vector that make ``Q(s) V y = P c`` (``s`` per mode)."""
     one = np.ones_like(s)
@@ -179,6 +186,12 @@ class _ProjectedSweep:
         return None if self.solver.unit_mass else self.solver.reduced["M"]
 
     def candidates(self, speed: float):
+        """The ``n_cand`` lowest modes of the block's reduced problem at ``speed``: ``(s, Y, rigid)``."""
+        s, Y, rigid = self._candidates(speed)
+        _require_finite(s, Y)
+        return s, Y, rigid
+
+    def _candidates(self, speed: float):
         sv = self.solver
         r = sv.reduced
         Dr = r["C"] + speed * r["G"]
@@ -190,10 +203,50 @@ class _ProjectedSweep:
             Nr = np.zeros((sv.V.shape[1], 0))
         if Nr.shape[1] == 0:
             try:
+                halves = self._plane_halves(Dr, Kr)
+                if halves is not None:
+                    return halves
                 return reduced_low_modes(r["M"], Dr, Kr, self.n_cand)
             except np.linalg.LinAlgError:     # a zero-frequency mode at this speed
                 pass
         return low_modes(r["M"], Dr, Kr, Nr, self.n_cand)
+
+    def _plane_halves(self, Dr: np.ndarray, Kr: np.ndarray):
+        """The candidates from the two planes apart, where this speed's matrices do not couple them.
+
+        With a plane parity only the skew terms (gyroscopic, circulatory)
+        couple the planes; at rest they vanish, unless the stiffness has a
+        skew part of its own, and the reduced problem falls into the two sets'
+        halves: two companion matrices of half the size (an eighth of the
+        ``geev`` each), merged in the order of :func:`rotormodel.modal.low_modes`.
+        ``None`` where the planes are coupled (beyond round-off) or no parity.
+        """
+        parity = self.solver.parity_r
+        if parity is None or not self.solver.unit_mass or np.all(parity == parity[0]):
+            return None
+        a, b = np.flatnonzero(parity > 0), np.flatnonzero(parity < 0)
+        for X in (Dr, Kr):
+            cross = max(np.abs(X[np.ix_(a, b)]).max(initial=0.0), np.abs(X[np.ix_(b, a)]).max(initial=0.0))
+            if cross > 1e-13 * np.abs(X).max(initial=0.0):
+                return None
+        m = Kr.shape[0]
+        parts = []
+        for idx in (a, b):
+            sub = np.ix_(idx, idx)
+            s, Y, rigid = reduced_low_modes(np.eye(idx.size), Dr[sub], Kr[sub], min(self.n_cand, 2 * idx.size))
+            Yf = np.zeros((m, s.size), complex)
+            Yf[idx] = Y
+            parts.append((s, Yf, rigid))
+        s = np.concatenate([p[0] for p in parts])
+        Y = np.concatenate([p[1] for p in parts], axis=1)
+        rigid = np.concatenate([p[2] for p in parts])
+        order = _merge_order(s, rigid, self.n_cand)
+        return s[order], Y[:, order], rigid[order]
+
+    def ready(self, k: int) -> bool:
+        """Whether the current window holds ``speeds[k]`` on the current basis (nothing to solve)."""
+        win = self._win
+        return win is not None and win["size"] == self.solver.V.shape[1] and win["k0"] <= k < win["k1"]
 
     def candidates_at(self, k: int, speeds: np.ndarray):
         """The candidates at ``speeds[k]``, from a batch over the next speeds (``WINDOW``)."""
@@ -268,6 +321,7 @@ class _ProjectedSweep:
             self._cert = _Certificate(sv, self._cert)
         close = np.abs(s[:, :, None] - s[:, None, :]) <= CLUSTER_RTOL * np.abs(s)[:, :, None]
         cluster = np.count_nonzero(close, axis=(1, 2)) > nc
+        _require_finite(s, Y)
         win = {"k0": k0, "k1": k0 + W, "size": m, "s": s, "Y": Y, "Z": np.zeros_like(Y),
                "est": np.full((W, nc), np.nan), "cluster": cluster,     # NaN: not estimated in the batch
                "A": A4, "ws": ws, "Dr": Dr}
@@ -455,6 +509,7 @@ class _DenseSweep:
         if self._parts is None:
             self._parts = _independent_parts(self.block)
         out = _dense_candidates(self.block, speed, self.n_comp, self._parts)
+        _require_finite(out[0], out[1])
         if self.fixed:
             self._memo = out
         return out

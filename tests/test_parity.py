@@ -112,7 +112,15 @@ def test_ritz_basis_keeps_each_vector_in_one_plane_and_the_sweep_is_unchanged(mo
     monkeypatch.setattr(ritz, "plane_parity", lambda mats, n: None)
     without = _rotor(iso=True).assemble().campbell(speeds, n_modes=8, progress=False)
     dense = _rotor(iso=True).assemble().campbell(speeds, n_modes=8, method="dense", progress=False)
-    assert with_parity.family == without.family == dense.family
-    a, b, c = with_parity.eigenvalues, without.eigenvalues, dense.eigenvalues
+    # the branches of a degenerate pair at rest may be numbered either way
+    # (the pair's forward and backward whirl are any two of its directions):
+    # compared per speed as sets, in ascending frequency
+    assert sorted(with_parity.family) == sorted(without.family) == sorted(dense.family)
+
+    def rows(camp):
+        S = camp.eigenvalues
+        return np.take_along_axis(S, np.argsort(S.imag + 1e-6 * S.real, axis=1), axis=1)
+
+    a, b, c = rows(with_parity), rows(without), rows(dense)
     assert np.nanmax(np.abs(a - b) / np.abs(c)) < 1e-9
     assert np.nanmax(np.abs(a - c) / np.abs(c)) < 1e-8
