@@ -102,6 +102,9 @@ class _Certificate:
         self._PL = np.concatenate(pl, axis=1)
         self._inv_PL = None
         self.B = self._PL.T @ self.inv_P
+        # with a parity the left stacks are S~ conj of the right ones (S~ = S_r per
+        # name): c_L^H B c_R = c_R^T (S~ B) c_R, no left stack needed
+        self.B_parity = None if parity is None else np.tile(parity, len(self.names))[:, None] * self.B
 
     def inv_PL(self) -> np.ndarray:
         """``K~^-1 P_L`` (the left corrections' responses), formed when first asked for."""
@@ -352,9 +355,12 @@ class _ProjectedSweep:
             Al = np.take(A4, cols, axis=1, out=self._work.get("A_left", (W, nl, m, m), complex), mode="clip")
             Zl = _null_vectors(Al.reshape(W * nl, m, m), seed=11, adjoint=True).T.reshape(W, nl, m).transpose(0, 2, 1)
         cr = np.concatenate([c[:, None, :] * Yl for c in _coefficients(sl, ws[:, None], cert.names)], axis=1)
-        cl = np.concatenate([c[:, None, :] * Zl for c in _coefficients(np.conj(sl), ws[:, None], cert.names)],
-                            axis=1)
-        num = np.abs(np.sum(np.conj(cl) * _real_times(cert.B, cr), axis=1))
+        if parity is not None:
+            num = np.abs(np.sum(cr * _real_times(cert.B_parity, cr), axis=1))
+        else:
+            cl = np.concatenate([c[:, None, :] * Zl for c in _coefficients(np.conj(sl), ws[:, None], cert.names)],
+                                axis=1)
+            num = np.abs(np.sum(np.conj(cl) * _real_times(cert.B, cr), axis=1))
         MY = Yl if self.solver.unit_mass else Mr @ Yl
         den = np.abs(sl) * np.abs(np.sum(np.conj(Zl) * (2 * sl[:, None, :] * MY + Dr @ Yl), axis=1))
         win["est"][i0:, cols] = np.where(den > 0, num / np.where(den > 0, den, 1.0), np.inf)

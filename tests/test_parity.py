@@ -124,3 +124,29 @@ def test_ritz_basis_keeps_each_vector_in_one_plane_and_the_sweep_is_unchanged(mo
     a, b, c = rows(with_parity), rows(without), rows(dense)
     assert np.nanmax(np.abs(a - b) / np.abs(c)) < 1e-9
     assert np.nanmax(np.abs(a - c) / np.abs(c)) < 1e-8
+
+
+def test_window_estimates_with_free_left_vectors_equal_the_single_speed_ones():
+    # The window's estimates use z = S conj(y) and c_R^T (S~ B) c_R; the
+    # single-speed estimate (checked against scipy's full-space residuals in
+    # tests/test_campbell_sweep.py) forms the left stack explicitly. Both on
+    # the same candidates must agree to round-off (1e-8 relative, or 1e-16
+    # absolute for estimates at round-off), on a rotor with cross-coupled
+    # (skew) bearings and a deliberately poor basis, so that the estimates are large.
+    from rotormodel.sweep_blocks import _ProjectedSweep
+
+    blk = _blocks(_rotor(kxy=4e6, kyx=-4e6))["lateral"]
+    sweep = _ProjectedSweep(modal.ProjectedSolver(blk, 4), 6)
+    assert sweep.solver.parity_r is not None
+    speeds = np.linspace(500.0, 3000.0, 6)
+    win = sweep._batch(0, speeds, speeds.size)
+    assert win is not None
+    checked = 0
+    for i, w in enumerate(speeds):
+        s, Y = win["s"][i], win["Y"][i]
+        if win["cluster"][i]:
+            continue
+        est, _ = sweep.estimate(float(w), s, Y, np.zeros(s.size, bool), s)
+        np.testing.assert_allclose(win["est"][i], est, rtol=1e-8, atol=1e-16)
+        checked += int(np.sum(est > 1e-12))
+    assert checked >= 10
