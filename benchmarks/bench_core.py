@@ -26,8 +26,11 @@ imported and the peak resident memory of a process only grows:
   frequencies=8)`` timed in the same thread setting, best of
   ``--ross-repeat`` sweeps on new rotor objects (as rotormodel's side is
   best of ``--repeat``: on a shared virtual machine, whose speed drifts by
-  up to 1.6x for seconds at a time, minima compare like with like),
-  eigenvalues compared at the first and the last speed, and the time ratio.
+  up to 1.6x for seconds at a time, minima compare like with like), in
+  ``--rounds`` interleaved rounds (each times both codes in turn, and each
+  side's best over all rounds is taken, so that neither is measured only in
+  a slow or a fast spell), eigenvalues compared at the first and the last
+  speed, and the time ratio.
 """
 
 from __future__ import annotations
@@ -315,6 +318,10 @@ def main(argv=None) -> None:
     p.add_argument("--ross-repeat", default="3,1",
                    help="ROSS sweeps per element count, best taken, each on a new rotor object "
                         "(default 3,1: 3 at 30 elements, 1 at 300)")
+    p.add_argument("--rounds", default="3,1",
+                   help="interleaved rounds of the ROSS comparison per element count: each round times "
+                        "rotormodel's torsion-free sweep and ROSS's in turn (alternating which goes "
+                        "first), and each side's best over all rounds is compared (default 3,1)")
     p.add_argument("--json", help="also write every figure to this file")
     p.add_argument("--worker", help=argparse.SUPPRESS)
     a = p.parse_args(argv)
@@ -332,6 +339,8 @@ def main(argv=None) -> None:
     ross_speeds += [ross_speeds[-1]] * (len(elements) - len(ross_speeds))
     ross_repeat = [int(x) for x in a.ross_repeat.split(",")]
     ross_repeat += [ross_repeat[-1]] * (len(elements) - len(ross_repeat))
+    rounds = [max(1, int(x)) for x in a.rounds.split(",")]
+    rounds += [rounds[-1]] * (len(elements) - len(rounds))
     report: dict = {"python": sys.version.split()[0], "cpus": os.cpu_count(),
                     "load_average": os.getloadavg()}
     print(f"python {report['python']}, {report['cpus']} CPUs, load average "
@@ -362,7 +371,7 @@ def main(argv=None) -> None:
     n_speeds = SPEEDS[2]
     report["runs"] = []
     for t_i, t in enumerate(threads):
-        for n_el, n_ross, n_rep in zip(elements, ross_speeds, ross_repeat):
+        for n_el, n_ross, n_rep, n_rounds in zip(elements, ross_speeds, ross_repeat, rounds):
             job = {"n_elements": n_el, "variant": "bench", "repeat": a.repeat,
                    "check_speeds": checks if t_i == 0 else []}
             r = run_worker(job, t)
@@ -380,19 +389,32 @@ def main(argv=None) -> None:
                   f"({r['rss_before_mib']:.0f} before); MAC min {r['mac_min']:.3f} "
                   f"median {r['mac_median']:.4f}, lost {r['n_lost']}{acc}")
             if ross_ok:
-                ours = run_worker({"n_elements": n_el, "variant": "ross", "repeat": a.repeat,
-                                   "check_speeds": []}, t)
-                ross = run_ross(a.ross_python, n_el, t, None if n_ross >= n_speeds else n_ross, n_rep)
+                # the machine's speed drifts for seconds at a time: both sides are
+                # timed in turn, round after round, and each side's best is taken
+                ours_all, ross_all = [], []
+                for rnd in range(n_rounds):
+                    for side in (("ours", "ross") if rnd % 2 == 0 else ("ross", "ours")):
+                        if side == "ours":
+                            ours_all.append(run_worker({"n_elements": n_el, "variant": "ross",
+                                                        "repeat": a.repeat, "check_speeds": []}, t))
+                        else:
+                            ross_all.append(run_ross(a.ross_python, n_el, t,
+                                                     None if n_ross >= n_speeds else n_ross, n_rep))
+                ours = min(ours_all, key=lambda x: x["t_campbell"])
+                ross = min(ross_all, key=lambda x: x["t_campbell"])
+                ours = dict(ours, t_campbell_all=[x for o in ours_all for x in o["t_campbell_all"]])
+                ross = dict(ross, t_campbell_all=[x for r_ in ross_all for x in r_["t_campbell_all"]])
                 agree = compare_with_ross(ours, ross)
                 ratio = ross["t_campbell"] / ours["t_campbell"]
                 row.update(rotormodel_free_torsion=ours, ross=ross, ross_agreement=agree, ratio=ratio)
                 timed = ("" if ross["n_timed_speeds"] == n_speeds else
                          f", {ross['n_timed_speeds']} speeds timed and scaled to {n_speeds}")
-                print(f"    vs ROSS {ross['ross_version']} (torsion free in both; {ross['n_dofs']} DOFs): "
+                print(f"    vs ROSS {ross['ross_version']} (torsion free in both; {ross['n_dofs']} DOFs; "
+                      f"{n_rounds} interleaved round{'s' if n_rounds > 1 else ''}): "
                       f"ROSS run_campbell {ross['t_campbell']:.2f} s{timed} (best of {len(ross['t_campbell_all'])}: "
                       f"{', '.join(f'{x:.2f}' for x in ross['t_campbell_all'])}; after its one-off numba "
                       f"compilation, {ross['t_first_modal']:.1f} s in the first run_modal), rotormodel "
-                      f"{ours['t_campbell']:.3f} s (best of {a.repeat}: "
+                      f"{ours['t_campbell']:.3f} s (best of {len(ours['t_campbell_all'])}: "
                       f"{', '.join(f'{x:.3f}' for x in ours['t_campbell_all'])}; {ours['n_modes']} branches, "
                       f"{ours['rigid_branches']} rigid) -> {ratio:.0f}x; eigenvalues at {SPEEDS[0]:g} and {SPEEDS[1]:g} rad/s "
                       f"agree to {agree:.1e} relative")
