@@ -229,12 +229,14 @@ def _select(mu: np.ndarray, n_modes: int) -> np.ndarray:
     return s[idx[np.lexsort((np.abs(s[idx]), freq))]]
 
 
-def _select_rows(mu: np.ndarray, n_modes: int) -> np.ndarray | None:
+def _select_rows(mu: np.ndarray, n_modes: int, with_next: bool = False):
     """:func:`_select` of each row of ``mu`` (``(W, p)``), in one pass; ``None`` if a row has too few.
 
     The same choice and order: smallest ``|s|`` first, an oscillating mode
     before a real one of the same ``|s|``, then position; the chosen ones by
-    ascending damped frequency, then ``|s|``.
+    ascending damped frequency, then ``|s|``. ``with_next``: also the ``|s|``
+    of the first mode left out, per row (``inf`` where there is none), as
+    ``(s, next)``.
     """
     a = np.abs(mu)
     valid = a > 1e-13 * a.max(axis=1, keepdims=True, initial=0.0)
@@ -247,11 +249,19 @@ def _select_rows(mu: np.ndarray, n_modes: int) -> np.ndarray | None:
     if np.any(np.count_nonzero(take, axis=1) < n_modes):
         return None
     pos = np.broadcast_to(np.arange(mu.shape[1]), mu.shape)
-    order = np.lexsort((pos, real, np.where(take, mag, np.inf)), axis=-1)[:, :n_modes]
+    ranked = np.lexsort((pos, real, np.where(take, mag, np.inf)), axis=-1)
+    order = ranked[:, :n_modes]
     sel = np.take_along_axis(s, order, axis=1)
     smag = np.take_along_axis(mag, order, axis=1)
     freq = np.where(np.abs(sel.imag) <= 1e-9 * smag, 0.0, sel.imag)
-    return np.take_along_axis(sel, np.lexsort((smag, freq), axis=-1), axis=1)
+    out = np.take_along_axis(sel, np.lexsort((smag, freq), axis=-1), axis=1)
+    if not with_next:
+        return out
+    if ranked.shape[1] > n_modes:
+        nxt = np.take_along_axis(np.where(take, mag, np.inf), ranked[:, n_modes:n_modes + 1], axis=1)[:, 0]
+    else:
+        nxt = np.full(mu.shape[0], np.inf)
+    return out, nxt
 
 
 _THREAD = threading.local()

@@ -24,6 +24,11 @@ from .reduced_eigen import (
     reduced_low_modes,
 )
 
+REFINE_STRIDE = 3
+"""With a plane parity, ``geev`` solves every this many speeds of a window
+(and its last); the speeds between are refined from the two solved ones
+(:meth:`_ProjectedSweep._refine`)."""
+
 WINDOW = 12
 """Most speeds whose reduced problems are solved in one stacked call. A basis
 enlargement discards the rest of its window, so windows start short after
@@ -44,6 +49,25 @@ vectors where 1e-2 gave 34 (38 against 32 at 300 elements), with the same
 number of enlargements."""
 
 _NAMES = ("M", "C", "G", "K", "K_c", "K_q")
+
+
+def _quotient(Y: np.ndarray, K: np.ndarray, D: np.ndarray, parity: np.ndarray, near: np.ndarray) -> np.ndarray:
+    """Two-sided Rayleigh quotients of ``(s^2 I + s D + K) y = 0`` with left vectors ``S_r conj(y)``, stacked.
+
+    ``Y`` ``(R, n, m)``: ``n`` unit vectors per row, ``K``, ``D`` ``(R, m, m)``; per
+    vector the root of ``a s^2 + b s + c = 0`` (``a = y^T S y``, ``b = y^T S D y``,
+    ``c = y^T S K y``) nearest ``near`` ``(R, n)``.
+    """
+    SY = Y * parity
+    a = np.sum(SY * Y, axis=2)
+    b = np.sum(SY * (Y @ D.transpose(0, 2, 1)), axis=2)
+    c = np.sum(SY * (Y @ K.transpose(0, 2, 1)), axis=2)
+    disc = np.sqrt(b * b - 4.0 * a * c)
+    # the root by the formula that does not cancel, the other from the product c / a
+    q = -0.5 * (b + np.where(np.real(np.conj(b) * disc) >= 0, disc, -disc))
+    r1 = q / a
+    r2 = c / np.where(q == 0, 1.0, q)
+    return np.where(np.abs(r1 - near) <= np.abs(r2 - near), r1, r2)
 
 
 def _require_finite(s: np.ndarray, Y: np.ndarray) -> None:
@@ -139,6 +163,7 @@ class _ProjectedSweep:
         self._win = None
         self._width = FIRST_WINDOW // 2
         self._work = _workspace()
+        self._A = None            # the window's stack Q_r(s) (its left vectors, without a parity)
 
     def track(self, n_branches: int) -> None:
         """After the first speed: the block holds ``n_branches`` branches.
@@ -285,7 +310,9 @@ class _ProjectedSweep:
         apply (rigid-body modes, a singular reduced stiffness): the caller
         solves speed by speed. The estimates hold for candidates outside
         degenerate clusters; a speed with a cluster is flagged and estimated
-        after the tracking has aligned its vectors.
+        after the tracking has aligned its vectors. With a plane parity every
+        other speed inside the window is solved by :meth:`_refine` from its
+        two neighbours instead of by ``geev``, where that is safe.
         """
         sv = self.solver
         if sv.null.shape[1]:
@@ -293,7 +320,6 @@ class _ProjectedSweep:
         ws = np.asarray(speeds[k0:k0 + width], float)
         W, nc = ws.size, self.n_cand
         cols = np.arange(nc) if self.hint is None else np.unique(self.hint[self.hint < nc])
-        nl = cols.size
         r = sv.reduced
         m = sv.V.shape[1]
         w3 = ws[:, None, None]
@@ -302,24 +328,19 @@ class _ProjectedSweep:
         Kr = r["K"] + w3 * r["K_c"] + w3**2 * (r["K_w"] - r["M_ni"])
         om = np.sqrt(np.maximum(np.abs(Kr).max(axis=(1, 2)), 1e-300) / max(float(np.abs(Mr).max()), 1e-300))
         Ks, Ds = Kr / om[:, None, None] ** 2, Dr / om[:, None, None]
-        wk = self._work
-        rhs = wk.get("rhs", (W, m, 2 * m))
-        rhs[:, :, :m] = Mr
-        rhs[:, :, m:] = Ds
-        try:
-            X = np.linalg.solve(Ks, rhs)
-        except np.linalg.LinAlgError:
+        refine = sv.parity_r is not None and sv.unit_mass and W >= 3
+        full = np.unique(np.r_[np.arange(0, W, REFINE_STRIDE), W - 1]) if refine else np.arange(W)
+        sh = np.empty((W, nc), complex)
+        Y = np.empty((W, m, nc), complex)
+        nxt = np.empty(W)
+        if not self._solve_rows(full, Mr, Ks, Ds, sh, Y, nxt, keep=not refine):
             return None
-        T = wk.get("T", (W, 2 * m, 2 * m))
-        T[:, :m, :m] = 0.0
-        T[:, :m, m:] = np.eye(m)
-        np.negative(X, out=T[:, m:])
-        sh = _select_rows(np.linalg.eigvals(T), nc)       # scaled eigenvalues s / om
-        if sh is None:
-            return None
+        if refine:
+            rest = np.setdiff1d(np.arange(W), full)
+            bad = self._refine(rest, full, Ks, Ds, sh, Y, nxt, om)
+            if bad.size and not self._solve_rows(bad, Mr, Ks, Ds, sh, Y, nxt, keep=False):
+                return None
         s = sh * om[:, None]
-        A4 = _qr_stacks(None if sv.unit_mass else Mr, Ds, Ks, sh, out=wk.get(self._slot, (W, nc, m, m), complex))
-        Y = _null_vectors(A4.reshape(W * nc, m, m)).T.reshape(W, nc, m).transpose(0, 2, 1)
         if self._cert is None or self._cert.size != m:
             self._cert = _Certificate(sv, self._cert)
         close = np.abs(s[:, :, None] - s[:, None, :]) <= CLUSTER_RTOL * np.abs(s)[:, :, None]
@@ -327,9 +348,117 @@ class _ProjectedSweep:
         _require_finite(s, Y)
         win = {"k0": k0, "k1": k0 + W, "size": m, "s": s, "Y": Y, "Z": np.zeros_like(Y),
                "est": np.full((W, nc), np.nan), "cluster": cluster,     # NaN: not estimated in the batch
-               "A": A4, "ws": ws, "Dr": Dr}
+               "A": self._A if not refine else None, "ws": ws, "Dr": Dr}
         self._estimates(win, 0, cols)
         return win
+
+    def _solve_rows(self, rows, Mr, Ks, Ds, sh, Y, nxt, keep: bool) -> bool:
+        """``geev`` and inverse iteration at the window's speeds ``rows``, into ``sh``, ``Y``, ``nxt``.
+
+        ``sh``: the scaled candidates ``s / om``, ``Y`` their vectors, ``nxt``
+        the ``|s / om|`` of the first mode left out. ``keep``: the stack
+        ``Q_r(s)`` stays in this block's buffer for the left vectors (all rows
+        of the window). ``False`` where the batch does not apply.
+        """
+        sv = self.solver
+        m = Ks.shape[1]
+        nc = self.n_cand
+        F = rows.size
+        wk = self._work
+        rhs = wk.get("rhs", (F, m, 2 * m))
+        rhs[:, :, :m] = Mr
+        rhs[:, :, m:] = Ds[rows]
+        try:
+            X = np.linalg.solve(Ks[rows], rhs)
+        except np.linalg.LinAlgError:
+            return False
+        T = wk.get("T", (F, 2 * m, 2 * m))
+        T[:, :m, :m] = 0.0
+        T[:, :m, m:] = np.eye(m)
+        np.negative(X, out=T[:, m:])
+        got = _select_rows(np.linalg.eigvals(T), nc, with_next=True)       # scaled eigenvalues s / om
+        if got is None:
+            return False
+        sh[rows], nxt[rows] = got
+        A4 = _qr_stacks(None if sv.unit_mass else Mr, Ds[rows], Ks[rows], sh[rows],
+                        out=wk.get(self._slot if keep else "A_rows", (F, nc, m, m), complex))
+        Y[rows] = _null_vectors(A4.reshape(F * nc, m, m)).T.reshape(F, nc, m).transpose(0, 2, 1)
+        if keep:
+            self._A = A4
+        return True
+
+    def _refine(self, rows, full, Ks, Ds, sh, Y, nxt, om) -> np.ndarray:
+        """The candidates at ``rows`` (each between two solved speeds) by one Rayleigh-quotient step each.
+
+        With a plane parity the left vector of ``y`` is ``S_r conj(y)``, so the
+        two-sided Rayleigh quotient of the quadratic problem (the root near
+        the prediction of ``y^T S_r Q_r(s) y = 0``) costs no solve, and its
+        error is the square of the vector's. The prediction is the mean of
+        the two neighbours' matched eigenpairs (error about 1e-4 relative on
+        the benchmark rotor, 60 rad/s apart); its quotient is then good to
+        about 1e-8, one step of inverse iteration there gives the vector, and
+        its quotient is the eigenvalue to round-off (measured 3e-15): one
+        ``gesv`` per candidate instead of a ``geev`` per speed and one.
+
+        Safe only where the two neighbours hold the same modes: each
+        candidate's MAC with exactly one candidate of the other neighbour is
+        above 0.9, the matched eigenvalues move by less than the distance to
+        the next candidate, and the first mode left out at either neighbour
+        stays farther out than a quarter of the candidates' largest move (a
+        mode that would enter the set in between must dip by more than that
+        within two steps; the set's outermost candidates are the tracking's
+        margin, the branches lie inside it). The refined ones must stay on
+        their mode (MAC with the prediction above 0.99, the two quotients
+        within 1e-6) and apart. Returns the rows that are not safe, to be
+        solved by ``geev``.
+        """
+        if rows.size == 0:
+            return rows
+        parity = self.solver.parity_r
+        nc = sh.shape[1]
+        after = np.searchsorted(full, rows)
+        a, b = full[after - 1], full[after]              # the solved speeds on either side
+        t = ((rows - a) / (b - a))[:, None]              # the row's place between them
+        Ya = Y[a].transpose(0, 2, 1)                     # (R, nc, m): one vector per row
+        Yb = Y[b].transpose(0, 2, 1)
+        G = np.conj(Ya) @ Yb.transpose(0, 2, 1)          # (R, nc, nc), unit vectors
+        mac = np.abs(G) ** 2
+        match = np.argmax(mac, axis=2)
+        best = np.take_along_axis(mac, match[:, :, None], axis=2)[:, :, 0]
+        one_to_one = np.all(np.sort(match, axis=1) == np.arange(nc), axis=1)
+        # in rad/s: each speed's own scale om differs a little (spin softening)
+        sa = sh[a] * om[a, None]
+        sb = np.take_along_axis(sh[b], match, axis=1) * om[b, None]
+        move = np.abs(sb - sa)
+        gap = np.where(np.eye(nc, dtype=bool)[None], np.inf, np.abs(sa[:, :, None] - sa[:, None, :]))
+        edge = np.minimum(nxt[a] * om[a], nxt[b] * om[b]) - np.maximum(np.abs(sa).max(axis=1), np.abs(sb).max(axis=1))
+        ok = one_to_one & np.all(best > 0.9, axis=1) & np.all(move < gap.min(axis=2), axis=1) \
+            & (edge > 0.25 * move.max(axis=1))
+        good = rows[ok]
+        if good.size:
+            i = ok
+            phase = np.take_along_axis(G[i], match[i][:, :, None], axis=2)            # (g, nc, 1)
+            y0 = (1.0 - t[i])[:, :, None] * Ya[i] \
+                + t[i][:, :, None] * np.take_along_axis(Yb[i], match[i][:, :, None], axis=1) * (np.conj(phase) / np.abs(phase))
+            y0 /= np.linalg.norm(y0, axis=2, keepdims=True)
+            s_pred = ((1.0 - t[i]) * sa[i] + t[i] * sb[i]) / om[good, None]
+            Kg, Dg = Ks[good], Ds[good]
+            s1 = _quotient(y0, Kg, Dg, parity, s_pred)
+            m = Ks.shape[1]
+            A = _qr_stacks(None, Dg, Kg, s1, out=self._work.get("A_rows", (good.size, nc, m, m), complex))
+            y1 = np.linalg.solve(A.reshape(-1, m, m), y0.reshape(-1, m, 1)).reshape(good.size, nc, m)
+            y1 /= np.linalg.norm(y1, axis=2, keepdims=True)
+            s2 = _quotient(y1, Kg, Dg, parity, s1)
+            stay = np.abs(np.sum(np.conj(y0) * y1, axis=2)) ** 2
+            d2 = np.where(np.eye(nc, dtype=bool)[None], np.inf, np.abs(s2[:, :, None] - s2[:, None, :]))
+            fine = np.all((stay > 0.99) & (np.abs(s2 - s1) <= 1e-6 * np.abs(s2))
+                          & (d2.min(axis=2) > 1e-6 * np.abs(s2)) & np.isfinite(s2), axis=1)
+            # kept in the order of the solved speed before: the same modes at the same places
+            done = good[fine]
+            sh[done] = s2[fine]
+            Y[done] = y1[fine].transpose(0, 2, 1)
+            ok[np.flatnonzero(ok)[~fine]] = False
+        return rows[~ok]
 
     def _estimates(self, win: dict, i0: int, cols: np.ndarray) -> None:
         """Fill the window's estimates (and left vectors) of candidates ``cols`` at its speeds from ``i0``.
@@ -341,8 +470,7 @@ class _ProjectedSweep:
         of one estimate per speed (measured 0.8 ms each).
         """
         cert = self._cert
-        A4 = win["A"][i0:]
-        W, nc, m, _ = A4.shape
+        W, m, nc = win["Y"][i0:].shape
         nl = cols.size
         Mr = self.M
         ws, Dr = win["ws"][i0:], win["Dr"][i0:]
@@ -352,6 +480,7 @@ class _ProjectedSweep:
         if parity is not None:    # X^T = S X S (rotormodel.parity): z = S conj(y), no solve
             Zl = np.conj(Yl) * parity[None, :, None]
         else:
+            A4 = win["A"][i0:]
             Al = np.take(A4, cols, axis=1, out=self._work.get("A_left", (W, nl, m, m), complex), mode="clip")
             Zl = _null_vectors(Al.reshape(W * nl, m, m), seed=11, adjoint=True).T.reshape(W, nl, m).transpose(0, 2, 1)
         cr = np.concatenate([c[:, None, :] * Yl for c in _coefficients(sl, ws[:, None], cert.names)], axis=1)

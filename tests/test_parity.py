@@ -150,3 +150,45 @@ def test_window_estimates_with_free_left_vectors_equal_the_single_speed_ones():
         np.testing.assert_allclose(win["est"][i], est, rtol=1e-8, atol=1e-16)
         checked += int(np.sum(est > 1e-12))
     assert checked >= 10
+
+
+def test_refined_speeds_equal_the_eigen_solve_of_every_speed(monkeypatch):
+    # With a parity, geev solves every REFINE_STRIDE-th speed of a window and
+    # the speeds between are refined from their solved neighbours (one
+    # Rayleigh-quotient step each). Independent reference: the same window with
+    # geev at every speed (REFINE_STRIDE = 1), candidate by candidate:
+    # eigenvalues to 1e-12 relative, vectors to a MAC of 1 - 1e-9; and the
+    # whole sweep against the dense solve (method="dense") to 1e-8.
+    from rotormodel import sweep_blocks
+    from rotormodel.sweep_blocks import _ProjectedSweep
+
+    blk = _blocks(_rotor(kxy=4e6, kyx=-4e6, n_el=24))["lateral"]
+    speeds = np.linspace(600.0, 1200.0, 12)
+    refined = []
+    orig = _ProjectedSweep._refine
+
+    def counted(self, rows, *args):
+        bad = orig(self, rows, *args)
+        refined.append(rows.size - bad.size)
+        return bad
+
+    monkeypatch.setattr(_ProjectedSweep, "_refine", counted)
+    sweep = _ProjectedSweep(modal.ProjectedSolver(blk, 8), 10)
+    win = sweep._batch(0, speeds, speeds.size)
+    assert sum(refined) >= 4
+    monkeypatch.setattr(sweep_blocks, "REFINE_STRIDE", 1)
+    ref = _ProjectedSweep(sweep.solver, 10)._batch(0, speeds, speeds.size)
+    for i in range(speeds.size):
+        for j in range(win["s"].shape[1]):
+            k = np.argmin(np.abs(ref["s"][i] - win["s"][i, j]))
+            assert abs(ref["s"][i, k] - win["s"][i, j]) <= 1e-12 * abs(ref["s"][i, k])
+            mac = abs(np.vdot(ref["Y"][i][:, k], win["Y"][i][:, j])) ** 2
+            assert mac > 1.0 - 1e-9
+    model = _rotor(kxy=4e6, kyx=-4e6, n_el=24).assemble()
+    sw = np.linspace(0.0, 3000.0, 31)
+    camp = model.campbell(sw, n_modes=8, progress=False)
+    dense = _rotor(kxy=4e6, kyx=-4e6, n_el=24).assemble().campbell(sw, n_modes=8, method="dense", progress=False)
+    for k in range(sw.size):
+        x = np.sort_complex(camp.eigenvalues[k])
+        y = np.sort_complex(dense.eigenvalues[k])
+        assert np.max(np.abs(x - y) / np.abs(y)) < 1e-8
