@@ -398,7 +398,8 @@ class _ProjectedSweep:
         the benchmark rotor, 60 rad/s apart); its quotient is then good to
         about 1e-8, one step of inverse iteration there gives the vector, and
         its quotient is the eigenvalue to round-off (measured 3e-15): one
-        ``gesv`` per candidate instead of a ``geev`` per speed and one.
+        ``gesv`` per candidate instead of a ``geev`` per speed and one (two
+        where the first quotient moved by more than 1e-6).
 
         Safe only where the two neighbours hold the same modes: each
         candidate's MAC with exactly one candidate of the other neighbour is
@@ -408,9 +409,9 @@ class _ProjectedSweep:
         mode that would enter the set in between must dip by more than that
         within two steps; the set's outermost candidates are the tracking's
         margin, the branches lie inside it). The refined ones must stay on
-        their mode (MAC with the prediction above 0.99, the two quotients
-        within 1e-6) and apart. Returns the rows that are not safe, to be
-        solved by ``geev``.
+        their mode (MAC with the prediction above 0.99, the last two
+        quotients within 1e-6) and apart. Returns the rows that are not
+        safe, to be solved by ``geev``.
         """
         if rows.size == 0:
             return rows
@@ -445,14 +446,30 @@ class _ProjectedSweep:
             Kg, Dg = Ks[good], Ds[good]
             s1 = _quotient(y0, Kg, Dg, parity, s_pred)
             m = Ks.shape[1]
-            A = _qr_stacks(None, Dg, Kg, s1, out=self._work.get("A_rows", (good.size, nc, m, m), complex))
-            y1 = np.linalg.solve(A.reshape(-1, m, m), y0.reshape(-1, m, 1)).reshape(good.size, nc, m)
-            y1 /= np.linalg.norm(y1, axis=2, keepdims=True)
-            s2 = _quotient(y1, Kg, Dg, parity, s1)
+            y1, s2 = y0, s1
+            todo = np.arange(good.size)
+            for _ in range(2):
+                # a step: inverse iteration at the quotient, then its quotient; a change
+                # below 1e-6 bounds the error of the quotient it started from, and so
+                # leaves the new one at round-off (the error squares); a row whose
+                # change is larger takes one more step
+                A = _qr_stacks(None, Dg[todo], Kg[todo], s2[todo],
+                               out=self._work.get("A_rows", (todo.size, nc, m, m), complex))
+                y = np.linalg.solve(A.reshape(-1, m, m), y1[todo].reshape(-1, m, 1)).reshape(todo.size, nc, m)
+                y /= np.linalg.norm(y, axis=2, keepdims=True)
+                sn = _quotient(y, Kg[todo], Dg[todo], parity, s2[todo])
+                change = np.max(np.abs(sn - s2[todo]) / np.abs(sn), axis=1)
+                y1, s2 = y1.copy(), s2.copy()
+                y1[todo], s2[todo] = y, sn
+                todo = todo[~(change <= 1e-6)]
+                if todo.size == 0:
+                    break
+            converged = np.ones(good.size, bool)
+            converged[todo] = False
             stay = np.abs(np.sum(np.conj(y0) * y1, axis=2)) ** 2
             d2 = np.where(np.eye(nc, dtype=bool)[None], np.inf, np.abs(s2[:, :, None] - s2[:, None, :]))
-            fine = np.all((stay > 0.99) & (np.abs(s2 - s1) <= 1e-6 * np.abs(s2))
-                          & (d2.min(axis=2) > 1e-6 * np.abs(s2)) & np.isfinite(s2), axis=1)
+            fine = converged & np.all((stay > 0.99) & (d2.min(axis=2) > 1e-6 * np.abs(s2)) & np.isfinite(s2),
+                                      axis=1)
             # kept in the order of the solved speed before: the same modes at the same places
             done = good[fine]
             sh[done] = s2[fine]
