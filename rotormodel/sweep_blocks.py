@@ -59,9 +59,11 @@ def _quotient(Y: np.ndarray, K: np.ndarray, D: np.ndarray, parity: np.ndarray, n
     ``c = y^T S K y``) nearest ``near`` ``(R, n)``.
     """
     SY = Y * parity
+    Dt, Kt = D.transpose(0, 2, 1), K.transpose(0, 2, 1)
+    yr, yi = Y.real, Y.imag                  # real products: no complex copy of D, K
     a = np.sum(SY * Y, axis=2)
-    b = np.sum(SY * (Y @ D.transpose(0, 2, 1)), axis=2)
-    c = np.sum(SY * (Y @ K.transpose(0, 2, 1)), axis=2)
+    b = np.sum(SY * (yr @ Dt + 1j * (yi @ Dt)), axis=2)
+    c = np.sum(SY * (yr @ Kt + 1j * (yi @ Kt)), axis=2)
     disc = np.sqrt(b * b - 4.0 * a * c)
     # the root by the formula that does not cancel, the other from the product c / a
     q = -0.5 * (b + np.where(np.real(np.conj(b) * disc) >= 0, disc, -disc))
@@ -319,7 +321,8 @@ class _ProjectedSweep:
             return None
         ws = np.asarray(speeds[k0:k0 + width], float)
         W, nc = ws.size, self.n_cand
-        cols = np.arange(nc) if self.hint is None else np.unique(self.hint[self.hint < nc])
+        # small index sets as Python sets: numpy's set routines cost tens of microseconds here
+        cols = np.arange(nc) if self.hint is None else np.array(sorted({int(h) for h in self.hint if h < nc}), int)
         r = sv.reduced
         m = sv.V.shape[1]
         w3 = ws[:, None, None]
@@ -329,14 +332,14 @@ class _ProjectedSweep:
         om = np.sqrt(np.maximum(np.abs(Kr).max(axis=(1, 2)), 1e-300) / max(float(np.abs(Mr).max()), 1e-300))
         Ks, Ds = Kr / om[:, None, None] ** 2, Dr / om[:, None, None]
         refine = sv.parity_r is not None and sv.unit_mass and W >= 3
-        full = np.unique(np.r_[np.arange(0, W, REFINE_STRIDE), W - 1]) if refine else np.arange(W)
+        full = np.array(sorted(set(range(0, W, REFINE_STRIDE)) | {W - 1})) if refine else np.arange(W)
         sh = np.empty((W, nc), complex)
         Y = np.empty((W, m, nc), complex)
         nxt = np.empty(W)
         if not self._solve_rows(full, Mr, Ks, Ds, sh, Y, nxt, keep=not refine):
             return None
         if refine:
-            rest = np.setdiff1d(np.arange(W), full)
+            rest = np.array(sorted(set(range(W)) - set(full.tolist())), int)
             bad = self._refine(rest, full, Ks, Ds, sh, Y, nxt, om)
             if bad.size and not self._solve_rows(bad, Mr, Ks, Ds, sh, Y, nxt, keep=False):
                 return None
@@ -500,15 +503,25 @@ class _ProjectedSweep:
             A4 = win["A"][i0:]
             Al = np.take(A4, cols, axis=1, out=self._work.get("A_left", (W, nl, m, m), complex), mode="clip")
             Zl = _null_vectors(Al.reshape(W * nl, m, m), seed=11, adjoint=True).T.reshape(W, nl, m).transpose(0, 2, 1)
-        cr = np.concatenate([c[:, None, :] * Yl for c in _coefficients(sl, ws[:, None], cert.names)], axis=1)
         if parity is not None:
-            num = np.abs(np.sum(cr * _real_times(cert.B_parity, cr), axis=1))
+            # c_R^T (S~ B) c_R with c_R = a + i b laid out as (names x m, W x nl):
+            # two real products with the per-basis matrix, no complex copy of it
+            coef = np.stack(_coefficients(sl, ws[:, None], cert.names))           # (n, W, nl)
+            C = (coef[:, :, None, :] * Yl[None]).transpose(0, 2, 1, 3).reshape(len(cert.names) * m, W * nl)
+            a, b = np.ascontiguousarray(C.real), np.ascontiguousarray(C.imag)
+            Ba, Bb = cert.B_parity @ a, cert.B_parity @ b
+            num = np.abs(np.sum(a * Ba - b * Bb, axis=0) + 1j * np.sum(a * Bb + b * Ba, axis=0)).reshape(W, nl)
+            # z^H (2 s M + D) y with z = S conj(y): y^T S (2 s y + D y)
+            DY = Dr @ Yl.real + 1j * (Dr @ Yl.imag)
+            SY = Yl * parity[None, :, None]
+            den = np.abs(sl) * np.abs(np.sum(SY * (2 * sl[:, None, :] * Yl + DY), axis=1))
         else:
+            cr = np.concatenate([c[:, None, :] * Yl for c in _coefficients(sl, ws[:, None], cert.names)], axis=1)
             cl = np.concatenate([c[:, None, :] * Zl for c in _coefficients(np.conj(sl), ws[:, None], cert.names)],
                                 axis=1)
             num = np.abs(np.sum(np.conj(cl) * _real_times(cert.B, cr), axis=1))
-        MY = Yl if self.solver.unit_mass else Mr @ Yl
-        den = np.abs(sl) * np.abs(np.sum(np.conj(Zl) * (2 * sl[:, None, :] * MY + Dr @ Yl), axis=1))
+            MY = Yl if self.solver.unit_mass else Mr @ Yl
+            den = np.abs(sl) * np.abs(np.sum(np.conj(Zl) * (2 * sl[:, None, :] * MY + Dr @ Yl), axis=1))
         win["est"][i0:, cols] = np.where(den > 0, num / np.where(den > 0, den, 1.0), np.inf)
         win["Z"][i0:, :, cols] = Zl
 
