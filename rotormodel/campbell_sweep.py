@@ -213,29 +213,23 @@ def sweep_by_blocks(model: Model, speeds: np.ndarray, n_modes: int, n_comp: int,
                     sw.track(branch_pos[b].size)
         for b, sw in enumerate(sweeps):
             pos = branch_pos[b]
-            if pos.size == 0:
+            if pos.size == 0 or (k and sw.fixed):     # a fixed block's rows are copied after the loop
                 continue
             for attempt in range(MAX_ENRICH + 1):
-                if k == 0 or not sw.fixed:
-                    # the sweepers check their candidates for finite values where they solve them
-                    if k and isinstance(sw, _ProjectedSweep) and sw.ready(k):
-                        s, Y, rigid = sw.candidates_at(k, speeds)      # solved with its window
-                    else:
-                        with _refuse_absurd(model):
-                            if k == 0 and attempt == 0:
-                                s, Y, rigid = first[b]
-                            elif k and isinstance(sw, _ProjectedSweep):
-                                s, Y, rigid = sw.candidates_at(k, speeds)
-                            else:
-                                s, Y, rigid = sw.candidates(speed)
+                # the sweepers check their candidates for finite values where they solve them
+                if k and isinstance(sw, _ProjectedSweep) and sw.ready(k):
+                    s, Y, rigid = sw.candidates_at(k, speeds)      # solved with its window
+                else:
+                    with _refuse_absurd(model):
+                        if k == 0 and attempt == 0:
+                            s, Y, rigid = first[b]
+                        elif k and isinstance(sw, _ProjectedSweep):
+                            s, Y, rigid = sw.candidates_at(k, speeds)
+                        else:
+                            s, Y, rigid = sw.candidates(speed)
                 if k == 0:
                     assign = local[rows_of[b]]
                     mk = np.ones(pos.size)
-                elif sw.fixed:
-                    # the same modes at every speed: the branches stay where they are
-                    s, Y, rigid = last[b]
-                    assign, mk = assign_of[b], np.ones(pos.size)
-                    break
                 else:
                     P = sw.pad(prev[b])
                     Yal = align(P, s, Y, sw.metric)
@@ -279,6 +273,12 @@ def sweep_by_blocks(model: Model, speeds: np.ndarray, n_modes: int, n_comp: int,
             else:
                 prev[b] = np.where(lost[None, :], sw.pad(prev[b]), new)
             shapes.setdefault(b, []).append(new)
+    for b, sw in enumerate(sweeps):
+        pos = branch_pos[b]
+        if pos.size and sw.fixed:   # the same modes at every speed: the branches stay where they are
+            S[1:, pos] = S[0, pos]
+            rigid_out[1:, pos] = rigid_out[0, pos]
+            shapes[b] = shapes[b] * n_s
     if worst > EIG_RTOL:
         warnings.warn(f"campbell over {speeds[0]:g}..{speeds[-1]:g} rad/s: the projected branches reached "
                       f"an estimated relative eigenvalue error of {worst:.1e} (target {EIG_RTOL:g}) "
