@@ -331,18 +331,33 @@ class _ProjectedSweep:
         Kr = r["K"] + w3 * r["K_c"] + w3**2 * (r["K_w"] - r["M_ni"])
         om = np.sqrt(np.maximum(np.abs(Kr).max(axis=(1, 2)), 1e-300) / max(float(np.abs(Mr).max()), 1e-300))
         Ks, Ds = Kr / om[:, None, None] ** 2, Dr / om[:, None, None]
-        refine = sv.parity_r is not None and sv.unit_mass and W >= 3
-        full = np.array(sorted(set(range(0, W, REFINE_STRIDE)) | {W - 1})) if refine else np.arange(W)
-        sh = np.empty((W, nc), complex)
-        Y = np.empty((W, m, nc), complex)
-        nxt = np.empty(W)
-        if not self._solve_rows(full, Mr, Ks, Ds, sh, Y, nxt, keep=not refine):
+        refine = sv.parity_r is not None and sv.unit_mass
+        prev = self._win
+        # the window before, on the same basis and ending here: its last speed is
+        # the solved neighbour of this window's first (row 0 of the stacks below)
+        chain = (refine and prev is not None and prev["size"] == m and prev["k1"] == k0
+                 and prev["s"].shape[1] == nc)
+        p0 = 1 if chain else 0
+        E = W + p0
+        refine = refine and E >= 3
+        full = np.array(sorted(set(range(0, E, REFINE_STRIDE)) | {E - 1})) if refine else np.arange(E)
+        sh = np.empty((E, nc), complex)
+        Y = np.empty((E, m, nc), complex)
+        nxt = np.empty(E)
+        if chain:
+            Ks = np.concatenate([np.zeros((1, m, m)), Ks])      # row 0 is never solved again
+            Ds = np.concatenate([np.zeros((1, m, m)), Ds])
+            om = np.concatenate([prev["om"][-1:], om])
+            sh[0], Y[0], nxt[0] = prev["sh"][-1], prev["Y"][-1], prev["nxt"][-1]
+        solve = full[full >= p0]
+        if not self._solve_rows(solve, Mr, Ks, Ds, sh, Y, nxt, keep=not refine):
             return None
         if refine:
-            rest = np.array(sorted(set(range(W)) - set(full.tolist())), int)
+            rest = np.array(sorted(set(range(E)) - set(full.tolist())), int)
             bad = self._refine(rest, full, Ks, Ds, sh, Y, nxt, om)
             if bad.size and not self._solve_rows(bad, Mr, Ks, Ds, sh, Y, nxt, keep=False):
                 return None
+        sh, Y, nxt, om = sh[p0:], Y[p0:], nxt[p0:], om[p0:]
         s = sh * om[:, None]
         if self._cert is None or self._cert.size != m:
             self._cert = _Certificate(sv, self._cert)
@@ -351,7 +366,8 @@ class _ProjectedSweep:
         _require_finite(s, Y)
         win = {"k0": k0, "k1": k0 + W, "size": m, "s": s, "Y": Y, "Z": np.zeros_like(Y),
                "est": np.full((W, nc), np.nan), "cluster": cluster,     # NaN: not estimated in the batch
-               "A": self._A if not refine else None, "ws": ws, "Dr": Dr}
+               "A": self._A if not refine else None, "ws": ws, "Dr": Dr,
+               "sh": sh, "nxt": nxt, "om": om}
         self._estimates(win, 0, cols)
         return win
 
