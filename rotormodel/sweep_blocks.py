@@ -312,9 +312,11 @@ class _ProjectedSweep:
         apply (rigid-body modes, a singular reduced stiffness): the caller
         solves speed by speed. The estimates hold for candidates outside
         degenerate clusters; a speed with a cluster is flagged and estimated
-        after the tracking has aligned its vectors. With a plane parity every
-        other speed inside the window is solved by :meth:`_refine` from its
-        two neighbours instead of by ``geev``, where that is safe.
+        after the tracking has aligned its vectors. With a plane parity
+        ``geev`` solves every ``REFINE_STRIDE``-th speed (and the last; a window
+        on the same basis as the one before starts from that one's last
+        speed), and :meth:`_refine` the speeds between from their two solved
+        neighbours, where that is safe.
         """
         sv = self.solver
         if sv.null.shape[1]:
@@ -412,11 +414,13 @@ class _ProjectedSweep:
         With a plane parity the left vector of ``y`` is ``S_r conj(y)``, so the
         two-sided Rayleigh quotient of the quadratic problem (the root near
         the prediction of ``y^T S_r Q_r(s) y = 0``) costs no solve, and its
-        error is the square of the vector's. The prediction is the mean of
-        the two neighbours' matched eigenpairs (error about 1e-4 relative on
-        the benchmark rotor, 60 rad/s apart); its quotient is then good to
-        about 1e-8, one step of inverse iteration there gives the vector, and
-        its quotient is the eigenvalue to round-off (measured 3e-15): one
+        error is the square of the vector's. The prediction interpolates the
+        two neighbours' matched eigenpairs linearly in the speed (error about
+        1e-4 relative on the benchmark rotor for neighbours 60 rad/s apart);
+        its quotient is then good to about 1e-8 (a few 1e-6 for neighbours
+        three steps apart), one step of inverse iteration there gives the
+        vector, and its quotient is the eigenvalue to round-off (measured
+        3e-15): one
         ``gesv`` per candidate instead of a ``geev`` per speed and one (two
         where the first quotient moved by more than 1e-6).
 
@@ -513,13 +517,8 @@ class _ProjectedSweep:
         Y, s = win["Y"][i0:], win["s"][i0:]
         Yl, sl = Y[:, :, cols], s[:, cols]
         parity = self.solver.parity_r
-        if parity is not None:    # X^T = S X S (rotormodel.parity): z = S conj(y), no solve
-            Zl = np.conj(Yl) * parity[None, :, None]
-        else:
-            A4 = win["A"][i0:]
-            Al = np.take(A4, cols, axis=1, out=self._work.get("A_left", (W, nl, m, m), complex), mode="clip")
-            Zl = _null_vectors(Al.reshape(W * nl, m, m), seed=11, adjoint=True).T.reshape(W, nl, m).transpose(0, 2, 1)
         if parity is not None:
+            # X^T = S X S (rotormodel.parity): z = S conj(y), no solve; and
             # c_R^T (S~ B) c_R with c_R = a + i b laid out as (names x m, W x nl):
             # two real products with the per-basis matrix, no complex copy of it
             coef = np.stack(_coefficients(sl, ws[:, None], cert.names))           # (n, W, nl)
@@ -531,7 +530,11 @@ class _ProjectedSweep:
             DY = Dr @ Yl.real + 1j * (Dr @ Yl.imag)
             SY = Yl * parity[None, :, None]
             den = np.abs(sl) * np.abs(np.sum(SY * (2 * sl[:, None, :] * Yl + DY), axis=1))
+            Zl = np.conj(SY)
         else:
+            A4 = win["A"][i0:]
+            Al = np.take(A4, cols, axis=1, out=self._work.get("A_left", (W, nl, m, m), complex), mode="clip")
+            Zl = _null_vectors(Al.reshape(W * nl, m, m), seed=11, adjoint=True).T.reshape(W, nl, m).transpose(0, 2, 1)
             cr = np.concatenate([c[:, None, :] * Yl for c in _coefficients(sl, ws[:, None], cert.names)], axis=1)
             cl = np.concatenate([c[:, None, :] * Zl for c in _coefficients(np.conj(sl), ws[:, None], cert.names)],
                                 axis=1)
